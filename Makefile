@@ -1,0 +1,63 @@
+# Build of sediFoamRs: the Rust bridge (cargo), fix fluid/drag and the solver (g++ against Debian's OpenFOAM and
+# LAMMPS, with headers from their source packages, prepared by scripts/install). Outputs go to build/.
+# SPDX-License-Identifier: GPL-3.0-or-later
+
+CACHE    := .cache
+FOAM_INC := $(CACHE)/openfoam-include
+LMP_INC  := $(CACHE)/lammps-include
+BUILD    := build
+CXX      ?= g++
+MPI_CFLAGS := $(shell mpicxx --showme:compile) -DOMPI_SKIP_MPICXX=1
+
+
+BRIDGE_LIB := $(BUILD)/lib/libsedibridge.so
+FIX_LIB    := $(BUILD)/lib/libsedi_lammps_fix.so
+SOLVER     := $(BUILD)/bin/sediFoamRs
+HEADER     := $(BUILD)/include/sedibridge.h
+
+.PHONY: all bridge clean
+all: $(SOLVER) $(FIX_LIB) $(BUILD)/bin/sedi-lammps
+
+# cargo decides itself whether anything is out of date; copy only what changed.
+bridge:
+	cargo build --release --quiet -p sedibridge
+	@mkdir -p $(BUILD)/lib $(BUILD)/bin
+	@cmp -s target/release/libsedibridge.so $(BRIDGE_LIB) || cp target/release/libsedibridge.so $(BRIDGE_LIB)
+	@cmp -s target/release/sedi-lammps $(BUILD)/bin/sedi-lammps || cp target/release/sedi-lammps $(BUILD)/bin/sedi-lammps
+
+$(BRIDGE_LIB) $(HEADER) $(BUILD)/bin/sedi-lammps: bridge
+
+# ---- fix fluid/drag: a shared library that sedibridge loads and registers into the LAMMPS it opens ----------
+FIX_SRC := lammps-fix/fix_fluid_drag.cpp
+$(FIX_LIB): $(FIX_SRC) lammps-fix/fix_fluid_drag.h $(HEADER) $(BRIDGE_LIB)
+	$(CXX) -std=c++11 -O2 -g -fPIC -shared -Wall -Wextra -Wno-unused-parameter \
+	  $(MPI_CFLAGS) -I/usr/include/lammps -I$(LMP_INC) -I$(BUILD)/include -Ilammps-fix \
+	  $(FIX_SRC) -o $@ \
+	  -L$(BUILD)/lib -lsedibridge -llammps -Wl,-rpath,'$$ORIGIN'
+
+# ---- the solver ---------------------------------------------------------------------------------------------
+FOAM_LIBS_INC := OpenFOAM OSspecific_POSIX finiteVolume meshTools sampling fvOptions \
+                 TurbulenceModels_turbulenceModels TurbulenceModels_incompressible
+FOAM_CXXFLAGS := -std=c++14 -m64 -pthread -fPIC -O3 -g -ftemplate-depth-100 \
+  -DOPENFOAM=1912 -DWM_DP -DWM_LABEL_SIZE=32 -DNoRepository \
+  -Wall -Wextra -Wno-unused-parameter -Wno-invalid-offsetof -Wno-attributes -Wno-unknown-pragmas \
+  $(addprefix -I$(FOAM_INC)/,$(FOAM_LIBS_INC)) \
+  -I$(FOAM_INC)/transportModels -I$(FOAM_INC)/transportModels/incompressible/singlePhaseTransportModel \
+  -I$(BUILD)/include
+FOAM_LDLIBS := -Wl,--no-as-needed -lfiniteVolume -lfvOptions -lmeshTools -lsampling -lturbulenceModels \
+  -lincompressibleTurbulenceModels -lincompressibleTransportModels -lOpenFOAM -lPstream -ldl -lm
+
+SOLVER_DIR := foam-plugin/sediFoamRs
+SOLVER_SRC := $(SOLVER_DIR)/sediFoamRs.C $(SOLVER_DIR)/sediBridge.C
+SOLVER_OBJ := $(patsubst $(SOLVER_DIR)/%.C,$(BUILD)/obj/sediFoamRs/%.o,$(SOLVER_SRC))
+
+$(BUILD)/obj/sediFoamRs/%.o: $(SOLVER_DIR)/%.C $(wildcard $(SOLVER_DIR)/*.H) $(HEADER) $(FOAM_INC)/.done
+	@mkdir -p $(dir $@)
+	$(CXX) $(FOAM_CXXFLAGS) -I$(SOLVER_DIR) -c $< -o $@
+
+$(SOLVER): $(SOLVER_OBJ) $(BRIDGE_LIB)
+	@mkdir -p $(dir $@)
+	$(CXX) -pthread $(SOLVER_OBJ) -o $@ -L$(BUILD)/lib -lsedibridge $(FOAM_LDLIBS) -Wl,-rpath,'$$ORIGIN/../lib'
+
+clean:
+	rm -rf $(BUILD)

@@ -1,0 +1,275 @@
+//! The coupling dictionary, `constant/cloudProperties`.
+//!
+//! The solver reads the dictionary with OpenFOAM's own parser and hands every entry to the bridge as text (the
+//! entry's tokens); the bridge knows the schema: which keywords exist, their types, units and defaults. An unknown
+//! keyword is an error that suggests the nearest known one, so a misspelling never silently falls back to a default.
+//! Where a keyword means the same as in SediFoam's `cloudProperties`, it has SediFoam's name.
+
+use crate::closures::DragModel;
+use crate::error::{BridgeError, Result};
+use std::path::PathBuf;
+
+/// File name of the coupling dictionary, relative to the case folder (used in error messages).
+pub const CLOUD_PROPERTIES: &str = "constant/cloudProperties";
+
+/// Settings of the coupling, all in SI units.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CouplingConfig {
+    /// `lammpsInput`: the LAMMPS input script, relative to the case folder. Default `in.lammps`.
+    pub lammps_input: PathBuf,
+    /// `dragModel`: the drag law. Default `Stokes`.
+    pub drag_model: DragModel,
+    /// `particleDrag`: apply the drag force to the particles (and its reaction to the fluid). Default `on`.
+    pub particle_drag: bool,
+    /// `particleBuoyancy`: apply the buoyancy −rho_f V_p g to the particles. Default `on`.
+    /// The fluid's pressure carries no hydrostatic part in this solver, so buoyancy must be added here.
+    pub particle_buoyancy: bool,
+    /// `g`: gravitational acceleration (m/s^2) used for buoyancy; it must match the LAMMPS script's gravity.
+    /// Default `(0 -9.81 0)` (y vertical, as in the paper's cases).
+    pub g: [f64; 3],
+    /// `trajectoryWriteInterval`: write the particle table every this many CFD steps (0: never). Default 1.
+    pub trajectory_write_interval: u64,
+}
+
+impl Default for CouplingConfig {
+    fn default() -> Self {
+        CouplingConfig {
+            lammps_input: PathBuf::from("in.lammps"),
+            drag_model: DragModel::Stokes,
+            particle_drag: true,
+            particle_buoyancy: true,
+            g: [0.0, -9.81, 0.0],
+            trajectory_write_interval: 1,
+        }
+    }
+}
+
+type Setter = fn(&mut CouplingConfig, &str) -> std::result::Result<(), String>;
+
+/// One keyword of the dictionary: its name, what it means (with its default), and how it is read.
+pub struct Keyword {
+    pub name: &'static str,
+    pub doc: &'static str,
+    set: Setter,
+}
+
+/// The schema of `constant/cloudProperties`.
+pub const KEYWORDS: &[Keyword] = &[
+    Keyword {
+        name: "lammpsInput",
+        doc: "LAMMPS input script, relative to the case folder (default \"in.lammps\")",
+        set: |c, v| {
+            c.lammps_input = PathBuf::from(parse_word(v)?);
+            Ok(())
+        },
+    },
+    Keyword {
+        name: "dragModel",
+        doc: "drag law, one of: Stokes (default)",
+        set: |c, v| {
+            c.drag_model = parse_word(v)?.parse()?;
+            Ok(())
+        },
+    },
+    Keyword {
+        name: "particleDrag",
+        doc: "switch: drag on the particles and its reaction on the fluid (default on)",
+        set: |c, v| {
+            c.particle_drag = parse_switch(v)?;
+            Ok(())
+        },
+    },
+    Keyword {
+        name: "particleBuoyancy",
+        doc: "switch: buoyancy -rho_f V_p g on the particles (default on)",
+        set: |c, v| {
+            c.particle_buoyancy = parse_switch(v)?;
+            Ok(())
+        },
+    },
+    Keyword {
+        name: "g",
+        doc: "gravitational acceleration in m/s^2, a vector (default (0 -9.81 0))",
+        set: |c, v| {
+            c.g = parse_vector(v)?;
+            Ok(())
+        },
+    },
+    Keyword {
+        name: "trajectoryWriteInterval",
+        doc: "write postProcessing/particles every this many CFD steps, 0 for never (default 1)",
+        set: |c, v| {
+            c.trajectory_write_interval = parse_count(v)?;
+            Ok(())
+        },
+    },
+];
+
+impl CouplingConfig {
+    /// Set one entry from its text form (the tokens of the OpenFOAM entry, separated by blanks).
+    pub fn set(&mut self, keyword: &str, value: &str) -> Result<()> {
+        let err = |message: String| BridgeError::Dictionary {
+            file: CLOUD_PROPERTIES.into(),
+            entry: keyword.into(),
+            message,
+        };
+        let spec = KEYWORDS.iter().find(|k| k.name == keyword).ok_or_else(|| {
+            let known: Vec<&str> = KEYWORDS.iter().map(|k| k.name).collect();
+            let hint = nearest(keyword, &known)
+                .map(|n| format!("did you mean '{n}'? "))
+                .unwrap_or_default();
+            err(format!("unknown keyword; {hint}known keywords: {}", known.join(", ")))
+        })?;
+        (spec.set)(self, value).map_err(|m| err(format!("{m} (expected {})", spec.doc)))
+    }
+}
+
+/// A word or a quoted string.
+fn parse_word(v: &str) -> std::result::Result<String, String> {
+    let t = v.trim();
+    let t = t.strip_prefix('"').and_then(|s| s.strip_suffix('"')).unwrap_or(t);
+    if t.is_empty() || t.contains(char::is_whitespace) {
+        return Err(format!("'{v}' is not a single word"));
+    }
+    Ok(t.to_string())
+}
+
+/// OpenFOAM's Switch words.
+fn parse_switch(v: &str) -> std::result::Result<bool, String> {
+    match v.trim() {
+        "on" | "true" | "yes" | "y" | "t" => Ok(true),
+        "off" | "false" | "no" | "n" | "f" | "none" => Ok(false),
+        other => Err(format!("'{other}' is not a switch (on/off, true/false, yes/no)")),
+    }
+}
+
+fn parse_scalar(v: &str) -> std::result::Result<f64, String> {
+    let x: f64 = v.trim().parse().map_err(|_| format!("'{v}' is not a number"))?;
+    if x.is_finite() {
+        Ok(x)
+    } else {
+        Err(format!("'{v}' is not finite"))
+    }
+}
+
+/// A non-negative integer count.
+fn parse_count(v: &str) -> std::result::Result<u64, String> {
+    v.trim().parse().map_err(|_| format!("'{v}' is not a non-negative integer"))
+}
+
+/// A vector in OpenFOAM's form `(x y z)`.
+fn parse_vector(v: &str) -> std::result::Result<[f64; 3], String> {
+    let inner = v
+        .trim()
+        .strip_prefix('(')
+        .and_then(|s| s.strip_suffix(')'))
+        .ok_or_else(|| format!("'{v}' is not a vector (x y z)"))?;
+    let parts: Vec<&str> = inner.split_whitespace().collect();
+    if parts.len() != 3 {
+        return Err(format!("'{v}' has {} components, not 3", parts.len()));
+    }
+    let mut out = [0.0; 3];
+    for (o, p) in out.iter_mut().zip(parts) {
+        *o = parse_scalar(p)?;
+    }
+    Ok(out)
+}
+
+/// The known name nearest to `word` by edit distance, if it is plausibly a misspelling of it.
+fn nearest<'a>(word: &str, known: &[&'a str]) -> Option<&'a str> {
+    let lower = word.to_lowercase();
+    known
+        .iter()
+        .map(|k| (edit_distance(&lower, &k.to_lowercase()), *k))
+        .min()
+        .filter(|(d, k)| *d <= (k.len() / 3).max(2))
+        .map(|(_, k)| k)
+}
+
+/// Levenshtein distance between two strings.
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut prev = row[0];
+        row[0] = i + 1;
+        for (j, cb) in b.iter().enumerate() {
+            let cur = row[j + 1];
+            row[j + 1] = (prev + usize::from(ca != *cb)).min(row[j] + 1).min(cur + 1);
+            prev = cur;
+        }
+    }
+    row[b.len()]
+}
+
+/// Properties of the carrier fluid, from `constant/transportProperties`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FluidProperties {
+    /// `rhob`: fluid density (kg/m^3).
+    pub rho: f64,
+    /// `nu`: kinematic viscosity (m^2/s).
+    pub nu: f64,
+}
+
+impl FluidProperties {
+    pub fn new(rho: f64, nu: f64) -> Result<Self> {
+        for (name, v) in [("rhob", rho), ("nu", nu)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(BridgeError::Dictionary {
+                    file: "constant/transportProperties".into(),
+                    entry: name.into(),
+                    message: format!("{v} is not a positive number"),
+                });
+            }
+        }
+        Ok(FluidProperties { rho, nu })
+    }
+    /// Dynamic viscosity mu = rho nu (Pa s).
+    pub fn mu(&self) -> f64 {
+        self.rho * self.nu
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reads_openfoam_token_text() {
+        let mut c = CouplingConfig::default();
+        c.set("g", "( 0 0 -9.8 )").unwrap();
+        c.set("particleBuoyancy", "off").unwrap();
+        c.set("lammpsInput", "\"bed.in\"").unwrap();
+        c.set("trajectoryWriteInterval", "10").unwrap();
+        assert_eq!(c.g, [0.0, 0.0, -9.8]);
+        assert!(!c.particle_buoyancy);
+        assert_eq!(c.lammps_input, PathBuf::from("bed.in"));
+        assert_eq!(c.trajectory_write_interval, 10);
+    }
+
+    #[test]
+    fn misspelled_keyword_names_the_file_the_entry_and_the_fix() {
+        let mut c = CouplingConfig::default();
+        let msg = c.set("dragModle", "Stokes").unwrap_err().to_string();
+        assert!(msg.starts_with("constant/cloudProperties: entry 'dragModle'"), "{msg}");
+        assert!(msg.contains("did you mean 'dragModel'"), "{msg}");
+    }
+
+    #[test]
+    fn malformed_values_say_what_was_expected() {
+        let mut c = CouplingConfig::default();
+        let msg = c.set("g", "(0 -9.81)").unwrap_err().to_string();
+        assert!(msg.contains("2 components, not 3") && msg.contains("a vector"), "{msg}");
+        let msg = c.set("particleDrag", "maybe").unwrap_err().to_string();
+        assert!(msg.contains("'maybe' is not a switch"), "{msg}");
+        let msg = c.set("dragModel", "Stoke").unwrap_err().to_string();
+        assert!(msg.contains("unknown drag model 'Stoke'"), "{msg}");
+    }
+
+    #[test]
+    fn fluid_properties_must_be_positive() {
+        assert!(FluidProperties::new(1000.0, 1e-6).is_ok());
+        let msg = FluidProperties::new(1000.0, -1e-6).unwrap_err().to_string();
+        assert!(msg.contains("transportProperties: entry 'nu'"), "{msg}");
+    }
+}

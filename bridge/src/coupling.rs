@@ -1,0 +1,442 @@
+//! One coupled run: LAMMPS hosted on the bridge's communicator, and the per-CFD-step exchange with the solver.
+//!
+//! A coupling step (after SediFoam's algorithm), driven by the solver:
+//! 1. `gather`: the particles' state at t_n, from every LAMMPS rank onto every rank (a documented all-gather,
+//!    fit for small beds; the count-sized all-to-all routing replaces it for large ones);
+//! 2. the solver locates each particle in its own part of the mesh and samples the fluid velocity there;
+//! 3. `couple`: forces on the particles from the closures, their reaction deposited into the cells (PCM), and the
+//!    forces published to `fix fluid/drag`;
+//! 4. the solver advances the fluid to t_{n+1} with that source;
+//! 5. `evolve`: LAMMPS runs the M = dt_CFD / dt_DEM sub-steps, the fix holding the forces of step 3.
+
+use crate::closures::{buoyancy, sphere_volume};
+use crate::config::{CouplingConfig, FluidProperties, CLOUD_PROPERTIES};
+use crate::error::{BridgeError, Result};
+use crate::fix_link::{register_fix_styles, ForceTable};
+use crate::lammps::{Lammps, LocalAtoms};
+use crate::output::{TrajectoryRow, TrajectoryWriter};
+use mpi::collective::SystemOperation;
+use mpi::datatype::PartitionMut;
+use mpi::environment::Universe;
+use mpi::topology::{Communicator, SimpleCommunicator};
+use mpi::traits::*;
+use std::path::{Path, PathBuf};
+
+/// Particles known to every rank after a gather, sorted by tag.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Particles {
+    pub tag: Vec<i32>,
+    /// position (m)
+    pub x: Vec<[f64; 3]>,
+    /// velocity (m/s)
+    pub v: Vec<[f64; 3]>,
+    /// diameter (m)
+    pub d: Vec<f64>,
+    /// density (kg/m^3)
+    pub rho: Vec<f64>,
+}
+
+impl Particles {
+    pub fn len(&self) -> usize {
+        self.tag.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.tag.is_empty()
+    }
+}
+
+/// Numbers per particle in the gather: tag, x(3), v(3), radius, mass.
+const RECORD: usize = 9;
+
+fn pack(local: &LocalAtoms) -> Vec<f64> {
+    let mut buf = Vec::with_capacity(local.tag.len() * RECORD);
+    for i in 0..local.tag.len() {
+        buf.push(f64::from(local.tag[i]));
+        buf.extend_from_slice(&local.x[i]);
+        buf.extend_from_slice(&local.v[i]);
+        buf.push(local.radius[i]);
+        buf.push(local.mass[i]);
+    }
+    buf
+}
+
+/// Turn gathered records into particles sorted by tag, checking that every number is usable.
+fn unpack(records: &[f64]) -> Result<Particles> {
+    let mut rows: Vec<&[f64]> = records.chunks_exact(RECORD).collect();
+    rows.sort_by(|a, b| a[0].total_cmp(&b[0]));
+    let mut p = Particles::default();
+    for r in rows {
+        let tag = r[0] as i32;
+        if r[1..].iter().any(|x| !x.is_finite()) {
+            return Err(BridgeError::Particle {
+                tag: tag.into(),
+                message: format!("non-finite state from LAMMPS: x = {:?}, v = {:?}", &r[1..4], &r[4..7]),
+            });
+        }
+        let (radius, mass) = (r[7], r[8]);
+        if radius <= 0.0 || mass <= 0.0 {
+            return Err(BridgeError::Particle {
+                tag: tag.into(),
+                message: format!("radius {radius} m and mass {mass} kg must be positive (atom_style sphere)"),
+            });
+        }
+        let d = 2.0 * radius;
+        p.tag.push(tag);
+        p.x.push([r[1], r[2], r[3]]);
+        p.v.push([r[4], r[5], r[6]]);
+        p.d.push(d);
+        p.rho.push(mass / sphere_volume(d));
+    }
+    Ok(p)
+}
+
+/// The number of DEM sub-steps per CFD step, M = dt_cfd / dt_dem, which must be an integer to 1e-9 of itself
+/// (1e-4 / 2e-6 evaluates to 50.00000000000001).
+pub fn substeps(dt_cfd: f64, dt_dem: f64) -> std::result::Result<u64, String> {
+    let ratio = dt_cfd / dt_dem;
+    let m = ratio.round();
+    if !(ratio.is_finite() && m >= 1.0 && (ratio - m).abs() <= 1e-9 * ratio) {
+        return Err(format!(
+            "the CFD time step {dt_cfd} s (system/controlDict deltaT) is not an integer multiple of the DEM time \
+             step {dt_dem} s (LAMMPS 'timestep'): their ratio is {ratio}"
+        ));
+    }
+    Ok(m as u64)
+}
+
+struct CoupledRun {
+    lammps: Option<Lammps>,
+    /// Owned here; LAMMPS's fix instances hold a pointer to it until LAMMPS is closed.
+    forces: *mut ForceTable,
+    substeps: u64,
+    dem_runs: u64,
+    step: u64,
+    particles: Particles,
+    /// Rank whose mesh part holds each gathered particle.
+    owner: Vec<i32>,
+    fluid_velocity: Vec<[f64; 3]>,
+    particle_force: Vec<[f64; 3]>,
+    trajectory: Option<TrajectoryWriter>,
+}
+
+impl Drop for CoupledRun {
+    fn drop(&mut self) {
+        // Close LAMMPS first: its fix instances detach from the force table as they are destroyed.
+        self.lammps.take();
+        drop(unsafe { Box::from_raw(self.forces) });
+    }
+}
+
+impl CoupledRun {
+    fn table(&self) -> &ForceTable {
+        unsafe { &*self.forces }
+    }
+}
+
+/// The bridge of one solver process.
+pub struct Bridge {
+    case_dir: PathBuf,
+    config: CouplingConfig,
+    fluid: Option<FluidProperties>,
+    cell_volumes: Vec<f64>,
+    run: Option<CoupledRun>,
+    comm: SimpleCommunicator,
+    /// Set when the bridge itself initialised MPI (a serial solver run); finalises MPI when dropped, last.
+    _universe: Option<Universe>,
+}
+
+impl Bridge {
+    /// Create the bridge of the case in `case_dir`, initialising MPI if the solver did not (serial run).
+    pub fn new(case_dir: &Path) -> Result<Self> {
+        let universe = if mpi::is_initialized() { None } else { mpi::initialize() };
+        let comm = SimpleCommunicator::world().duplicate();
+        Ok(Bridge {
+            case_dir: case_dir.to_path_buf(),
+            config: CouplingConfig::default(),
+            fluid: None,
+            cell_volumes: Vec::new(),
+            run: None,
+            comm,
+            _universe: universe,
+        })
+    }
+
+    pub fn config_mut(&mut self) -> Result<&mut CouplingConfig> {
+        if self.run.is_some() {
+            return Err(BridgeError::usage("the coupling dictionary cannot change once the run has started"));
+        }
+        Ok(&mut self.config)
+    }
+
+    pub fn set_fluid(&mut self, fluid: FluidProperties) {
+        self.fluid = Some(fluid);
+    }
+
+    /// Hand the bridge this rank's part of the mesh: the cell volumes (m^3).
+    pub fn set_mesh(&mut self, cell_volumes: &[f64]) -> Result<()> {
+        if let Some(i) = cell_volumes.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
+            return Err(BridgeError::usage(format!("cell {i} has volume {} m^3", cell_volumes[i])));
+        }
+        self.cell_volumes = cell_volumes.to_vec();
+        Ok(())
+    }
+
+    fn running(&self) -> Result<&CoupledRun> {
+        self.run.as_ref().ok_or_else(|| BridgeError::usage("the coupled run has not been started"))
+    }
+    fn running_mut(&mut self) -> Result<&mut CoupledRun> {
+        self.run.as_mut().ok_or_else(|| BridgeError::usage("the coupled run has not been started"))
+    }
+
+    /// The LAMMPS input script named by the dictionary, checked to exist before LAMMPS sees it.
+    fn lammps_input(&self) -> Result<PathBuf> {
+        let path = self.case_dir.join(&self.config.lammps_input);
+        if !path.is_file() {
+            return Err(BridgeError::File {
+                what: format!("{CLOUD_PROPERTIES}: entry 'lammpsInput': the LAMMPS input script"),
+                path,
+                reason: "does not exist".into(),
+            });
+        }
+        Ok(path)
+    }
+
+    /// Open LAMMPS, register `fix fluid/drag`, run the case's input script and check that the two codes agree.
+    /// `start_time` is the solver's start time as it names its time folders.
+    pub fn start(&mut self, dt_cfd: f64, start_time: &str) -> Result<()> {
+        if self.run.is_some() {
+            return Err(BridgeError::usage("the coupled run has already started"));
+        }
+        if self.fluid.is_none() {
+            return Err(BridgeError::usage("the fluid properties were not set before the start"));
+        }
+        let input = self.lammps_input()?;
+        let log = self.case_dir.join("log.lammps");
+        let lammps = Lammps::open(
+            self.comm.duplicate(),
+            &["-log".into(), log.to_string_lossy().into_owned(), "-nocite".into()],
+        )?;
+        let forces = Box::into_raw(Box::<ForceTable>::default());
+        let mut run = CoupledRun {
+            lammps: Some(lammps),
+            forces,
+            substeps: 0,
+            dem_runs: 0,
+            step: 0,
+            particles: Particles::default(),
+            owner: Vec::new(),
+            fluid_velocity: Vec::new(),
+            particle_force: Vec::new(),
+            trajectory: None,
+        };
+        let lammps = run.lammps.as_ref().expect("opened above");
+        register_fix_styles(lammps, forces)?;
+        lammps.file(&input)?;
+
+        let script_error = |message: String| BridgeError::LammpsInput { path: input.clone(), message };
+        let units = lammps.units()?;
+        if units != "si" {
+            return Err(script_error(format!("uses 'units {units}'; the coupling works in SI: use 'units si'")));
+        }
+        if run.table().fix_instances() == 0 {
+            return Err(script_error(
+                "defines no 'fix ID group fluid/drag': the particles would feel no fluid force".into(),
+            ));
+        }
+        run.substeps = substeps(dt_cfd, lammps.timestep()?).map_err(script_error)?;
+        if self.config.trajectory_write_interval > 0 && self.comm.rank() == 0 {
+            run.trajectory = Some(TrajectoryWriter::create(&self.case_dir, start_time)?);
+        }
+        self.run = Some(run);
+        Ok(())
+    }
+
+    /// DEM sub-steps per CFD step.
+    pub fn substeps(&self) -> Result<u64> {
+        Ok(self.running()?.substeps)
+    }
+
+    /// Gather the particles' current state from LAMMPS onto every rank; returns their positions (m), by tag.
+    pub fn gather(&mut self) -> Result<&[[f64; 3]]> {
+        let local = self.running()?.lammps.as_ref().expect("open while running").local_atoms()?;
+        let send = pack(&local);
+        let size = self.comm.size() as usize;
+        let mut counts = vec![0i32; size];
+        self.comm.all_gather_into(&(send.len() as i32), &mut counts[..]);
+        let displs: Vec<i32> = counts.iter().scan(0, |acc, c| Some(std::mem::replace(acc, *acc + c))).collect();
+        let total = counts.iter().map(|&c| c as usize).sum();
+        let mut recv = vec![0.0f64; total];
+        {
+            let mut partition = PartitionMut::new(&mut recv[..], &counts[..], &displs[..]);
+            self.comm.all_gather_varcount_into(&send[..], &mut partition);
+        }
+        let particles = unpack(&recv)?;
+        let run = self.running_mut()?;
+        run.particles = particles;
+        Ok(&run.particles.x)
+    }
+
+    /// Couple the gathered particles to the fluid at simulated time `time` (s).
+    ///
+    /// `cells[i]` is the local cell holding particle i on this rank, or −1 if this rank's mesh does not hold it;
+    /// `fluid_velocity[i]` is the fluid velocity there (m/s, read only where `cells[i] >= 0`). On return,
+    /// `force_density` (three per local cell) holds the particles' reaction on the fluid, −sum(f_drag) / V_cell
+    /// (N/m^3), and `fix fluid/drag` has the new forces.
+    pub fn couple(
+        &mut self,
+        time: f64,
+        cells: &[i32],
+        fluid_velocity: &[[f64; 3]],
+        force_density: &mut [[f64; 3]],
+    ) -> Result<()> {
+        let n_cells = self.cell_volumes.len();
+        let rank = self.comm.rank();
+        let size = self.comm.size();
+        let fluid = self.fluid.expect("checked at start");
+        let config = self.config.clone();
+        let comm = &self.comm;
+        let run = self.run.as_mut().ok_or_else(|| BridgeError::usage("the coupled run has not been started"))?;
+        let n = run.particles.len();
+        if cells.len() != n || fluid_velocity.len() != n || force_density.len() != n_cells {
+            return Err(BridgeError::usage(format!(
+                "couple: {n} particles and {n_cells} cells, but {} cells, {} velocities and {} force densities given",
+                cells.len(),
+                fluid_velocity.len(),
+                force_density.len()
+            )));
+        }
+        if let Some(i) = cells.iter().position(|&c| c >= n_cells as i32) {
+            return Err(BridgeError::usage(format!("couple: cell {} of particle {} is not a cell of this rank", cells[i], run.particles.tag[i])));
+        }
+
+        // The owner of each particle is the lowest rank that holds it.
+        let claim: Vec<i32> = cells.iter().map(|&c| if c >= 0 { rank } else { size }).collect();
+        run.owner.resize(n, 0);
+        comm.all_reduce_into(&claim[..], &mut run.owner[..], SystemOperation::min());
+        if let Some(i) = run.owner.iter().position(|&o| o == size) {
+            return Err(BridgeError::Particle {
+                tag: run.particles.tag[i].into(),
+                message: format!(
+                    "at {:?} m, outside the fluid mesh at CFD step {} (t = {time} s)",
+                    run.particles.x[i], run.step
+                ),
+            });
+        }
+        let mine: Vec<f64> = (0..n)
+            .flat_map(|i| if run.owner[i] == rank { fluid_velocity[i] } else { [0.0; 3] })
+            .collect();
+        let mut summed = vec![0.0; 3 * n];
+        comm.all_reduce_into(&mine[..], &mut summed[..], SystemOperation::sum());
+        run.fluid_velocity = summed.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+        if let Some(i) = run.fluid_velocity.iter().position(|u| u.iter().any(|c| !c.is_finite())) {
+            return Err(BridgeError::Particle {
+                tag: run.particles.tag[i].into(),
+                message: format!("the fluid velocity at the particle is {:?}", run.fluid_velocity[i]),
+            });
+        }
+
+        force_density.iter_mut().for_each(|f| *f = [0.0; 3]);
+        run.particle_force.clear();
+        let p = &run.particles;
+        for i in 0..n {
+            let mut f = [0.0; 3];
+            if config.particle_drag {
+                let slip = std::array::from_fn(|k| run.fluid_velocity[i][k] - p.v[i][k]);
+                let k_drag = config.drag_model.coefficient(&fluid, p.d[i], slip);
+                let drag: [f64; 3] = std::array::from_fn(|k| k_drag * slip[k]);
+                if run.owner[i] == rank {
+                    let c = cells[i] as usize;
+                    let v = self.cell_volumes[c];
+                    for k in 0..3 {
+                        force_density[c][k] -= drag[k] / v;
+                    }
+                }
+                f = drag;
+            }
+            if config.particle_buoyancy {
+                let b = buoyancy(&fluid, p.d[i], config.g);
+                for k in 0..3 {
+                    f[k] += b[k];
+                }
+            }
+            run.particle_force.push(f);
+        }
+        run.table().publish(&p.tag, &run.particle_force);
+
+        let interval = config.trajectory_write_interval;
+        if let Some(out) = run.trajectory.as_mut().filter(|_| interval > 0 && run.step % interval == 0) {
+            for i in 0..n {
+                out.write(&TrajectoryRow {
+                    time,
+                    tag: p.tag[i],
+                    x: &p.x[i],
+                    v: &p.v[i],
+                    fluid_velocity: &run.fluid_velocity[i],
+                    force: &run.particle_force[i],
+                })?;
+            }
+            out.flush()?;
+        }
+        run.step += 1;
+        Ok(())
+    }
+
+    /// Advance LAMMPS by the M sub-steps of one CFD step, with the forces of the last `couple` held.
+    pub fn evolve(&mut self) -> Result<()> {
+        let run = self.running_mut()?;
+        if run.table().generation() != run.step {
+            return Err(BridgeError::usage("evolve: couple the particles to the fluid first, once per CFD step"));
+        }
+        let pre = if run.dem_runs == 0 { "yes" } else { "no" };
+        run.lammps.as_ref().expect("open while running").command(&format!("run {} pre {pre} post no", run.substeps))?;
+        run.dem_runs += 1;
+        Ok(())
+    }
+
+    /// Number of particles in the last gather.
+    pub fn particle_count(&self) -> Result<usize> {
+        Ok(self.running()?.particles.len())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn substep_ratio_tolerates_round_off_only() {
+        assert_eq!(substeps(1e-4, 2e-6), Ok(50));
+        let msg = substeps(1e-4, 3e-6).unwrap_err();
+        assert!(msg.contains("not an integer multiple") && msg.contains("33.33"), "{msg}");
+        assert!(substeps(1e-6, 2e-6).is_err());
+    }
+
+    #[test]
+    fn unpack_sorts_by_tag_and_derives_diameter_and_density() {
+        let local = LocalAtoms {
+            tag: vec![5, 2],
+            x: vec![[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]],
+            v: vec![[0.0; 3], [0.1, 0.2, 0.3]],
+            radius: vec![1e-4, 2e-4],
+            mass: vec![2650.0 * sphere_volume(2e-4), 1000.0 * sphere_volume(4e-4)],
+        };
+        let p = unpack(&pack(&local)).unwrap();
+        assert_eq!(p.tag, vec![2, 5]);
+        assert_eq!(p.x[0], [4.0, 5.0, 6.0]);
+        assert_eq!(p.d, vec![4e-4, 2e-4]);
+        assert!((p.rho[0] - 1000.0).abs() < 1e-9 && (p.rho[1] - 2650.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn non_finite_particle_state_names_the_tag() {
+        let local = LocalAtoms {
+            tag: vec![42],
+            x: vec![[f64::NAN, 0.0, 0.0]],
+            v: vec![[0.0; 3]],
+            radius: vec![1e-4],
+            mass: vec![1e-8],
+        };
+        let msg = unpack(&pack(&local)).unwrap_err().to_string();
+        assert!(msg.starts_with("particle 42: non-finite"), "{msg}");
+    }
+}

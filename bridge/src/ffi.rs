@@ -1,0 +1,300 @@
+//! The C ABI of sedibridge: a thin layer over `Bridge` and `ForceTable`.
+//!
+//! Every entry point returns a `SediStatus`; on failure the message is available from `sedi_last_error` (per
+//! thread, valid until the next failure). No Rust panic crosses this boundary: a panic becomes
+//! `SEDI_STATUS_INTERNAL_ERROR` with its message.
+
+use crate::config::FluidProperties;
+use crate::coupling::Bridge;
+use crate::error::{BridgeError, Result};
+use crate::fix_link::ForceTable;
+use std::cell::RefCell;
+use std::ffi::{c_char, CStr, CString};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::Path;
+
+/// Outcome of a call into the bridge.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SediStatus {
+    Ok = 0,
+    /// The case's input (dictionaries, LAMMPS script, particle data) is wrong; the message says where.
+    InputError = 1,
+    /// LAMMPS or the fix library could not be loaded or used.
+    LammpsError = 2,
+    /// The API was called out of order or with inconsistent sizes (a bug in the caller).
+    UsageError = 3,
+    /// Writing results failed.
+    IoError = 4,
+    /// A bug in sedibridge (a caught panic).
+    InternalError = 5,
+}
+
+/// Opaque handle of one solver process's bridge.
+pub struct SediBridge(Bridge);
+
+thread_local! {
+    static LAST_ERROR: RefCell<CString> = RefCell::new(CString::default());
+}
+
+fn set_last_error(msg: String) {
+    let c = CString::new(msg.replace('\0', " ")).unwrap_or_default();
+    LAST_ERROR.with(|e| *e.borrow_mut() = c);
+}
+
+fn status_of(e: &BridgeError) -> SediStatus {
+    match e {
+        BridgeError::Dictionary { .. }
+        | BridgeError::File { .. }
+        | BridgeError::LammpsInput { .. }
+        | BridgeError::Particle { .. } => SediStatus::InputError,
+        BridgeError::Lammps(_) => SediStatus::LammpsError,
+        BridgeError::Usage(_) => SediStatus::UsageError,
+        BridgeError::Io { .. } => SediStatus::IoError,
+    }
+}
+
+/// Run `f`, turning errors and panics into a status and a message.
+fn guard(f: impl FnOnce() -> Result<()>) -> SediStatus {
+    match catch_unwind(AssertUnwindSafe(f)) {
+        Ok(Ok(())) => SediStatus::Ok,
+        Ok(Err(e)) => {
+            set_last_error(e.to_string());
+            status_of(&e)
+        }
+        Err(panic) => {
+            let what = panic
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown panic".into());
+            set_last_error(format!("internal error in sedibridge (please report): {what}"));
+            SediStatus::InternalError
+        }
+    }
+}
+
+unsafe fn text<'a>(p: *const c_char, what: &str) -> Result<&'a str> {
+    if p.is_null() {
+        return Err(BridgeError::usage(format!("{what} is a null pointer")));
+    }
+    CStr::from_ptr(p).to_str().map_err(|_| BridgeError::usage(format!("{what} is not UTF-8")))
+}
+
+unsafe fn bridge<'a>(b: *mut SediBridge) -> Result<&'a mut Bridge> {
+    b.as_mut().map(|b| &mut b.0).ok_or_else(|| BridgeError::usage("the bridge handle is null"))
+}
+
+unsafe fn slice<'a, T>(p: *const T, n: usize, what: &str) -> Result<&'a [T]> {
+    if n == 0 {
+        return Ok(&[]);
+    }
+    if p.is_null() {
+        return Err(BridgeError::usage(format!("{what} is a null pointer")));
+    }
+    Ok(std::slice::from_raw_parts(p, n))
+}
+
+unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, what: &str) -> Result<&'a mut [T]> {
+    if n == 0 {
+        return Ok(&mut []);
+    }
+    if p.is_null() {
+        return Err(BridgeError::usage(format!("{what} is a null pointer")));
+    }
+    Ok(std::slice::from_raw_parts_mut(p, n))
+}
+
+fn count(n: i32, what: &str) -> Result<usize> {
+    usize::try_from(n).map_err(|_| BridgeError::usage(format!("{what} is negative ({n})")))
+}
+
+/// The message of the last failed call on this thread (empty if none failed).
+#[no_mangle]
+pub extern "C" fn sedi_last_error() -> *const c_char {
+    LAST_ERROR.with(|e| e.borrow().as_ptr())
+}
+
+/// Create the bridge of the case folder `case_dir`. Initialises MPI if the caller has not (serial solver runs)
+/// and then finalises it in `sedi_bridge_destroy`.
+#[no_mangle]
+pub unsafe extern "C" fn sedi_bridge_create(case_dir: *const c_char, out: *mut *mut SediBridge) -> SediStatus {
+    guard(|| {
+        if out.is_null() {
+            return Err(BridgeError::usage("sedi_bridge_create: out is a null pointer"));
+        }
+        let dir = text(case_dir, "case_dir")?;
+        *out = Box::into_raw(Box::new(SediBridge(Bridge::new(Path::new(dir))?)));
+        Ok(())
+    })
+}
+
+/// Set one entry of `constant/cloudProperties` from its text (the entry's tokens separated by blanks).
+#[no_mangle]
+pub unsafe extern "C" fn sedi_bridge_set_entry(b: *mut SediBridge, keyword: *const c_char, value: *const c_char) -> SediStatus {
+    guard(|| {
+        let (k, v) = (text(keyword, "keyword")?, text(value, "value")?);
+        bridge(b)?.config_mut()?.set(k, v)
+    })
+}
+
+/// Set the fluid's density `rho` (kg/m^3) and kinematic viscosity `nu` (m^2/s).
+#[no_mangle]
+pub unsafe extern "C" fn sedi_bridge_set_fluid(b: *mut SediBridge, rho: f64, nu: f64) -> SediStatus {
+    guard(|| {
+        let fluid = FluidProperties::new(rho, nu)?;
+        bridge(b)?.set_fluid(fluid);
+        Ok(())
+    })
+}
+
+/// Hand over this rank's mesh: `n_cells` cell volumes (m^3).
+#[no_mangle]
+pub unsafe extern "C" fn sedi_bridge_set_mesh(b: *mut SediBridge, n_cells: i32, volumes: *const f64) -> SediStatus {
+    guard(|| {
+        let v = slice(volumes, count(n_cells, "n_cells")?, "volumes")?;
+        bridge(b)?.set_mesh(v)
+    })
+}
+
+/// Open LAMMPS, run the case's input script and check it against the CFD step `dt_cfd` (s). `start_time` is the
+/// name of the solver's start time folder.
+#[no_mangle]
+pub unsafe extern "C" fn sedi_bridge_start(b: *mut SediBridge, dt_cfd: f64, start_time: *const c_char) -> SediStatus {
+    guard(|| {
+        let t = text(start_time, "start_time")?;
+        bridge(b)?.start(dt_cfd, t)
+    })
+}
+
+/// The number of DEM sub-steps per CFD step.
+#[no_mangle]
+pub unsafe extern "C" fn sedi_bridge_substeps(b: *mut SediBridge, out: *mut u64) -> SediStatus {
+    guard(|| {
+        let m = bridge(b)?.substeps()?;
+        *out.as_mut().ok_or_else(|| BridgeError::usage("out is a null pointer"))? = m;
+        Ok(())
+    })
+}
+
+/// Gather the particles onto this rank: `*n` particles, `*positions` their 3 n coordinates (m), valid until the
+/// next call into the bridge.
+#[no_mangle]
+pub unsafe extern "C" fn sedi_bridge_gather(b: *mut SediBridge, n: *mut i32, positions: *mut *const f64) -> SediStatus {
+    guard(|| {
+        if n.is_null() || positions.is_null() {
+            return Err(BridgeError::usage("sedi_bridge_gather: null output pointer"));
+        }
+        let x = bridge(b)?.gather()?;
+        *n = i32::try_from(x.len()).map_err(|_| BridgeError::usage("more than 2^31 particles"))?;
+        *positions = x.as_ptr() as *const f64;
+        Ok(())
+    })
+}
+
+/// Couple the gathered particles at time `time` (s). `cells[i]`: the local cell of particle i, or −1;
+/// `fluid_velocity`: 3 n values (m/s); on return `force_density` (3 n_cells) holds the particles' reaction on the
+/// fluid (N/m^3).
+#[no_mangle]
+pub unsafe extern "C" fn sedi_bridge_couple(
+    b: *mut SediBridge,
+    time: f64,
+    n: i32,
+    cells: *const i32,
+    fluid_velocity: *const f64,
+    n_cells: i32,
+    force_density: *mut f64,
+) -> SediStatus {
+    guard(|| {
+        let n = count(n, "n")?;
+        let nc = count(n_cells, "n_cells")?;
+        let cells = slice(cells, n, "cells")?;
+        let u = slice(fluid_velocity as *const [f64; 3], n, "fluid_velocity")?;
+        let f = slice_mut(force_density as *mut [f64; 3], nc, "force_density")?;
+        bridge(b)?.couple(time, cells, u, f)
+    })
+}
+
+/// Run LAMMPS over the sub-steps of one CFD step.
+#[no_mangle]
+pub unsafe extern "C" fn sedi_bridge_evolve(b: *mut SediBridge) -> SediStatus {
+    guard(|| bridge(b)?.evolve())
+}
+
+/// Close LAMMPS, free the bridge, and finalise MPI if the bridge initialised it.
+#[no_mangle]
+pub unsafe extern "C" fn sedi_bridge_destroy(b: *mut SediBridge) -> SediStatus {
+    guard(|| {
+        if !b.is_null() {
+            drop(Box::from_raw(b));
+        }
+        Ok(())
+    })
+}
+
+unsafe fn table<'a>(ctx: *const ForceTable) -> Result<&'a ForceTable> {
+    ctx.as_ref().ok_or_else(|| BridgeError::usage("fix fluid/drag has no bridge"))
+}
+
+/// Called by each `fix fluid/drag` instance when it is created.
+#[no_mangle]
+pub unsafe extern "C" fn sedi_fix_attach(ctx: *const ForceTable) -> SediStatus {
+    guard(|| {
+        table(ctx)?.attach();
+        Ok(())
+    })
+}
+
+/// Called by each `fix fluid/drag` instance when it is destroyed.
+#[no_mangle]
+pub unsafe extern "C" fn sedi_fix_detach(ctx: *const ForceTable) -> SediStatus {
+    guard(|| {
+        table(ctx)?.detach();
+        Ok(())
+    })
+}
+
+/// The generation of the published forces: it changes once per CFD step.
+#[no_mangle]
+pub unsafe extern "C" fn sedi_fix_generation(ctx: *const ForceTable, out: *mut u64) -> SediStatus {
+    guard(|| {
+        let g = table(ctx)?.generation();
+        *out.as_mut().ok_or_else(|| BridgeError::usage("out is a null pointer"))? = g;
+        Ok(())
+    })
+}
+
+/// The fluid forces (N) on the atoms `tags` (n of them), written to `forces` (3 n).
+#[no_mangle]
+pub unsafe extern "C" fn sedi_fix_forces(ctx: *const ForceTable, n: i32, tags: *const i32, forces: *mut f64) -> SediStatus {
+    guard(|| {
+        let n = count(n, "n")?;
+        let tags = slice(tags, n, "tags")?;
+        let out = slice_mut(forces, 3 * n, "forces")?;
+        table(ctx)?.lookup(tags, out)
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn errors_and_panics_become_statuses_with_messages() {
+        let s = guard(|| Err(BridgeError::usage("wrong order")));
+        assert_eq!(s, SediStatus::UsageError);
+        let msg = unsafe { CStr::from_ptr(sedi_last_error()) }.to_str().unwrap().to_string();
+        assert_eq!(msg, "wrong order");
+        let s = guard(|| panic!("boom"));
+        assert_eq!(s, SediStatus::InternalError);
+        let msg = unsafe { CStr::from_ptr(sedi_last_error()) }.to_str().unwrap().to_string();
+        assert!(msg.contains("boom"), "{msg}");
+    }
+
+    #[test]
+    fn null_handles_are_usage_errors() {
+        assert_eq!(unsafe { sedi_bridge_evolve(std::ptr::null_mut()) }, SediStatus::UsageError);
+        let mut g = 0u64;
+        assert_eq!(unsafe { sedi_fix_generation(std::ptr::null(), &mut g) }, SediStatus::UsageError);
+    }
+}

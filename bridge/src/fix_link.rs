@@ -1,0 +1,120 @@
+//! What the bridge shares with `fix fluid/drag` inside LAMMPS.
+//!
+//! The bridge publishes the fluid force of every particle it coupled, keyed by atom tag, once per CFD step and
+//! bumps a generation counter. Each fix instance fetches the forces of its local atoms when the generation changes
+//! (at the first DEM sub-step of a CFD step) and holds them, migrating with the atoms, over the sub-steps.
+//! The fix reaches this table through an opaque pointer handed to it when its style is registered.
+
+use crate::error::{BridgeError, Result};
+use std::cell::{Cell, RefCell};
+use std::collections::HashMap;
+
+#[derive(Default)]
+pub struct ForceTable {
+    generation: Cell<u64>,
+    forces: RefCell<HashMap<i32, [f64; 3]>>,
+    fix_instances: Cell<u32>,
+}
+
+impl ForceTable {
+    /// Replace the published forces (N) by those of `tags`.
+    pub fn publish(&self, tags: &[i32], forces: &[[f64; 3]]) {
+        let mut map = self.forces.borrow_mut();
+        map.clear();
+        map.extend(tags.iter().copied().zip(forces.iter().copied()));
+        self.generation.set(self.generation.get() + 1);
+    }
+
+    pub fn generation(&self) -> u64 {
+        self.generation.get()
+    }
+
+    /// Write the forces of `tags` into `out` (three per tag).
+    pub fn lookup(&self, tags: &[i32], out: &mut [f64]) -> Result<()> {
+        if self.generation.get() == 0 {
+            return Err(BridgeError::usage(
+                "fix fluid/drag asked for forces before the first coupling step (a 'run' in the LAMMPS input script \
+                 with fix fluid/drag defined? Leave the runs to the solver)",
+            ));
+        }
+        let map = self.forces.borrow();
+        for (tag, o) in tags.iter().zip(out.chunks_exact_mut(3)) {
+            let f = map.get(tag).ok_or_else(|| BridgeError::Particle {
+                tag: i64::from(*tag),
+                message: "LAMMPS owns this atom but the bridge did not couple it in this CFD step".into(),
+            })?;
+            o.copy_from_slice(f);
+        }
+        Ok(())
+    }
+
+    pub fn attach(&self) {
+        self.fix_instances.set(self.fix_instances.get() + 1);
+    }
+    pub fn detach(&self) {
+        self.fix_instances.set(self.fix_instances.get().saturating_sub(1));
+    }
+    pub fn fix_instances(&self) -> u32 {
+        self.fix_instances.get()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lookup_by_tag_and_unknown_tag_is_named() {
+        let t = ForceTable::default();
+        t.publish(&[7, 3], &[[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]]);
+        let mut out = [0.0; 6];
+        t.lookup(&[3, 7], &mut out).unwrap();
+        assert_eq!(out, [4.0, 5.0, 6.0, 1.0, 2.0, 3.0]);
+        let msg = t.lookup(&[9], &mut out[..3]).unwrap_err().to_string();
+        assert!(msg.starts_with("particle 9:"), "{msg}");
+    }
+}
+
+/// File name of the library that holds `fix fluid/drag`; it is installed beside libsedibridge.so.
+pub const FIX_LIBRARY: &str = "libsedi_lammps_fix.so";
+
+/// The folder that holds this library (libsedibridge.so), found through the dynamic linker.
+fn own_library_dir() -> Result<std::path::PathBuf> {
+    let mut info: libc::Dl_info = unsafe { std::mem::zeroed() };
+    let anchor = own_library_dir as *const libc::c_void;
+    if unsafe { libc::dladdr(anchor, &mut info) } == 0 || info.dli_fname.is_null() {
+        return Err(BridgeError::Lammps("cannot tell where libsedibridge.so was loaded from".into()));
+    }
+    let path = unsafe { std::ffi::CStr::from_ptr(info.dli_fname) }.to_string_lossy().into_owned();
+    let path = std::fs::canonicalize(&path).unwrap_or_else(|_| path.into());
+    Ok(path.parent().map(|p| p.to_path_buf()).unwrap_or_default())
+}
+
+/// Register the project's fix styles (`fluid/drag`) in a LAMMPS instance, so that its input scripts can use them.
+/// `ctx` is the force table of a coupled run, or null when LAMMPS runs without a fluid (the fix then refuses to be
+/// created, with a message that says why).
+pub fn register_fix_styles(lammps: &crate::lammps::Lammps, ctx: *mut ForceTable) -> Result<()> {
+    let path = own_library_dir()?.join(FIX_LIBRARY);
+    if !path.is_file() {
+        return Err(BridgeError::File {
+            what: "the fix library".into(),
+            path,
+            reason: "does not exist: build the project with scripts/install".into(),
+        });
+    }
+    type Register = unsafe extern "C" fn(*mut libc::c_void, *mut ForceTable) -> i32;
+    // The library stays loaded for the life of the process: LAMMPS keeps pointers to its fix creators.
+    let lib = unsafe { libloading::Library::new(&path) }
+        .map_err(|e| BridgeError::Lammps(format!("cannot load {}: {e}", path.display())))?;
+    let status = unsafe {
+        let register: libloading::Symbol<Register> = lib
+            .get(b"sedi_lammps_register_fix\0")
+            .map_err(|e| BridgeError::Lammps(format!("{}: {e}", path.display())))?;
+        register(lammps.raw(), ctx)
+    };
+    std::mem::forget(lib);
+    if status != 0 {
+        return Err(BridgeError::Lammps(format!("{} could not register fix fluid/drag", path.display())));
+    }
+    Ok(())
+}

@@ -1,0 +1,18 @@
+//! sedibridge: the coupling layer of sediFoamRs, between OpenFOAM (the fluid) and LAMMPS (the grains).
+//!
+//! - [`config`]: the coupling dictionary `constant/cloudProperties`, read once with clear errors;
+//! - [`closures`]: fluid–particle forces;
+//! - [`lammps`]: LAMMPS hosted through its C library interface;
+//! - [`fix_link`]: the force table shared with `fix fluid/drag`;
+//! - [`coupling`]: one coupled run, step by step;
+//! - [`output`]: the particle table written during a run;
+//! - [`ffi`]: the C ABI used by the solver and the fix.
+
+pub mod closures;
+pub mod config;
+pub mod coupling;
+pub mod error;
+pub mod ffi;
+pub mod fix_link;
+pub mod lammps;
+pub mod output;

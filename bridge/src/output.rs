@@ -1,0 +1,54 @@
+//! The particle table written during a coupled run: `postProcessing/particles/<startTime>/particles.dat`.
+//! One row per particle and coupling step, whitespace-separated, every number in SI units and printed with the
+//! shortest decimal form that reads back to the same double (so runs can be compared to round-off).
+
+use crate::error::{BridgeError, Result};
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+pub const TRAJECTORY_COLUMNS: &str = "time tag x y z vx vy vz Ufx Ufy Ufz Fx Fy Fz";
+
+pub struct TrajectoryWriter {
+    path: PathBuf,
+    out: BufWriter<File>,
+}
+
+/// One particle's row: time (s), tag, position (m), velocity (m/s), fluid velocity at the particle (m/s) and the
+/// fluid force on it (N).
+pub struct TrajectoryRow<'a> {
+    pub time: f64,
+    pub tag: i32,
+    pub x: &'a [f64; 3],
+    pub v: &'a [f64; 3],
+    pub fluid_velocity: &'a [f64; 3],
+    pub force: &'a [f64; 3],
+}
+
+impl TrajectoryWriter {
+    pub fn create(case_dir: &Path, start_time: &str) -> Result<Self> {
+        let dir = case_dir.join("postProcessing").join("particles").join(start_time);
+        std::fs::create_dir_all(&dir).map_err(BridgeError::io(format!("create {}", dir.display())))?;
+        let path = dir.join("particles.dat");
+        let file = File::create(&path).map_err(BridgeError::io(format!("create {}", path.display())))?;
+        let mut out = BufWriter::new(file);
+        writeln!(out, "# sedibridge particle table (SI units)\n# {TRAJECTORY_COLUMNS}")
+            .map_err(BridgeError::io(format!("write {}", path.display())))?;
+        Ok(TrajectoryWriter { path, out })
+    }
+
+    pub fn write(&mut self, r: &TrajectoryRow) -> Result<()> {
+        let [x, v, u, f] = [r.x, r.v, r.fluid_velocity, r.force];
+        writeln!(
+            self.out,
+            "{:e} {} {:e} {:e} {:e} {:e} {:e} {:e} {:e} {:e} {:e} {:e} {:e} {:e}",
+            r.time, r.tag, x[0], x[1], x[2], v[0], v[1], v[2], u[0], u[1], u[2], f[0], f[1], f[2]
+        )
+        .map_err(BridgeError::io(format!("write {}", self.path.display())))
+    }
+
+    /// Flush to disk, so that what was written survives an abort later in the run.
+    pub fn flush(&mut self) -> Result<()> {
+        self.out.flush().map_err(BridgeError::io(format!("write {}", self.path.display())))
+    }
+}

@@ -1,0 +1,189 @@
+/*---------------------------------------------------------------------------*\
+  sediFoamRs: CFD-DEM sediment transport on Debian's OpenFOAM v1912 and LAMMPS.
+  SPDX-License-Identifier: GPL-3.0-or-later
+\*---------------------------------------------------------------------------*/
+
+#include "sediBridge.H"
+#include "OStringStream.H"
+#include "Time.H"
+
+#include <vector>
+
+// * * * * * * * * * * * * * Private Member Functions  * * * * * * * * * * * //
+
+void Foam::sediBridge::destroy()
+{
+    if (handle_)
+    {
+        SediBridge* h = handle_;
+        handle_ = nullptr;
+        if (sedi_bridge_destroy(h) != SEDI_STATUS_OK)
+        {
+            WarningInFunction << "sedibridge: " << sedi_last_error() << endl;
+        }
+    }
+}
+
+
+void Foam::sediBridge::check(SediStatus status, const char* what)
+{
+    if (status == SEDI_STATUS_OK)
+    {
+        return;
+    }
+    const std::string message(sedi_last_error());
+
+    // In a serial run, close LAMMPS and MPI cleanly before stopping; in a
+    // parallel run the error may be on some ranks only, and FatalError
+    // aborts them all.
+    if (!Pstream::parRun())
+    {
+        destroy();
+    }
+
+    FatalErrorInFunction
+        << "sedibridge (" << what << "): " << message.c_str() << nl
+        << exit(FatalError);
+}
+
+
+// * * * * * * * * * * * * * * * * Constructors  * * * * * * * * * * * * * * //
+
+Foam::sediBridge::sediBridge
+(
+    const fvMesh& mesh,
+    const dictionary& cloudDict,
+    const scalar rhoFluid,
+    const scalar nu
+)
+:
+    mesh_(mesh),
+    handle_(nullptr)
+{
+    const fileName caseDir(mesh.time().globalPath());
+    check(sedi_bridge_create(caseDir.c_str(), &handle_), "create");
+
+    // Every entry goes to the bridge, which knows the schema and rejects
+    // unknown keywords.
+    for (const entry& e : cloudDict)
+    {
+        OStringStream text;
+        if (e.isDict())
+        {
+            text << "{ }";
+        }
+        else
+        {
+            text.precision(17);
+            for (const token& tok : e.stream())
+            {
+                text << tok << token::SPACE;
+            }
+        }
+        const std::string value(text.str());
+        check
+        (
+            sedi_bridge_set_entry(handle_, e.keyword().c_str(), value.c_str()),
+            "constant/cloudProperties"
+        );
+    }
+
+    check(sedi_bridge_set_fluid(handle_, rhoFluid, nu), "fluid properties");
+
+    const scalarField& V = mesh.V();
+    check
+    (
+        sedi_bridge_set_mesh(handle_, int32_t(V.size()), V.cdata()),
+        "mesh"
+    );
+
+    const Time& runTime = mesh.time();
+    check
+    (
+        sedi_bridge_start
+        (
+            handle_,
+            runTime.deltaTValue(),
+            runTime.timeName().c_str()
+        ),
+        "start"
+    );
+
+    Info<< "sedibridge: LAMMPS started, " << substeps()
+        << " DEM sub-steps per CFD step" << nl << endl;
+}
+
+
+// * * * * * * * * * * * * * * * * Destructor  * * * * * * * * * * * * * * * //
+
+Foam::sediBridge::~sediBridge()
+{
+    destroy();
+}
+
+
+// * * * * * * * * * * * * * * * Member Functions  * * * * * * * * * * * * * //
+
+Foam::label Foam::sediBridge::substeps()
+{
+    uint64_t m = 0;
+    check(sedi_bridge_substeps(handle_, &m), "substeps");
+    return label(m);
+}
+
+
+void Foam::sediBridge::couple
+(
+    const scalar t,
+    const volVectorField& U,
+    volVectorField& fParticle
+)
+{
+    int32_t n = 0;
+    const double* x = nullptr;
+    check(sedi_bridge_gather(handle_, &n, &x), "gather");
+
+    // Locate each particle in this rank's part of the mesh and sample the
+    // fluid velocity of its cell.
+    std::vector<int32_t> cells(n, -1);
+    std::vector<double> Uf(3*size_t(n), 0.0);
+    for (int32_t i = 0; i < n; ++i)
+    {
+        const point p(x[3*i], x[3*i + 1], x[3*i + 2]);
+        const label celli = mesh_.findCell(p);
+        cells[i] = int32_t(celli);
+        if (celli >= 0)
+        {
+            for (direction d = 0; d < 3; ++d)
+            {
+                Uf[3*i + d] = U[celli][d];
+            }
+        }
+    }
+
+    vectorField& f = fParticle.primitiveFieldRef();
+    check
+    (
+        sedi_bridge_couple
+        (
+            handle_,
+            t,
+            n,
+            cells.data(),
+            Uf.data(),
+            int32_t(f.size()),
+            reinterpret_cast<double*>(f.data())
+        ),
+        "couple"
+    );
+    fParticle.correctBoundaryConditions();
+}
+
+
+void Foam::sediBridge::evolve()
+{
+    check(sedi_bridge_evolve(handle_), "evolve");
+}
+
+
+// ************************************************************************* //

@@ -1,0 +1,73 @@
+/*---------------------------------------------------------------------------*\
+  sediFoamRs: CFD-DEM sediment transport on Debian's OpenFOAM v1912 and LAMMPS.
+  SPDX-License-Identifier: GPL-3.0-or-later
+
+Class
+    Foam::sediBridge
+
+Description
+    The solver's side of the coupling: owns the sedibridge handle, hands it the
+    coupling dictionary (constant/cloudProperties), the fluid properties and
+    the mesh, and exchanges particles and forces once per CFD step.
+
+    Every bridge failure becomes a FatalError carrying the bridge's message,
+    which names the file, the entry or the particle at fault.
+
+\*---------------------------------------------------------------------------*/
+
+#ifndef sediBridge_H
+#define sediBridge_H
+
+#include "fvMesh.H"
+#include "volFields.H"
+#include "dictionary.H"
+
+#include "sedibridge.h"
+
+namespace Foam
+{
+
+class sediBridge
+{
+    const fvMesh& mesh_;
+    SediBridge* handle_;
+
+    //- Turn a failed status into a FatalError with the bridge's message
+    void check(SediStatus status, const char* what);
+
+    void destroy();
+
+    // No copy
+    sediBridge(const sediBridge&) = delete;
+    void operator=(const sediBridge&) = delete;
+
+public:
+
+    //- Create the bridge, pass it every entry of cloudDict, the fluid
+    //  density rhoFluid (kg/m^3) and viscosity nu (m^2/s) and the mesh,
+    //  then open LAMMPS and run the case's input script
+    sediBridge
+    (
+        const fvMesh& mesh,
+        const dictionary& cloudDict,
+        const scalar rhoFluid,
+        const scalar nu
+    );
+
+    //- Close LAMMPS (and MPI, in a serial run)
+    ~sediBridge();
+
+    //- DEM sub-steps per CFD step
+    label substeps();
+
+    //- Couple the particles at time t (s) to the fluid velocity U; set
+    //  fParticle to the particles' reaction on the fluid (N/m^3)
+    void couple(const scalar t, const volVectorField& U, volVectorField& fParticle);
+
+    //- Run LAMMPS over the sub-steps of one CFD step
+    void evolve();
+};
+
+} // End namespace Foam
+
+#endif

@@ -1,0 +1,115 @@
+/*---------------------------------------------------------------------------*\
+  sediFoamRs: CFD-DEM sediment transport on Debian's OpenFOAM v1912 and LAMMPS.
+  SPDX-License-Identifier: GPL-3.0-or-later
+
+Application
+    sediFoamRs
+
+Description
+    Transient solver for an incompressible fluid carrying discrete particles
+    that LAMMPS moves, coupled through the sedibridge library: PISO for the
+    fluid, any incompressible turbulence model (laminar, LES kEqn, ...), the
+    particles' reaction as a momentum source. The fluid phase is single-phase
+    here (the particles' volume is not yet taken from the fluid).
+
+    One CFD step:
+      1. the bridge gathers the particles at t_n; the solver locates them and
+         samples the fluid; the bridge returns their reaction on the fluid and
+         gives fix fluid/drag their forces;
+      2. PISO advances the fluid to t_n+1 with that source;
+      3. LAMMPS runs the DEM sub-steps to t_n+1 with the forces held.
+
+    The coupling is set in constant/cloudProperties; the fluid density
+    (rhob) and viscosity (nu) in constant/transportProperties.
+
+\*---------------------------------------------------------------------------*/
+
+#include "fvCFD.H"
+#include "singlePhaseTransportModel.H"
+#include "turbulentTransportModel.H"
+#include "pisoControl.H"
+#include "fvOptions.H"
+#include "clockTime.H"
+#include "sediBridge.H"
+
+// * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * //
+
+int main(int argc, char *argv[])
+{
+    argList::addNote
+    (
+        "Transient solver for an incompressible fluid with discrete particles"
+        " moved by LAMMPS (CFD-DEM), PISO algorithm."
+    );
+
+    #include "postProcess.H"
+
+    #include "addCheckCaseOptions.H"
+    #include "setRootCaseLists.H"
+    #include "createTime.H"
+    #include "createMesh.H"
+    #include "createControl.H"
+    #include "createFields.H"
+    #include "initContinuityErrs.H"
+
+    turbulence->validate();
+
+    // The bridge is destroyed before args, so LAMMPS closes before MPI ends.
+    sediBridge bridge(mesh, cloudProperties, rhob.value(), nu.value());
+
+    // * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * //
+
+    Info<< "\nStarting time loop\n" << endl;
+
+    clockTime wallClock;
+    const scalar startTime = runTime.value();
+    label stepsDone = 0;
+
+    while (runTime.loop())
+    {
+        Info<< "Time = " << runTime.timeName() << nl << endl;
+
+        #include "CourantNo.H"
+
+        // Particles and fluid at the start of the step
+        bridge.couple
+        (
+            runTime.value() - runTime.deltaTValue(),
+            U,
+            fParticle
+        );
+
+        // Pressure-velocity PISO corrector
+        {
+            #include "UEqn.H"
+
+            // --- PISO loop
+            while (piso.correct())
+            {
+                #include "pEqn.H"
+            }
+        }
+
+        laminarTransport.correct();
+        turbulence->correct();
+
+        bridge.evolve();
+        ++stepsDone;
+
+        runTime.write();
+
+        const bool lastStep =
+            runTime.value() > runTime.endTime().value() - 0.5*runTime.deltaTValue();
+        if (runTime.writeTime() || lastStep)
+        {
+            #include "reportProgress.H"
+        }
+    }
+
+    Info<< "End\n" << endl;
+
+    return 0;
+}
+
+
+// ************************************************************************* //

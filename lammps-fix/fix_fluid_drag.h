@@ -1,0 +1,48 @@
+/* -*- c++ -*- ----------------------------------------------------------
+   sediFoamRs: fix fluid/drag, the fluid's force on the grains of a CFD-DEM run.
+   SPDX-License-Identifier: GPL-3.0-or-later
+------------------------------------------------------------------------- */
+
+#ifdef FIX_CLASS
+// clang-format off
+FixStyle(fluid/drag,FixFluidDrag);
+// clang-format on
+#else
+
+#ifndef LMP_FIX_FLUID_DRAG_H
+#define LMP_FIX_FLUID_DRAG_H
+
+#include "fix.h"
+
+struct SediForceTable;
+
+namespace LAMMPS_NS {
+
+class FixFluidDrag : public Fix {
+ public:
+  FixFluidDrag(class LAMMPS *, int, char **);
+  ~FixFluidDrag() override;
+  int setmask() override;
+  void init() override;
+  void setup(int) override;
+  void post_force(int) override;
+
+  void grow_arrays(int) override;
+  void copy_arrays(int, int, int) override;
+  int pack_exchange(int, double *) override;
+  int unpack_exchange(int, double *) override;
+  double memory_usage() override;
+
+ private:
+  const SediForceTable *bridge;    // the coupled run's force table
+  unsigned long long generation;   // generation of the forces held in fluid_force
+  double **fluid_force;            // per-atom fluid force (N), held over the DEM sub-steps of a CFD step
+
+  void fetch_forces();
+  void check(int status, const char *what);
+};
+
+}    // namespace LAMMPS_NS
+
+#endif
+#endif
