@@ -38,9 +38,9 @@ $(FIX_LIB): $(FIX_SRC) lammps-fix/fix_fluid_drag.h $(HEADER) $(BRIDGE_LIB)
 # ---- the solver ---------------------------------------------------------------------------------------------
 FOAM_LIBS_INC := OpenFOAM OSspecific_POSIX finiteVolume meshTools sampling fvOptions \
                  TurbulenceModels_turbulenceModels TurbulenceModels_incompressible
-FOAM_CXXFLAGS := -std=c++14 -m64 -pthread -fPIC -O3 -g -ftemplate-depth-100 \
+FOAM_CXXFLAGS := -std=c++17 -m64 -pthread -fPIC -O3 -g -ftemplate-depth-100 \
   -DOPENFOAM=1912 -DWM_DP -DWM_LABEL_SIZE=32 -DNoRepository \
-  -Wall -Wextra -Wno-unused-parameter -Wno-invalid-offsetof -Wno-attributes -Wno-unknown-pragmas \
+  -Wall -Wextra -Wno-unused-parameter -Wno-invalid-offsetof -Wno-attributes -Wno-unknown-pragmas -Wno-deprecated-declarations \
   $(addprefix -I$(FOAM_INC)/,$(FOAM_LIBS_INC)) \
   -I$(FOAM_INC)/transportModels -I$(FOAM_INC)/transportModels/incompressible/singlePhaseTransportModel \
   -I$(BUILD)/include

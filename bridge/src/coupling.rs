@@ -369,6 +369,8 @@ impl Bridge {
                 out.write(&TrajectoryRow {
                     time,
                     tag: p.tag[i],
+                    d: p.d[i],
+                    rho: p.rho[i],
                     x: &p.x[i],
                     v: &p.v[i],
                     fluid_velocity: &run.fluid_velocity[i],

@@ -78,23 +78,29 @@ mod tests {
 /// File name of the library that holds `fix fluid/drag`; it is installed beside libsedibridge.so.
 pub const FIX_LIBRARY: &str = "libsedi_lammps_fix.so";
 
-/// The folder that holds this library (libsedibridge.so), found through the dynamic linker.
-fn own_library_dir() -> Result<std::path::PathBuf> {
+/// Where the fix library is looked for: beside libsedibridge.so when the bridge is that shared library (the solver),
+/// or in `../lib` beside the executable when the bridge is linked into a program of its own (sedi-lammps).
+fn fix_library_path() -> Result<std::path::PathBuf> {
     let mut info: libc::Dl_info = unsafe { std::mem::zeroed() };
-    let anchor = own_library_dir as *const libc::c_void;
-    if unsafe { libc::dladdr(anchor, &mut info) } == 0 || info.dli_fname.is_null() {
-        return Err(BridgeError::Lammps("cannot tell where libsedibridge.so was loaded from".into()));
+    let anchor = fix_library_path as *const libc::c_void;
+    if unsafe { libc::dladdr(anchor, &mut info) } != 0 && !info.dli_fname.is_null() {
+        let loaded = std::path::PathBuf::from(unsafe { std::ffi::CStr::from_ptr(info.dli_fname) }.to_string_lossy().into_owned());
+        if loaded.extension().is_some_and(|e| e == "so") {
+            if let Some(dir) = loaded.parent() {
+                return Ok(dir.join(FIX_LIBRARY));
+            }
+        }
     }
-    let path = unsafe { std::ffi::CStr::from_ptr(info.dli_fname) }.to_string_lossy().into_owned();
-    let path = std::fs::canonicalize(&path).unwrap_or_else(|_| path.into());
-    Ok(path.parent().map(|p| p.to_path_buf()).unwrap_or_default())
+    let exe = std::env::current_exe().map_err(|e| BridgeError::Lammps(format!("cannot locate this program: {e}")))?;
+    let bin = exe.parent().unwrap_or(std::path::Path::new("."));
+    Ok(bin.join("..").join("lib").join(FIX_LIBRARY))
 }
 
 /// Register the project's fix styles (`fluid/drag`) in a LAMMPS instance, so that its input scripts can use them.
 /// `ctx` is the force table of a coupled run, or null when LAMMPS runs without a fluid (the fix then refuses to be
 /// created, with a message that says why).
 pub fn register_fix_styles(lammps: &crate::lammps::Lammps, ctx: *mut ForceTable) -> Result<()> {
-    let path = own_library_dir()?.join(FIX_LIBRARY);
+    let path = fix_library_path()?;
     if !path.is_file() {
         return Err(BridgeError::File {
             what: "the fix library".into(),

@@ -7,7 +7,46 @@
 #include "OStringStream.H"
 #include "Time.H"
 
+#include <charconv>
 #include <vector>
+
+// * * * * * * * * * * * * * * * Local Functions * * * * * * * * * * * * * * //
+
+namespace
+{
+
+// The text of a dictionary entry for the bridge: its tokens separated by
+// blanks, numbers in the shortest form that reads back to the same double.
+std::string entryText(const Foam::entry& e)
+{
+    if (e.isDict())
+    {
+        return "{ }";
+    }
+    std::string text;
+    for (const Foam::token& tok : e.stream())
+    {
+        if (!text.empty())
+        {
+            text += ' ';
+        }
+        if (tok.isNumber())
+        {
+            char buf[32];
+            const auto res = std::to_chars(buf, buf + sizeof(buf), double(tok.number()));
+            text.append(buf, res.ptr);
+        }
+        else
+        {
+            Foam::OStringStream os;
+            os << tok;
+            text += os.str();
+        }
+    }
+    return text;
+}
+
+} // End anonymous namespace
 
 // * * * * * * * * * * * * * Private Member Functions  * * * * * * * * * * * //
 
@@ -32,6 +71,7 @@ void Foam::sediBridge::check(SediStatus status, const char* what)
         return;
     }
     const std::string message(sedi_last_error());
+    const bool inputError = (status == SEDI_STATUS_INPUT_ERROR);
 
     // In a serial run, close LAMMPS and MPI cleanly before stopping; in a
     // parallel run the error may be on some ranks only, and FatalError
@@ -41,9 +81,15 @@ void Foam::sediBridge::check(SediStatus status, const char* what)
         destroy();
     }
 
+    // An input error names its file and entry itself; other failures say
+    // which call of the bridge they came from.
     FatalErrorInFunction
-        << "sedibridge (" << what << "): " << message.c_str() << nl
-        << exit(FatalError);
+        << "sedibridge: " << message.c_str();
+    if (!inputError)
+    {
+        FatalError<< nl << "    (in sedi_bridge " << what << ")";
+    }
+    FatalError<< nl << exit(FatalError);
 }
 
 
@@ -67,20 +113,7 @@ Foam::sediBridge::sediBridge
     // unknown keywords.
     for (const entry& e : cloudDict)
     {
-        OStringStream text;
-        if (e.isDict())
-        {
-            text << "{ }";
-        }
-        else
-        {
-            text.precision(17);
-            for (const token& tok : e.stream())
-            {
-                text << tok << token::SPACE;
-            }
-        }
-        const std::string value(text.str());
+        const std::string value(entryText(e));
         check
         (
             sedi_bridge_set_entry(handle_, e.keyword().c_str(), value.c_str()),

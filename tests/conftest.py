@@ -1,0 +1,73 @@
+"""Shared helpers of the integration tests: they run the real sediFoamRs, hosting the real LAMMPS, on copies of
+the shipped cases. The build comes from scripts/install (scripts/test runs it first)."""
+import os
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+TOP = Path(__file__).resolve().parents[1]
+BIN = TOP / "build" / "bin"
+
+
+def case_env():
+    env = dict(os.environ)
+    env["WM_PROJECT_DIR"] = "/usr/share/openfoam"
+    env["PATH"] = f"{BIN}:{env['PATH']}"
+    env["OMP_NUM_THREADS"] = "1"
+    env["OMPI_MCA_rmaps_base_oversubscribe"] = "1"
+    return env
+
+
+def mpirun(np_):
+    root = ["--allow-run-as-root"] if os.getuid() == 0 else []
+    return ["mpirun", *root, "--oversubscribe", "-np", str(np_)]
+
+
+def run(cmd, cwd, check=True, timeout=600):
+    """Run a command in a case folder; returns (exit code, combined output)."""
+    p = subprocess.run(cmd, cwd=cwd, env=case_env(), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                       text=True, timeout=timeout)
+    if check and p.returncode != 0:
+        raise AssertionError(f"{' '.join(map(str, cmd))} failed ({p.returncode}) in {cwd}:\n{p.stdout[-4000:]}")
+    return p.returncode, p.stdout
+
+
+def copy_case(name, dest):
+    """A fresh copy of cases/<name> at dest, with its mesh made."""
+    shutil.copytree(TOP / "cases" / name, dest)
+    run(["blockMesh"], dest)
+    return dest
+
+
+def set_entry(path, key, value):
+    """Replace (or add) a top-level `key value;` entry in an OpenFOAM dictionary."""
+    text = path.read_text()
+    new, n = re.subn(rf"^(\s*){re.escape(key)}\s+[^;]*;", rf"\g<1>{key} {value};", text, flags=re.M)
+    path.write_text(new if n else text + f"\n{key} {value};\n")
+
+
+def particle_table(case):
+    """The particle table a run wrote, as a dict of column name -> array."""
+    path = case / "postProcessing" / "particles" / "0" / "particles.dat"
+    names = path.read_text().splitlines()[1].lstrip("# ").split()
+    data = np.loadtxt(path, ndmin=2)
+    return {n: data[:, i] for i, n in enumerate(names)}
+
+
+@pytest.fixture(scope="session")
+def settling_serial(tmp_path_factory):
+    case = copy_case("settling", tmp_path_factory.mktemp("serial") / "settling")
+    run(["sediFoamRs"], case)
+    return case
+
+
+@pytest.fixture(scope="session")
+def settling_parallel(tmp_path_factory):
+    case = copy_case("settling", tmp_path_factory.mktemp("parallel") / "settling")
+    run(["decomposePar"], case)
+    _, out = run([*mpirun(2), "sediFoamRs", "-parallel"], case)
+    return case, out

@@ -1,0 +1,95 @@
+"""Misuse gets a clear error that names the file, the entry or the particle, raised by sediFoamRs before LAMMPS
+or OpenFOAM stop on their own, and without losing what was written."""
+import pytest
+
+from conftest import TOP, copy_case, mpirun, run, set_entry
+
+
+@pytest.fixture
+def case(tmp_path):
+    return copy_case("settling", tmp_path / "settling")
+
+
+def solve(case, np_=1):
+    cmd = ["sediFoamRs"] if np_ == 1 else [*mpirun(np_), "sediFoamRs", "-parallel"]
+    if np_ > 1:
+        run(["decomposePar"], case)
+    code, out = run(cmd, case, check=False)
+    assert code != 0, f"the run should have failed:\n{out[-2000:]}"
+    return out
+
+
+def test_misspelled_cloud_properties_keyword(case):
+    set_entry(case / "constant" / "cloudProperties", "dragModle", "Stokes")
+    out = solve(case)
+    assert "sedibridge: constant/cloudProperties: entry 'dragModle': unknown keyword; did you mean 'dragModel'?" in out
+    assert not (case / "log.lammps").exists(), "LAMMPS must not have been started"
+
+
+def test_misspelled_keyword_on_two_ranks(case):
+    set_entry(case / "constant" / "cloudProperties", "particleBouyancy", "on")
+    out = solve(case, 2)
+    assert "entry 'particleBouyancy': unknown keyword; did you mean 'particleBuoyancy'?" in out
+
+
+def test_malformed_value_says_what_was_expected(case):
+    set_entry(case / "constant" / "cloudProperties", "g", "(0 -9.81)")
+    out = solve(case)
+    assert "entry 'g': '( 0 -9.81 )' has 2 components, not 3 (expected gravitational acceleration in m/s^2" in out
+
+
+def test_unknown_drag_model_lists_the_known_ones(case):
+    set_entry(case / "constant" / "cloudProperties", "dragModel", "Stoks")
+    out = solve(case)
+    assert "entry 'dragModel': unknown drag model 'Stoks' (known: Stokes)" in out
+
+
+def test_missing_lammps_input_script(case):
+    set_entry(case / "constant" / "cloudProperties", "lammpsInput", '"bed.in"')
+    out = solve(case)
+    assert (f"constant/cloudProperties: entry 'lammpsInput': the LAMMPS input script '{case}/bed.in' does not exist"
+            in out)
+    assert not (case / "log.lammps").exists()
+
+
+def test_input_script_without_fix_fluid_drag(case):
+    script = case / "in.lammps"
+    script.write_text(script.read_text().replace("fix             fluid all fluid/drag", ""))
+    out = solve(case)
+    assert f"LAMMPS input script '{script}': defines no 'fix ID group fluid/drag'" in out
+
+
+def test_dem_step_that_does_not_divide_the_cfd_step(case):
+    script = case / "in.lammps"
+    script.write_text(script.read_text().replace("timestep        1e-5", "timestep        3e-5"))
+    out = solve(case)
+    assert "the CFD time step 0.0001 s (system/controlDict deltaT) is not an integer multiple of the DEM time step" in out
+
+
+def test_input_script_in_other_units(case):
+    script = case / "in.lammps"
+    script.write_text(script.read_text().replace("units           si", "units           cgs"))
+    out = solve(case)
+    assert "uses 'units cgs'; the coupling works in SI: use 'units si'" in out
+
+
+def test_particle_outside_the_fluid_mesh_is_named(case):
+    """A grain that LAMMPS holds but the fluid mesh does not is never silently dropped."""
+    script = case / "in.lammps"
+    text = script.read_text().replace("0 0.008 0 0.004 units box", "0 0.010 0 0.004 units box")
+    text = text.replace("create_atoms    1 single 0.0029 0.0044 0.0031", "create_atoms    1 single 0.0029 0.0090 0.0031")
+    script.write_text(text)
+    out = solve(case)
+    assert "sedibridge: particle 4: at [0.0029, 0.009, 0.0031] m, outside the fluid mesh at CFD step 0 (t = 0 s)" in out
+
+
+def test_fix_fluid_drag_without_a_fluid(tmp_path):
+    """sedi-lammps runs LAMMPS scripts with the project's fix styles but no fluid: fix fluid/drag refuses."""
+    code, out = run(["sedi-lammps", "-in", str(TOP / "cases" / "settling" / "in.lammps")], tmp_path, check=False)
+    assert code != 0
+    assert "ERROR: Fix fluid/drag has no fluid: this LAMMPS was not started by a coupled solver" in out
+
+
+def test_sedi_lammps_with_a_missing_script(tmp_path):
+    code, out = run(["sedi-lammps", "-in", "nowhere.in"], tmp_path, check=False)
+    assert code == 2 and "the input script 'nowhere.in' does not exist" in out

@@ -1,0 +1,67 @@
+"""The shipped settling case, run for real: four grains settling in a closed box of water."""
+import re
+
+import numpy as np
+
+from conftest import particle_table
+
+RHO_F, NU, G = 1000.0, 1e-6, 9.81  # the case's constant/transportProperties and cloudProperties
+
+
+def by_tag(table):
+    return {int(t): {k: v[table["tag"] == t] for k, v in table.items()} for t in np.unique(table["tag"])}
+
+
+def test_slip_reaches_the_terminal_velocity_of_stokes_drag(settling_serial):
+    """Slip (grain velocity minus the fluid velocity at the grain) against the terminal velocity of Stokes drag,
+    v_t = (rho_p - rho_f) g d^2 / (18 mu): within 1% over the last 3 ms of the run, 30 relaxation times
+    tau_p = rho_p d^2 / (18 mu) after the release. (A grain entering a new cell sees that cell's fluid velocity,
+    a jump that relaxes within a few tau_p: grain 1 does so at 17.7 ms.)"""
+    grains = by_tag(particle_table(settling_serial))
+    assert len(grains) == 4
+    for tag, p in grains.items():
+        d, rho_p = p["d"][0], p["rho"][0]
+        v_t = (rho_p - RHO_F) * G * d * d / (18 * RHO_F * NU)
+        tau_p = rho_p * d * d / (18 * RHO_F * NU)
+        late = p["time"] > p["time"].max() - 3e-3
+        assert p["time"].max() - 3e-3 > 25 * tau_p, "the run is too short to reach the terminal velocity"
+        slip = -(p["vy"] - p["Ufy"])[late]
+        assert np.all(np.abs(slip / v_t - 1) < 0.01), f"grain {tag}: slip/v_t in [{slip.min() / v_t}, {slip.max() / v_t}]"
+        # The grain drags its cell's fluid along: its own velocity exceeds v_t, so the slip is what was tested.
+        assert -p["vy"][-1] > 1.02 * v_t
+
+
+def test_reaction_on_the_fluid_balances_the_drag(settling_serial):
+    """Momentum conservation: the force density the particles put into the fluid, integrated over the mesh,
+    equals minus the sum of the drag forces (total fluid force minus buoyancy) of the same coupling step."""
+    table = particle_table(settling_serial)
+    t_write = 0.01
+    # The field written at t = 0.01 s comes from the coupling at the start of the last step, t = 0.0099 s.
+    rows = np.isclose(table["time"], t_write - 1e-4, rtol=0, atol=1e-9)
+    assert rows.sum() == 4
+    buoyancy_y = RHO_F * np.pi * table["d"][rows] ** 3 / 6 * G
+    drag_y = table["Fy"][rows] - buoyancy_y
+    field = (settling_serial / "0.01" / "fParticle").read_text()
+    body = field.split("internalField")[1].split(";")[0]
+    values = np.array(re.findall(r"\(([^()]+)\)", body), dtype=object)
+    fp = np.array([[float(x) for x in v.split()] for v in values])
+    assert fp.shape == (8 * 16 * 8, 3)
+    cell_volume = 0.5e-3 ** 3
+    total = fp.sum(axis=0) * cell_volume
+    assert abs(total[1] + drag_y.sum()) < 1e-6 * abs(drag_y.sum())
+    assert np.all(np.abs(total[[0, 2]]) < 1e-3 * abs(drag_y.sum()))
+
+
+def test_two_ranks_follow_the_serial_paths(settling_serial, settling_parallel):
+    """On 2 ranks (OpenFOAM split along x, LAMMPS along y, grains crossing LAMMPS's border), the trajectories agree
+    with the serial run to 1e-6 particle diameters."""
+    case, log = settling_parallel
+    assert "1 by 2 by 1 MPI processor grid" in (case / "log.lammps").read_text()
+    serial, parallel = particle_table(settling_serial), particle_table(case)
+    assert len(serial["tag"]) == len(parallel["tag"]) == 4 * 300
+    d = serial["d"][0]
+    for k in ("x", "y", "z"):
+        assert np.max(np.abs(serial[k] - parallel[k])) < 1e-6 * d, k
+    # The grains did cross y = 4 mm, the border between the two LAMMPS subdomains.
+    first, last = serial["time"] == 0, serial["time"] == serial["time"].max()
+    assert np.any((serial["y"][first] > 4e-3) & (serial["y"][last] < 4e-3))
