@@ -41,7 +41,8 @@ def test_malformed_value_says_what_was_expected(case):
 def test_unknown_drag_model_lists_the_known_ones(case):
     set_entry(case / "constant" / "cloudProperties", "dragModel", "Stoks")
     out = solve(case)
-    assert "entry 'dragModel': unknown drag model 'Stoks' (known: Stokes)" in out
+    assert ("entry 'dragModel': unknown drag model 'Stoks' (known: Stokes, SchillerNaumann, SyamlalOBrien, DiFelice, "
+            "Gidaspow, Beetstra)") in out
 
 
 def test_missing_lammps_input_script(case):

@@ -65,7 +65,7 @@ pub const KEYWORDS: &[Keyword] = &[
     },
     Keyword {
         name: "dragModel",
-        doc: "drag law, one of: Stokes (default)",
+        doc: "drag law, one of: Stokes (default), SchillerNaumann, SyamlalOBrien, DiFelice, Gidaspow, Beetstra",
         set: |c, v| {
             c.drag_model = parse_word(v)?.parse()?;
             Ok(())

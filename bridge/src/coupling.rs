@@ -341,8 +341,10 @@ impl Bridge {
         for i in 0..n {
             let mut f = [0.0; 3];
             if config.particle_drag {
-                let slip = std::array::from_fn(|k| run.fluid_velocity[i][k] - p.v[i][k]);
-                let k_drag = config.drag_model.coefficient(&fluid, p.d[i], slip);
+                let slip: [f64; 3] = std::array::from_fn(|k| run.fluid_velocity[i][k] - p.v[i][k]);
+                // The fluid is single-phase in this solver: the grains see eps_f = 1.
+                let speed = (slip[0] * slip[0] + slip[1] * slip[1] + slip[2] * slip[2]).sqrt();
+                let k_drag = config.drag_model.coefficient(&fluid, p.d[i], 1.0, speed);
                 let drag: [f64; 3] = std::array::from_fn(|k| k_drag * slip[k]);
                 if run.owner[i] == rank {
                     let c = cells[i] as usize;

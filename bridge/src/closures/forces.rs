@@ -1,0 +1,50 @@
+//! Forces other than drag, each switchable in `constant/cloudProperties`. SI units: N for forces.
+
+use crate::config::FluidProperties;
+use std::f64::consts::PI;
+
+/// Volume of a sphere of diameter d, V_p = pi d^3 / 6 (m^3).
+#[inline]
+pub fn sphere_volume(d: f64) -> f64 {
+    PI * d * d * d / 6.0
+}
+
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+
+/// Buoyancy f = −rho_f V_p g (N), for a fluid pressure that carries no hydrostatic part (sediFoamRs's p).
+/// With a pressure that does carry it, the hydrostatic part is in [`pressure_gradient_force`] and this force must be
+/// off, or buoyancy would be counted twice.
+pub fn buoyancy(fluid: &FluidProperties, d: f64, g: [f64; 3]) -> [f64; 3] {
+    let m_f = fluid.rho * sphere_volume(d);
+    [-m_f * g[0], -m_f * g[1], -m_f * g[2]]
+}
+
+/// Pressure-gradient force f = −V_p grad(p) (N), with grad(p) in Pa/m of the pressure the fluid is solved for
+/// (sediFoamRs: without its hydrostatic part, plus the pressure of a driving gradient; buoyancy then comes from
+/// [`buoyancy`]). For a driving gradient grad(p_drive) = −rho_f du/dt this gives +V_p rho_f du/dt.
+pub fn pressure_gradient_force(d: f64, grad_p: [f64; 3]) -> [f64; 3] {
+    let v = sphere_volume(d);
+    [-v * grad_p[0], -v * grad_p[1], -v * grad_p[2]]
+}
+
+/// Saffman lift in the form of van Rijn and SediFoam: f = C_l rho_f nu^0.5 d^2 (U_r × w) / sqrt(|w|) (N), with
+/// U_r = U_f − u_p (m/s) and w = curl U_f (1/s) at the particle; C_l = 1.6 in Saffman's analysis. Zero where w = 0.
+#[inline]
+pub fn lift(fluid: &FluidProperties, c_l: f64, d: f64, slip: [f64; 3], vorticity: [f64; 3]) -> [f64; 3] {
+    let w = (vorticity[0] * vorticity[0] + vorticity[1] * vorticity[1] + vorticity[2] * vorticity[2]).sqrt();
+    if w == 0.0 {
+        return [0.0; 3];
+    }
+    let scale = c_l * fluid.rho * fluid.nu.sqrt() * d * d / w.sqrt();
+    let c = cross(slip, vorticity);
+    [scale * c[0], scale * c[1], scale * c[2]]
+}
+
+/// Added mass f = C_vm rho_f V_p (DU_f/Dt − du_p/dt) (N), with the fluid's material derivative DU_f/Dt and the
+/// particle's acceleration du_p/dt (m/s^2); C_vm = 0.5 for a sphere.
+pub fn added_mass(fluid: &FluidProperties, c_vm: f64, d: f64, fluid_accel: [f64; 3], particle_accel: [f64; 3]) -> [f64; 3] {
+    let m = c_vm * fluid.rho * sphere_volume(d);
+    std::array::from_fn(|k| m * (fluid_accel[k] - particle_accel[k]))
+}

@@ -1,0 +1,170 @@
+use super::drag::GIDASPOW_SWITCH;
+use super::*;
+
+fn water() -> FluidProperties {
+    FluidProperties::new(1000.0, 1e-6).unwrap()
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs()
+}
+
+/// Against the independent script `reference/drag_reference.py` (force form, as printed in the design notes):
+/// every law at eps_f on both sides of 0.8 and 0.85 and Re on both sides of 1000.
+#[test]
+fn drag_laws_match_the_independent_reference() {
+    let table = include_str!("reference/drag_reference.txt");
+    let mut checked = 0;
+    for line in table.lines().filter(|l| !l.starts_with('#')) {
+        let f: Vec<&str> = line.split_whitespace().collect();
+        let model: DragModel = f[0].parse().unwrap();
+        let [eps_f, d, slip, k_ref] = [1, 2, 3, 4].map(|i| f[i].parse::<f64>().unwrap());
+        let k = model.coefficient(&water(), d, eps_f, slip);
+        assert!(rel(k, k_ref) < 1e-12, "{line}: K = {k}, relative error {}", rel(k, k_ref));
+        checked += 1;
+    }
+    assert_eq!(checked, 5 * 8 * 8 - 8);
+}
+
+/// At eps_f = 1, Syamlal–O'Brien's V_r is 1 and C_d is the single-sphere (0.63 + 4.8 / sqrt(Re))^2.
+#[test]
+fn syamlal_obrien_tends_to_the_single_sphere_law() {
+    let fluid = water();
+    let d = 0.27e-3;
+    for re in [0.1, 1.0, 10.0, 100.0, 1000.0] {
+        let slip = re * fluid.nu / d;
+        let cd = (0.63 + 4.8 / f64::sqrt(re)).powi(2);
+        let k_sphere = 0.75 * cd * fluid.rho * slip / d * sphere_volume(d);
+        assert!(rel(DragModel::SyamlalOBrien.coefficient(&fluid, d, 1.0, slip), k_sphere) < 1e-13);
+        // and continuously so
+        let near = DragModel::SyamlalOBrien.coefficient(&fluid, d, 1.0 - 1e-9, slip);
+        assert!(rel(near, k_sphere) < 1e-7, "Re = {re}");
+    }
+}
+
+/// Gidaspow's law jumps at eps_f = 0.8 (Ergun below, Wen–Yu above), as published; this documents by how much.
+#[test]
+fn gidaspow_is_discontinuous_at_its_switch() {
+    let fluid = water();
+    let d = 0.27e-3;
+    let below = |slip| DragModel::Gidaspow.coefficient(&fluid, d, GIDASPOW_SWITCH, slip);
+    let above = |slip| DragModel::Gidaspow.coefficient(&fluid, d, GIDASPOW_SWITCH + 1e-12, slip);
+    // Wen–Yu over Ergun at the switch (the values in drag::gidaspow's documentation): 0.87 at Re = 0.01,
+    // 0.94 at Re = 1, 0.62 at Re = 100 and 0.29 at Re = 1000.
+    for (re, expected) in [(0.01, 0.871), (1.0, 0.935), (100.0, 0.619), (1000.0, 0.288)] {
+        let slip = re * fluid.nu / d;
+        let ratio = above(slip) / below(slip);
+        assert!((ratio - expected).abs() < 0.001, "Re = {re}: {ratio}");
+    }
+    // Each branch on its own is continuous.
+    let s = 10.0 * fluid.nu / d;
+    let k = |e| DragModel::Gidaspow.coefficient(&fluid, d, e, s);
+    assert!(rel(k(0.8 - 1e-9), k(0.8)) < 1e-7 && rel(k(0.8 + 1e-9), k(0.8 + 1e-12)) < 1e-7);
+}
+
+/// The dilute limit of Gidaspow's beta / eps_s is finite: eps_f = 1 gives Wen–Yu's single sphere.
+#[test]
+fn gidaspow_is_finite_at_eps_f_one() {
+    let fluid = water();
+    let (d, slip) = (0.27e-3, 0.05);
+    let k1 = DragModel::Gidaspow.coefficient(&fluid, d, 1.0, slip);
+    assert!(rel(DragModel::Gidaspow.coefficient(&fluid, d, 1.0 - 1e-10, slip), k1) < 1e-8);
+    assert!(rel(k1, DragModel::SchillerNaumann.coefficient(&fluid, d, 1.0, slip)) < 1e-13);
+}
+
+/// Every law is finite and positive at zero slip (the products C_d |U_r| are formed without dividing by Re),
+/// and at zero slip Schiller–Naumann is Stokes.
+#[test]
+fn zero_slip_is_finite() {
+    let fluid = water();
+    for m in DragModel::ALL {
+        for eps_f in [0.4, 0.9, 1.0] {
+            let k = m.coefficient(&fluid, 1e-4, eps_f, 0.0);
+            assert!(k.is_finite() && k > 0.0, "{m:?} at eps_f {eps_f}: {k}");
+        }
+    }
+    let stokes = DragModel::Stokes.coefficient(&fluid, 1e-4, 1.0, 0.0);
+    assert!(rel(DragModel::SchillerNaumann.coefficient(&fluid, 1e-4, 1.0, 0.0), stokes) < 1e-14);
+    assert!(rel(DragModel::Beetstra.coefficient(&fluid, 1e-4, 1.0, 0.0), stokes) < 1e-14);
+}
+
+/// The equation of motion of one sphere settling from rest, m dv/dt = (rho_p − rho_f) V_p g − K(v) v, integrated
+/// with classical Runge–Kutta until it stops changing, reaches the root-solved terminal velocity to 1e-6.
+#[test]
+fn terminal_velocity_by_root_and_by_time_integration_agree() {
+    let fluid = water();
+    let (d, rho_p, g) = (0.27e-3, 2650.0, 9.81);
+    let m = rho_p * sphere_volume(d);
+    let weight = (rho_p - fluid.rho) * sphere_volume(d) * g;
+    for model in DragModel::ALL {
+        for eps_f in [1.0, 0.7] {
+            let v_root = model.terminal_velocity(&fluid, d, rho_p, eps_f, g);
+            let accel = |v: f64| (weight - model.coefficient(&fluid, d, eps_f, v) * v) / m;
+            let tau = m / model.coefficient(&fluid, d, eps_f, 0.0);
+            let dt = tau / 100.0;
+            let mut v = 0.0;
+            for _ in 0..200_000 {
+                let k1 = accel(v);
+                let k2 = accel(v + 0.5 * dt * k1);
+                let k3 = accel(v + 0.5 * dt * k2);
+                let k4 = accel(v + dt * k3);
+                let dv = dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+                v += dv;
+                if dv.abs() < 1e-15 * v {
+                    break;
+                }
+            }
+            assert!(rel(v, v_root) < 1e-6, "{model:?}, eps_f {eps_f}: integrated {v}, root {v_root}");
+            assert!(v_root > 0.001 && v_root < 0.2, "{model:?}: implausible {v_root} m/s for medium sand");
+        }
+    }
+}
+
+/// A fluid fraction outside (0, 1] in a batch is an error naming the particle.
+#[test]
+fn batch_rejects_fluid_fractions_outside_the_unit_interval() {
+    let fluid = water();
+    let d = [1e-4; 3];
+    let zero = [0.0; 3];
+    let mut k = [0.0; 3];
+    let ok = DragModel::SyamlalOBrien.coefficients(&fluid, &d, &[0.5, 0.7, 1.0], [&zero, &zero, &zero], &mut k);
+    assert!(ok.is_ok() && k.iter().all(|x| *x > 0.0));
+    for bad in [0.0, 1.2, f64::NAN] {
+        let err = DragModel::Gidaspow.coefficients(&fluid, &d, &[0.5, bad, 1.0], [&zero, &zero, &zero], &mut k);
+        assert_eq!(err.unwrap_err().to_string().split(" of particle").nth(1), Some(" 1 in the batch is outside (0, 1]"));
+    }
+}
+
+/// Saffman lift on a grain lagging a shear flow U = (G y, 0, 0) (vorticity (0, 0, −G)) points up the gradient,
+/// with magnitude C_l rho_f nu^0.5 d^2 |U_r| sqrt(G).
+#[test]
+fn lift_on_a_lagging_grain_in_shear_points_up_the_gradient() {
+    let fluid = water();
+    let (d, g_shear, u_r) = (0.27e-3, 50.0, 0.02);
+    let f = lift(&fluid, 1.6, d, [u_r, 0.0, 0.0], [0.0, 0.0, -g_shear]);
+    let expected = 1.6 * fluid.rho * fluid.nu.sqrt() * d * d * u_r * g_shear.sqrt();
+    assert!(f[0] == 0.0 && f[2] == 0.0 && rel(f[1], expected) < 1e-14, "{f:?}");
+    assert_eq!(lift(&fluid, 1.6, d, [u_r, 0.0, 0.0], [0.0; 3]), [0.0; 3]);
+}
+
+/// The pressure-gradient force of a hydrostatic pressure, grad p = rho_f g, is the buoyancy: they must never
+/// both be on for the same pressure.
+#[test]
+fn hydrostatic_pressure_gradient_force_is_buoyancy() {
+    let fluid = water();
+    let g = [0.0, -9.81, 0.0];
+    let grad_p = g.map(|c| fluid.rho * c);
+    let (a, b) = (pressure_gradient_force(1e-3, grad_p), buoyancy(&fluid, 1e-3, g));
+    assert!((0..3).all(|k| (a[k] - b[k]).abs() <= 1e-15 * b[1].abs()));
+    assert!(b[1] > 0.0);
+}
+
+/// Added mass: C_vm rho_f V_p times the relative acceleration; nothing when the grain follows the fluid.
+#[test]
+fn added_mass_acts_on_the_relative_acceleration() {
+    let fluid = water();
+    let d = 1e-3;
+    assert_eq!(added_mass(&fluid, 0.5, d, [1.0, 2.0, 3.0], [1.0, 2.0, 3.0]), [0.0; 3]);
+    let f = added_mass(&fluid, 0.5, d, [0.0, 0.0, 4.0], [0.0, 0.0, 1.0]);
+    assert!(rel(f[2], 0.5 * 1000.0 * sphere_volume(d) * 3.0) < 1e-14);
+}
