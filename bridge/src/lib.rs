@@ -2,17 +2,21 @@
 //!
 //! - [`config`]: the coupling dictionary `constant/cloudProperties`, read once with clear errors;
 //! - [`closures`]: fluid–particle forces;
+//! - [`mesh`], [`halo`], [`averaging`]: the mesh graph, processor exchange, deposition and diffusion smoothing;
 //! - [`lammps`]: LAMMPS hosted through its C library interface;
 //! - [`fix_link`]: the force table shared with `fix fluid/drag`;
 //! - [`coupling`]: one coupled run, step by step;
 //! - [`output`]: the particle table written during a run;
 //! - [`ffi`]: the C ABI used by the solver and the fix.
 
+pub mod averaging;
 pub mod closures;
 pub mod config;
 pub mod coupling;
 pub mod error;
 pub mod ffi;
 pub mod fix_link;
+pub mod halo;
 pub mod lammps;
+pub mod mesh;
 pub mod output;

@@ -1,0 +1,247 @@
+use super::*;
+use crate::halo::{SerialHalo, ThreadHalo};
+use crate::mesh::{structured_box, Face, ProcessorFace, ProcessorPatch};
+
+/// Split a mesh among ranks by `rank_of[cell]`: each part keeps its cells (in order) and its internal faces, and
+/// gets a processor face for each face that joins two parts, listed in the global face order on both sides.
+fn decompose(mesh: &MeshGraph, rank_of: &[i32], n_ranks: i32) -> Vec<(MeshGraph, Vec<usize>)> {
+    let mut local = vec![0u32; mesh.n_cells()];
+    let mut cells: Vec<Vec<usize>> = vec![Vec::new(); n_ranks as usize];
+    for (c, &r) in rank_of.iter().enumerate() {
+        local[c] = cells[r as usize].len() as u32;
+        cells[r as usize].push(c);
+    }
+    (0..n_ranks)
+        .map(|r| {
+            let mine = &cells[r as usize];
+            let mut faces = Vec::new();
+            let mut patches: Vec<ProcessorPatch> = Vec::new();
+            for f in mesh.faces() {
+                let (ro, rn) = (rank_of[f.owner as usize], rank_of[f.neighbour as usize]);
+                let (cell, other, normal) = match (ro == r, rn == r) {
+                    (true, true) => {
+                        faces.push(Face { owner: local[f.owner as usize], neighbour: local[f.neighbour as usize], ..*f });
+                        continue;
+                    }
+                    (true, false) => (f.owner, rn, f.normal),
+                    (false, true) => (f.neighbour, ro, f.normal.map(|c| -c)),
+                    (false, false) => continue,
+                };
+                let face = ProcessorFace { cell: local[cell as usize], coeff: f.coeff, normal };
+                match patches.iter_mut().find(|p| p.neighbour_rank == other) {
+                    Some(p) => p.faces.push(face),
+                    None => patches.push(ProcessorPatch { neighbour_rank: other, faces: vec![face] }),
+                }
+            }
+            let volumes = mine.iter().map(|&c| mesh.volumes()[c]).collect();
+            let centres = mine.iter().map(|&c| mesh.centres()[c]).collect();
+            (MeshGraph::new(volumes, centres, faces, patches).unwrap(), mine.clone())
+        })
+        .collect()
+}
+
+fn total(mesh: &MeshGraph, phi: &[f64]) -> f64 {
+    mesh.volumes().iter().zip(phi).map(|(v, p)| v * p).sum()
+}
+
+/// A deterministic pseudo-random sequence in [0, 1) (splitmix64), so the tests need no crate.
+fn uniform(seed: u64) -> impl FnMut() -> f64 {
+    let mut s = seed;
+    move || {
+        s = s.wrapping_add(0x9E3779B97F4A7C15);
+        let mut z = s;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+fn smoothing(bandwidth: f64, steps: u32) -> Smoothing {
+    Smoothing { bandwidth, steps, tolerance: 1e-12, ..Smoothing::default() }
+}
+
+/// Sparse particle-like deposits: a random amount in one cell of every ~20.
+fn deposits(n: usize, seed: u64) -> Vec<f64> {
+    let mut rnd = uniform(seed);
+    (0..n).map(|_| if rnd() < 0.05 { rnd() } else { 0.0 }).collect()
+}
+
+#[test]
+fn pcm_deposition_sums_into_cells() {
+    let mut out = vec![0.0; 3];
+    deposit(&[2, 0, -1, 2], &[1.0, 2.0, 5.0, 0.5], &mut out);
+    assert_eq!(out, vec![2.0, 0.0, 1.5]);
+}
+
+/// Walls, cyclic faces and processor faces: two subdomains as two threads of this process, through the halo
+/// trait. The integral is conserved to 1e-12 and the result is the undecomposed mesh's.
+#[test]
+fn smoothing_conserves_across_walls_cyclics_and_processor_faces() {
+    let h = 1e-3;
+    let mesh = structured_box([12, 10, 8], h, [0.0; 3], [true, false, true]);
+    let phi0 = deposits(mesh.n_cells(), 1);
+    let s = smoothing(3.0 * h, 6);
+
+    let mut serial = phi0.clone();
+    Smoother::new(&mesh, &s).unwrap().smooth(&mesh, &SerialHalo, &mut serial).unwrap();
+    let before = total(&mesh, &phi0);
+    assert!((total(&mesh, &serial) - before).abs() <= 1e-12 * before);
+
+    // Split along x, across the cyclic direction's interior, and along z, whose cyclic faces then join the parts.
+    let rank_of: Vec<i32> = mesh.centres().iter().map(|c| (c[0] > 6.0 * h) as i32 + 2 * (c[2] > 4.0 * h) as i32).collect();
+    let parts = decompose(&mesh, &rank_of, 4);
+    assert!(parts.iter().all(|(m, _)| m.n_processor_faces() > 0));
+    let halos = ThreadHalo::group(4);
+    let results: Vec<(Vec<usize>, Vec<f64>)> = std::thread::scope(|scope| {
+        let handles: Vec<_> = parts
+            .iter()
+            .zip(halos)
+            .map(|((m, ids), halo)| {
+                let mut phi: Vec<f64> = ids.iter().map(|&c| phi0[c]).collect();
+                let s = &s;
+                scope.spawn(move || {
+                    Smoother::new(m, s).unwrap().smooth(m, &halo, &mut phi).unwrap();
+                    (ids.clone(), phi)
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    let mut decomposed = vec![0.0; mesh.n_cells()];
+    for (ids, phi) in &results {
+        for (&c, &v) in ids.iter().zip(phi) {
+            decomposed[c] = v;
+        }
+    }
+    let after = total(&mesh, &decomposed);
+    assert!((after - before).abs() <= 1e-12 * before, "relative change {}", (after - before) / before);
+    let peak = serial.iter().cloned().fold(0.0, f64::max);
+    let worst = serial.iter().zip(&decomposed).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    assert!(worst < 1e-9 * peak, "decomposed differs from serial by {worst} (peak {peak})");
+}
+
+struct KernelFit {
+    l2: f64,
+    peak_ratio: f64,
+    /// sqrt(2/3 <r^2>), which is b for the Gaussian exp(−r^2 / b^2)
+    moment_width: f64,
+}
+
+/// One unit deposited at the centre of a periodic n^3 box of spacing h, smoothed, against the Gaussian
+/// exp(−r^2 / b^2) / (pi^(3/2) b^3) at the cell centres (periodic distance).
+fn fit_gaussian(n: usize, h: f64, b: f64, steps: u32) -> KernelFit {
+    let mesh = structured_box([n; 3], h, [0.0; 3], [true; 3]);
+    let centre = (n / 2) + n * ((n / 2) + n * (n / 2));
+    let mut phi = vec![0.0; mesh.n_cells()];
+    phi[centre] = 1.0 / mesh.volumes()[centre];
+    Smoother::new(&mesh, &smoothing(b, steps)).unwrap().smooth(&mesh, &SerialHalo, &mut phi).unwrap();
+    let x0 = mesh.centres()[centre];
+    let len = n as f64 * h;
+    let r2 = |c: &[f64; 3]| -> f64 {
+        (0..3)
+            .map(|d| {
+                let dx = (c[d] - x0[d]).abs();
+                let dx = dx.min(len - dx);
+                dx * dx
+            })
+            .sum()
+    };
+    let norm = 1.0 / (std::f64::consts::PI.powf(1.5) * b * b * b);
+    let (mut diff2, mut ref2, mut m2) = (0.0, 0.0, 0.0);
+    for (c, (p, v)) in mesh.centres().iter().zip(phi.iter().zip(mesh.volumes())) {
+        let g = norm * (-r2(c) / (b * b)).exp();
+        diff2 += (p - g) * (p - g);
+        ref2 += g * g;
+        m2 += r2(c) * p * v;
+    }
+    KernelFit { l2: (diff2 / ref2).sqrt(), peak_ratio: phi[centre] / norm, moment_width: (2.0 / 3.0 * m2).sqrt() }
+}
+
+/// b = 8h in 100 steps gives the Gaussian kernel of bandwidth b within 2% (L2). Few large steps peak higher with
+/// heavier tails, while the second moment stays that of the Gaussian (backward Euler keeps it exactly; here within
+/// 0.5%, as the periodic box cuts the heavier tails of few steps).
+#[test]
+fn smoothing_tends_to_the_gaussian_kernel() {
+    let (n, h) = (48, 1.0);
+    let b = 8.0 * h;
+    let fine = fit_gaussian(n, h, b, 100);
+    println!("b = 8h, 100 steps: L2 distance {:.4}, peak {:.3} x Gaussian", fine.l2, fine.peak_ratio);
+    assert!(fine.l2 < 0.02, "L2 distance {}", fine.l2);
+    // The design notes' figures for backward Euler at b = 8h: 38%, 18%, 5.6% after 3, 6, 20 steps; a peak
+    // 2.5 times the Gaussian's after 3 steps.
+    for (steps, l2) in [(3, 0.38), (6, 0.18), (20, 0.056)] {
+        let f = fit_gaussian(n, h, b, steps);
+        println!(
+            "b = 8h, {steps} steps: L2 distance {:.3}, peak {:.2} x Gaussian, second-moment width {:.4} b",
+            f.l2,
+            f.peak_ratio,
+            f.moment_width / b
+        );
+        assert!((f.l2 - l2).abs() < 0.1 * l2, "{steps} steps: L2 {}", f.l2);
+        assert!((f.moment_width / b - 1.0).abs() < 5e-3);
+        if steps == 3 {
+            assert!((f.peak_ratio - 2.5).abs() < 0.15, "{}", f.peak_ratio);
+        }
+    }
+}
+
+#[test]
+fn zero_bandwidth_is_pcm() {
+    let mesh = structured_box([5, 4, 3], 0.1, [0.0; 3], [false; 3]);
+    let phi0 = deposits(mesh.n_cells(), 3);
+    let mut phi = phi0.clone();
+    let report = Smoother::new(&mesh, &smoothing(0.0, 6)).unwrap().smooth(&mesh, &SerialHalo, &mut phi).unwrap();
+    assert_eq!(phi, phi0);
+    assert!(report.iterations.is_empty());
+}
+
+/// smoothDirection (1 0 0, 0 0 0, 0 0 1): smoothing in x and z only; nothing leaves the deposit's y layer.
+#[test]
+fn anisotropic_tensor_smooths_only_along_its_directions() {
+    let (nx, ny, nz) = (9, 7, 9);
+    let mesh = structured_box([nx, ny, nz], 1.0, [0.0; 3], [false; 3]);
+    let source = 4 + nx * (3 + ny * 4);
+    let mut phi = vec![0.0; mesh.n_cells()];
+    phi[source] = 1.0;
+    let s = Smoothing { tensor: [[1.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 1.0]], ..smoothing(2.0, 6) };
+    Smoother::new(&mesh, &s).unwrap().smooth(&mesh, &SerialHalo, &mut phi).unwrap();
+    let layer = |c: usize| (c / nx) % ny;
+    for (c, v) in phi.iter().enumerate() {
+        if layer(c) != 3 {
+            assert_eq!(*v, 0.0, "cell {c} in layer {}", layer(c));
+        }
+    }
+    let spread = phi.iter().filter(|v| **v > 1e-6).count();
+    assert!(spread > 9, "it did smooth within the layer ({spread} cells)");
+    assert!((phi.iter().sum::<f64>() - 1.0).abs() < 1e-14);
+}
+
+/// Non-negative input stays non-negative, including few large steps; a uniform field stays uniform.
+#[test]
+fn positivity_and_uniformity() {
+    let mesh = structured_box([16, 12, 10], 1.0, [0.0; 3], [true, false, false]);
+    for (b, steps) in [(8.0, 1), (8.0, 3), (4.0, 6), (2.0, 20)] {
+        let mut phi = deposits(mesh.n_cells(), 7);
+        // at the default tolerance
+        Smoother::new(&mesh, &Smoothing { bandwidth: b, steps, ..Smoothing::default() }).unwrap().smooth(&mesh, &SerialHalo, &mut phi).unwrap();
+        let min = phi.iter().cloned().fold(f64::MAX, f64::min);
+        assert!(min >= 0.0, "b = {b}, {steps} steps: minimum {min}");
+    }
+    let mut uniform = vec![0.3; mesh.n_cells()];
+    Smoother::new(&mesh, &smoothing(4.0, 6)).unwrap().smooth(&mesh, &SerialHalo, &mut uniform).unwrap();
+    assert!(uniform.iter().all(|v| (v - 0.3).abs() <= 1e-15), "{:?}", uniform.iter().cloned().fold(0.0, f64::max));
+}
+
+#[test]
+fn bad_settings_and_fields_are_named() {
+    let mesh = structured_box([3, 3, 3], 1.0, [0.0; 3], [false; 3]);
+    let e = Smoother::new(&mesh, &smoothing(1.0, 0)).err().unwrap().to_string();
+    assert!(e.contains("entry 'diffusionSteps'"), "{e}");
+    let s = Smoothing { tensor: [[1.0, 2.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], ..smoothing(1.0, 2) };
+    let e = Smoother::new(&mesh, &s).err().unwrap().to_string();
+    assert!(e.contains("entry 'smoothDirection'") && e.contains("symmetric"), "{e}");
+    let mut phi = vec![0.0; 27];
+    phi[13] = f64::NAN;
+    let e = Smoother::new(&mesh, &smoothing(1.0, 2)).unwrap().smooth(&mesh, &SerialHalo, &mut phi).unwrap_err();
+    assert!(e.to_string().contains("cell 13 holds NaN"), "{e}");
+}
