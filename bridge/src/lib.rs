@@ -3,6 +3,7 @@
 //! - [`config`]: the coupling dictionary `constant/cloudProperties`, read once with clear errors;
 //! - [`closures`]: fluid–particle forces;
 //! - [`mesh`], [`halo`], [`averaging`]: the mesh graph, processor exchange, deposition and diffusion smoothing;
+//! - [`locate`], [`interpolate`]: the cell of a point on a polyhedral mesh, and cell fields at particles;
 //! - [`lammps`]: LAMMPS hosted through its C library interface;
 //! - [`fix_link`]: the force table shared with `fix fluid/drag`;
 //! - [`coupling`]: one coupled run, step by step;
@@ -17,6 +18,8 @@ pub mod error;
 pub mod ffi;
 pub mod fix_link;
 pub mod halo;
+pub mod interpolate;
 pub mod lammps;
+pub mod locate;
 pub mod mesh;
 pub mod output;

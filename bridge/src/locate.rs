@@ -1,0 +1,285 @@
+//! Cell location on a general polyhedral mesh: which cell holds a point.
+//!
+//! Each cell is stored as its bounding planes (outward unit normal n and offset h = n·c_f of each face). A point p
+//! is in a cell when n·p − h <= tol for every face. From a first guess (the particle's cell at the last step, or
+//! the cell whose centre is nearest, from a k-d tree), the search walks across the face whose plane p lies
+//! furthest outside, until no face has p outside. For convex cells with planar faces this is exact; for warped
+//! cells and non-convex domains, a failed walk falls back to the cells around the nearest centre.
+
+use crate::error::{BridgeError, Result};
+
+/// A polyhedral mesh in OpenFOAM's form: points, faces as vertex loops (ordered so that the right-hand normal
+/// points out of the owner), each face's owner cell and neighbour cell (−1 on a boundary).
+pub struct PolyMesh {
+    pub points: Vec<[f64; 3]>,
+    pub faces: Vec<Vec<u32>>,
+    pub owner: Vec<u32>,
+    pub neighbour: Vec<i32>,
+}
+
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+
+/// Centre and area vector of a polygon, by a fan of triangles about its mean point (as OpenFOAM computes them).
+fn face_geometry(points: &[[f64; 3]], face: &[u32]) -> ([f64; 3], [f64; 3]) {
+    let n = face.len() as f64;
+    let mut mean = [0.0; 3];
+    for &v in face {
+        for d in 0..3 {
+            mean[d] += points[v as usize][d] / n;
+        }
+    }
+    let (mut area, mut centre, mut weight) = ([0.0; 3], [0.0; 3], 0.0);
+    for k in 0..face.len() {
+        let a = points[face[k] as usize];
+        let b = points[face[(k + 1) % face.len()] as usize];
+        let t = cross(sub(a, mean), sub(b, mean));
+        let m = dot(t, t).sqrt();
+        for d in 0..3 {
+            area[d] += 0.5 * t[d];
+            centre[d] += m * (a[d] + b[d] + mean[d]) / 3.0;
+        }
+        weight += m;
+    }
+    if weight > 0.0 {
+        centre = centre.map(|c| c / weight);
+    } else {
+        centre = mean;
+    }
+    (centre, area)
+}
+
+/// A static k-d tree over points, for the nearest one.
+struct KdTree {
+    points: Vec<[f64; 3]>,
+    /// point indices, arranged so that each subtree is a contiguous range split at its middle
+    order: Vec<u32>,
+    /// split dimension of the node at the middle of each range
+    split: Vec<u8>,
+}
+
+impl KdTree {
+    fn new(points: Vec<[f64; 3]>) -> Self {
+        let mut order: Vec<u32> = (0..points.len() as u32).collect();
+        let mut split = vec![0u8; points.len()];
+        Self::build(&points, &mut order, &mut split, 0);
+        KdTree { points, order, split }
+    }
+
+    fn build(points: &[[f64; 3]], order: &mut [u32], split: &mut [u8], offset: usize) {
+        if order.len() <= 1 {
+            return;
+        }
+        let (mut lo, mut hi) = ([f64::MAX; 3], [f64::MIN; 3]);
+        for &i in order.iter() {
+            for d in 0..3 {
+                lo[d] = lo[d].min(points[i as usize][d]);
+                hi[d] = hi[d].max(points[i as usize][d]);
+            }
+        }
+        let dim = (0..3).max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b]))).unwrap();
+        let mid = order.len() / 2;
+        order.select_nth_unstable_by(mid, |&a, &b| points[a as usize][dim].total_cmp(&points[b as usize][dim]));
+        split[offset + mid] = dim as u8;
+        let (left, right) = order.split_at_mut(mid);
+        Self::build(points, left, split, offset);
+        Self::build(points, &mut right[1..], split, offset + mid + 1);
+    }
+
+    fn nearest(&self, p: [f64; 3]) -> Option<u32> {
+        let mut best = (f64::MAX, None);
+        self.search(p, 0, self.order.len(), &mut best);
+        best.1
+    }
+
+    fn search(&self, p: [f64; 3], start: usize, end: usize, best: &mut (f64, Option<u32>)) {
+        if start >= end {
+            return;
+        }
+        let mid = start + (end - start) / 2;
+        let i = self.order[mid];
+        let q = self.points[i as usize];
+        let d2 = dot(sub(p, q), sub(p, q));
+        if d2 < best.0 {
+            *best = (d2, Some(i));
+        }
+        let dim = self.split[mid] as usize;
+        let delta = p[dim] - q[dim];
+        let (near, far) = if delta < 0.0 { ((start, mid), (mid + 1, end)) } else { ((mid + 1, end), (start, mid)) };
+        self.search(p, near.0, near.1, best);
+        if delta * delta < best.0 {
+            self.search(p, far.0, far.1, best);
+        }
+    }
+}
+
+/// Finds the cell of a point; built once per mesh.
+pub struct CellLocator {
+    /// cell i's faces are `start[i]..start[i + 1]` of the arrays below
+    start: Vec<u32>,
+    normal: Vec<[f64; 3]>,
+    offset: Vec<f64>,
+    /// the cell across each face, −1 on a boundary
+    across: Vec<i32>,
+    /// tolerance of the inside test of each cell (m): 1e-10 of its size
+    tol: Vec<f64>,
+    tree: KdTree,
+    max_walk: usize,
+}
+
+impl CellLocator {
+    pub fn new(mesh: &PolyMesh) -> Result<Self> {
+        let nf = mesh.faces.len();
+        if mesh.owner.len() != nf || mesh.neighbour.len() != nf {
+            return Err(BridgeError::usage(format!(
+                "mesh: {nf} faces, {} owners, {} neighbours",
+                mesh.owner.len(),
+                mesh.neighbour.len()
+            )));
+        }
+        if let Some(i) = mesh.points.iter().position(|p| p.iter().any(|c| !c.is_finite())) {
+            return Err(BridgeError::usage(format!("mesh: point {i} is {:?}", mesh.points[i])));
+        }
+        let n_cells = mesh.owner.iter().map(|&o| o as usize + 1).max().unwrap_or(0);
+        let mut count = vec![0u32; n_cells + 1];
+        for f in 0..nf {
+            if mesh.faces[f].len() < 3 || mesh.faces[f].iter().any(|&v| v as usize >= mesh.points.len()) {
+                return Err(BridgeError::usage(format!("mesh: face {f} is not a polygon of the mesh's points")));
+            }
+            count[mesh.owner[f] as usize + 1] += 1;
+            if mesh.neighbour[f] >= 0 {
+                if mesh.neighbour[f] as usize >= n_cells {
+                    return Err(BridgeError::usage(format!("mesh: face {f} has neighbour {}", mesh.neighbour[f])));
+                }
+                count[mesh.neighbour[f] as usize + 1] += 1;
+            }
+        }
+        for i in 0..n_cells {
+            count[i + 1] += count[i];
+        }
+        let start = count.clone();
+        let total = start[n_cells] as usize;
+        let (mut normal, mut offset, mut across) = (vec![[0.0; 3]; total], vec![0.0; total], vec![-1i32; total]);
+        let mut fill = start.clone();
+        let mut centre_sum = vec![[0.0; 3]; n_cells];
+        for f in 0..nf {
+            let (c, s) = face_geometry(&mesh.points, &mesh.faces[f]);
+            let m = dot(s, s).sqrt();
+            if !(m > 0.0) {
+                return Err(BridgeError::usage(format!("mesh: face {f} has no area")));
+            }
+            let n = s.map(|x| x / m);
+            let o = mesh.owner[f] as usize;
+            let mut put = |cell: usize, sign: f64, other: i32| {
+                let k = fill[cell] as usize;
+                fill[cell] += 1;
+                normal[k] = n.map(|x| sign * x);
+                offset[k] = sign * dot(n, c);
+                across[k] = other;
+                for d in 0..3 {
+                    centre_sum[cell][d] += c[d];
+                }
+            };
+            put(o, 1.0, mesh.neighbour[f]);
+            if mesh.neighbour[f] >= 0 {
+                put(mesh.neighbour[f] as usize, -1.0, o as i32);
+            }
+        }
+        // The mean of the face centres stands in for the cell centre: inside a convex cell, good for a first guess.
+        let centres: Vec<[f64; 3]> = (0..n_cells)
+            .map(|i| {
+                let k = (start[i + 1] - start[i]) as f64;
+                centre_sum[i].map(|x| x / k)
+            })
+            .collect();
+        let tol = (0..n_cells)
+            .map(|i| {
+                let r = (start[i] as usize..start[i + 1] as usize)
+                    .map(|k| (offset[k] - dot(normal[k], centres[i])).abs())
+                    .fold(0.0, f64::max);
+                1e-10 * r
+            })
+            .collect();
+        let max_walk = 8 * (n_cells as f64).cbrt() as usize + 64;
+        Ok(CellLocator { start, normal, offset, across, tol, tree: KdTree::new(centres), max_walk })
+    }
+
+    pub fn n_cells(&self) -> usize {
+        self.start.len() - 1
+    }
+
+    /// Whether `p` is in `cell` (on its faces counts as in).
+    #[inline]
+    pub fn contains(&self, cell: u32, p: [f64; 3]) -> bool {
+        let c = cell as usize;
+        let tol = self.tol[c];
+        (self.start[c] as usize..self.start[c + 1] as usize).all(|k| dot(self.normal[k], p) - self.offset[k] <= tol)
+    }
+
+    /// Walk from `cell` towards `p`: the cell that holds it, or None if the walk reached the boundary or went on
+    /// too long.
+    #[inline]
+    fn walk(&self, mut cell: u32, p: [f64; 3]) -> Option<u32> {
+        for _ in 0..self.max_walk {
+            let c = cell as usize;
+            let tol = self.tol[c];
+            let (mut worst, mut exit) = (tol, usize::MAX);
+            for k in self.start[c] as usize..self.start[c + 1] as usize {
+                let d = dot(self.normal[k], p) - self.offset[k];
+                if d > worst {
+                    worst = d;
+                    exit = k;
+                }
+            }
+            if exit == usize::MAX {
+                return Some(cell);
+            }
+            let next = self.across[exit];
+            if next < 0 {
+                return None;
+            }
+            cell = next as u32;
+        }
+        None
+    }
+
+    /// The cell that holds `p`, starting from `hint` (the particle's last cell) if given; None if no cell of this
+    /// mesh holds it.
+    pub fn locate(&self, p: [f64; 3], hint: Option<u32>) -> Option<u32> {
+        if let Some(h) = hint.filter(|&h| (h as usize) < self.n_cells()) {
+            if let Some(c) = self.walk(h, p) {
+                return Some(c);
+            }
+        }
+        let nearest = self.tree.nearest(p)?;
+        if let Some(c) = self.walk(nearest, p) {
+            return Some(c);
+        }
+        // Around the nearest centre: its neighbours and theirs.
+        let mut ring = vec![nearest];
+        for _ in 0..2 {
+            let mut next = Vec::new();
+            for &c in &ring {
+                for k in self.start[c as usize] as usize..self.start[c as usize + 1] as usize {
+                    if self.across[k] >= 0 {
+                        next.push(self.across[k] as u32);
+                    }
+                }
+            }
+            ring.extend(next);
+            ring.sort_unstable();
+            ring.dedup();
+        }
+        ring.into_iter().find(|&c| self.contains(c, p))
+    }
+}
+
+#[cfg(test)]
+mod tests;
