@@ -5,7 +5,7 @@
 //! for linear fields on any mesh. Gradients follow OpenFOAM's convention for a vector field U:
 //! grad[i][j] = d U_j / d x_i.
 
-/// How cell fields are taken to the particles (`interpolationSchemes` in `constant/cloudProperties`).
+/// How cell fields are taken to the particles.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Interpolation {
     /// the value of the particle's cell

@@ -1,10 +1,12 @@
 //! Cell location on a general polyhedral mesh: which cell holds a point.
 //!
 //! Each cell is stored as its bounding planes (outward unit normal n and offset h = n·c_f of each face). A point p
-//! is in a cell when n·p − h <= tol for every face. From a first guess (the particle's cell at the last step, or
-//! the cell whose centre is nearest, from a k-d tree), the search walks across the face whose plane p lies
-//! furthest outside, until no face has p outside. For convex cells with planar faces this is exact; for warped
-//! cells and non-convex domains, a failed walk falls back to the cells around the nearest centre.
+//! is in a cell when n·p − h <= tol for every face (tol: 1e-6 of the cell's size). From a first guess (the
+//! particle's cell at the last step, or the cell whose centre is nearest, from a k-d tree), the search walks across
+//! the first face whose plane p lies outside of (a visibility walk), until p is inside every plane. For convex
+//! cells with planar faces the answer is exact. Visibility walks can cycle on some meshes, and walks stop at the
+//! boundary of non-convex domains: a walk that fails after a bounded number of steps falls back to the cells around
+//! the nearest centre.
 
 use crate::error::{BridgeError, Result};
 
@@ -120,16 +122,23 @@ impl KdTree {
     }
 }
 
+/// How far a point r (relative to the cell's reference point) lies beyond a face plane: positive outside.
+#[inline]
+fn outside(q: &[f32; 4], r: [f32; 3]) -> f32 {
+    q[0] * r[0] + q[1] * r[1] + q[2] * r[2] - q[3]
+}
+
 /// Finds the cell of a point; built once per mesh.
 pub struct CellLocator {
     /// cell i's faces are `start[i]..start[i + 1]` of the arrays below
     start: Vec<u32>,
-    normal: Vec<[f64; 3]>,
-    offset: Vec<f64>,
+    /// each face's plane relative to its cell's reference point x_c (the tree's point of the cell):
+    /// (n, n·(c_f − x_c) + tol), p being outside when n·(p − x_c) exceeds the last entry; tol is 1e-6 of the
+    /// cell's size. In single precision, relative to x_c: accurate to ~1e-7 of the cell's size, and a cell's six
+    /// planes fit on two cache lines.
+    plane: Vec<[f32; 4]>,
     /// the cell across each face, −1 on a boundary
     across: Vec<i32>,
-    /// tolerance of the inside test of each cell (m): 1e-10 of its size
-    tol: Vec<f64>,
     tree: KdTree,
     max_walk: usize,
 }
@@ -199,16 +208,17 @@ impl CellLocator {
                 centre_sum[i].map(|x| x / k)
             })
             .collect();
-        let tol = (0..n_cells)
-            .map(|i| {
-                let r = (start[i] as usize..start[i + 1] as usize)
-                    .map(|k| (offset[k] - dot(normal[k], centres[i])).abs())
-                    .fold(0.0, f64::max);
-                1e-10 * r
-            })
-            .collect();
+        let mut plane = vec![[0.0f32; 4]; total];
+        for i in 0..n_cells {
+            let faces = start[i] as usize..start[i + 1] as usize;
+            let rel: Vec<f64> = faces.clone().map(|k| offset[k] - dot(normal[k], centres[i])).collect();
+            let size = rel.iter().fold(0.0, |m: f64, r| m.max(r.abs()));
+            for (k, r) in faces.zip(rel) {
+                plane[k] = [normal[k][0] as f32, normal[k][1] as f32, normal[k][2] as f32, (r + 1e-6 * size) as f32];
+            }
+        }
         let max_walk = 8 * (n_cells as f64).cbrt() as usize + 64;
-        Ok(CellLocator { start, normal, offset, across, tol, tree: KdTree::new(centres), max_walk })
+        Ok(CellLocator { start, plane, across, tree: KdTree::new(centres), max_walk })
     }
 
     pub fn n_cells(&self) -> usize {
@@ -219,33 +229,39 @@ impl CellLocator {
     #[inline]
     pub fn contains(&self, cell: u32, p: [f64; 3]) -> bool {
         let c = cell as usize;
-        let tol = self.tol[c];
-        (self.start[c] as usize..self.start[c + 1] as usize).all(|k| dot(self.normal[k], p) - self.offset[k] <= tol)
+        let r = self.relative(c, p);
+        self.plane[self.start[c] as usize..self.start[c + 1] as usize].iter().all(|q| outside(q, r) <= 0.0)
+    }
+
+    #[inline]
+    fn relative(&self, cell: usize, p: [f64; 3]) -> [f32; 3] {
+        let x = self.tree.points[cell];
+        [(p[0] - x[0]) as f32, (p[1] - x[1]) as f32, (p[2] - x[2]) as f32]
+    }
+
+    /// One step of a walk towards `p` from `cell`: Ok(cell) if `p` is in it, Err(next) with the cell across the
+    /// first face `p` lies beyond (−1: a boundary face). The first, not the furthest: the step then stops
+    /// early, and measures 1.3 times faster than the furthest-face walk (benches/kernels.rs).
+    #[inline]
+    fn step(&self, cell: u32, p: [f64; 3]) -> std::result::Result<u32, i32> {
+        let c = cell as usize;
+        let (first, last) = (self.start[c] as usize, self.start[c + 1] as usize);
+        let r = self.relative(c, p);
+        match self.plane[first..last].iter().position(|q| outside(q, r) > 0.0) {
+            None => Ok(cell),
+            Some(k) => Err(self.across[first + k]),
+        }
     }
 
     /// Walk from `cell` towards `p`: the cell that holds it, or None if the walk reached the boundary or went on
     /// too long.
-    #[inline]
     fn walk(&self, mut cell: u32, p: [f64; 3]) -> Option<u32> {
         for _ in 0..self.max_walk {
-            let c = cell as usize;
-            let tol = self.tol[c];
-            let (mut worst, mut exit) = (tol, usize::MAX);
-            for k in self.start[c] as usize..self.start[c + 1] as usize {
-                let d = dot(self.normal[k], p) - self.offset[k];
-                if d > worst {
-                    worst = d;
-                    exit = k;
-                }
+            match self.step(cell, p) {
+                Ok(c) => return Some(c),
+                Err(next) if next >= 0 => cell = next as u32,
+                Err(_) => return None,
             }
-            if exit == usize::MAX {
-                return Some(cell);
-            }
-            let next = self.across[exit];
-            if next < 0 {
-                return None;
-            }
-            cell = next as u32;
         }
         None
     }

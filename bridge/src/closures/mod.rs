@@ -126,6 +126,48 @@ impl FromStr for DragModel {
     }
 }
 
+/// The state of a batch of particles in the fluid, structure-of-arrays, one entry per particle.
+pub struct ParticleFluidState<'a> {
+    /// diameter (m)
+    pub d: &'a [f64],
+    /// fluid fraction at the particle, in (0, 1]
+    pub eps_f: &'a [f64],
+    /// slip velocity U_f − u_p (m/s), by component
+    pub slip: [&'a [f64]; 3],
+    /// fluid vorticity curl U_f at the particle (1/s), by component
+    pub vorticity: [&'a [f64]; 3],
+}
+
+/// Drag and, if `lift_coefficient` is given (C_l), Saffman lift on a batch: `k[i]` the implicit drag coefficient
+/// (kg/s) and `force[c][i]` the sum of both forces (N). The error names the first particle whose eps_f is outside
+/// (0, 1].
+pub fn drag_and_lift(
+    model: DragModel,
+    fluid: &FluidProperties,
+    lift_coefficient: Option<f64>,
+    s: &ParticleFluidState,
+    k: &mut [f64],
+    force: [&mut [f64]; 3],
+) -> Result<(), ClosureError> {
+    model.coefficients(fluid, s.d, s.eps_f, s.slip, k)?;
+    let [fx, fy, fz] = force;
+    for i in 0..k.len() {
+        let slip = [s.slip[0][i], s.slip[1][i], s.slip[2][i]];
+        let mut f = slip.map(|c| k[i] * c);
+        if let Some(c_l) = lift_coefficient {
+            let w = [s.vorticity[0][i], s.vorticity[1][i], s.vorticity[2][i]];
+            let l = lift(fluid, c_l, s.d[i], slip, w);
+            for c in 0..3 {
+                f[c] += l[c];
+            }
+        }
+        fx[i] = f[0];
+        fy[i] = f[1];
+        fz[i] = f[2];
+    }
+    Ok(())
+}
+
 /// A closure input outside its domain.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ClosureError {

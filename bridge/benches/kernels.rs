@@ -1,0 +1,172 @@
+//! Benchmarks of sedibridge's per-step kernels, each beside a baseline measured in the same run.
+//! Run on one core: `taskset -c 0 cargo bench --bench kernels` (or `scripts/bench`).
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use sedibridge::averaging::{deposit, Smoother, Smoothing};
+use sedibridge::closures::{drag_and_lift, DragModel, ParticleFluidState};
+use sedibridge::config::FluidProperties;
+use sedibridge::halo::SerialHalo;
+use sedibridge::locate::{CellLocator, PolyMesh};
+use sedibridge::mesh::structured_box;
+use std::hint::black_box;
+
+fn uniform(seed: u64) -> impl FnMut() -> f64 {
+    let mut s = seed;
+    move || {
+        s = s.wrapping_add(0x9E3779B97F4A7C15);
+        let mut z = s;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// Sheet-flow-like particle states: d = 0.27 mm, eps_f in [0.4, 1], slip up to 0.1 m/s, vorticity up to 100 1/s.
+fn closures(c: &mut Criterion) {
+    let n = 100_000;
+    let mut rnd = uniform(1);
+    let d = vec![0.27e-3; n];
+    let eps_f: Vec<f64> = (0..n).map(|_| 0.4 + 0.6 * rnd()).collect();
+    let comp = |rnd: &mut dyn FnMut() -> f64, s: f64| (0..n).map(|_| s * (2.0 * rnd() - 1.0)).collect::<Vec<f64>>();
+    let slip = [comp(&mut rnd, 0.1), comp(&mut rnd, 0.1), comp(&mut rnd, 0.1)];
+    let vort = [comp(&mut rnd, 100.0), comp(&mut rnd, 100.0), comp(&mut rnd, 100.0)];
+    let state = ParticleFluidState {
+        d: &d,
+        eps_f: &eps_f,
+        slip: [&slip[0], &slip[1], &slip[2]],
+        vorticity: [&vort[0], &vort[1], &vort[2]],
+    };
+    let fluid = FluidProperties::new(1000.0, 1e-6).unwrap();
+    let mut k = vec![0.0; n];
+    let (mut fx, mut fy, mut fz) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let mut g = c.benchmark_group("closures");
+    g.throughput(Throughput::Elements(n as u64));
+    // Baseline: Stokes drag, no lift: the same loads and stores with next to no arithmetic.
+    g.bench_function("baseline: Stokes drag", |b| {
+        b.iter(|| drag_and_lift(DragModel::Stokes, &fluid, None, black_box(&state), &mut k, [&mut fx, &mut fy, &mut fz]))
+    });
+    g.bench_function("Syamlal-O'Brien drag + lift", |b| {
+        b.iter(|| {
+            drag_and_lift(DragModel::SyamlalOBrien, &fluid, Some(1.6), black_box(&state), &mut k, [&mut fx, &mut fy, &mut fz])
+        })
+    });
+    g.finish();
+}
+
+/// The 80 x 180 x 40 mesh of the paper's Case 1 (uniform here), as a polyhedral mesh for location.
+fn box_polymesh(n: [usize; 3], h: [f64; 3]) -> PolyMesh {
+    let v = |i: usize, j: usize, k: usize| (i + (n[0] + 1) * (j + (n[1] + 1) * k)) as u32;
+    let cell = |i: usize, j: usize, k: usize| (i + n[0] * (j + n[1] * k)) as u32;
+    let mut points = Vec::new();
+    for k in 0..=n[2] {
+        for j in 0..=n[1] {
+            for i in 0..=n[0] {
+                points.push([i as f64 * h[0], j as f64 * h[1], k as f64 * h[2]]);
+            }
+        }
+    }
+    let mut mesh = PolyMesh { points, faces: vec![], owner: vec![], neighbour: vec![] };
+    let mut add = |f: Vec<u32>, o: u32, nb: i32| {
+        mesh.faces.push(f);
+        mesh.owner.push(o);
+        mesh.neighbour.push(nb);
+    };
+    for k in 0..n[2] {
+        for j in 0..n[1] {
+            for i in 0..n[0] {
+                let c = cell(i, j, k);
+                // the +x, +y, +z faces of each cell, and the boundary faces on the low sides
+                let px = vec![v(i + 1, j, k), v(i + 1, j + 1, k), v(i + 1, j + 1, k + 1), v(i + 1, j, k + 1)];
+                let py = vec![v(i, j + 1, k), v(i, j + 1, k + 1), v(i + 1, j + 1, k + 1), v(i + 1, j + 1, k)];
+                let pz = vec![v(i, j, k + 1), v(i + 1, j, k + 1), v(i + 1, j + 1, k + 1), v(i, j + 1, k + 1)];
+                add(px, c, if i + 1 < n[0] { cell(i + 1, j, k) as i32 } else { -1 });
+                add(py, c, if j + 1 < n[1] { cell(i, j + 1, k) as i32 } else { -1 });
+                add(pz, c, if k + 1 < n[2] { cell(i, j, k + 1) as i32 } else { -1 });
+                if i == 0 {
+                    add(vec![v(0, j, k), v(0, j, k + 1), v(0, j + 1, k + 1), v(0, j + 1, k)], c, -1);
+                }
+                if j == 0 {
+                    add(vec![v(i, 0, k), v(i + 1, 0, k), v(i + 1, 0, k + 1), v(i, 0, k + 1)], c, -1);
+                }
+                if k == 0 {
+                    add(vec![v(i, j, 0), v(i, j + 1, 0), v(i + 1, j + 1, 0), v(i + 1, j, 0)], c, -1);
+                }
+            }
+        }
+    }
+    mesh
+}
+
+/// 256,000 grains in the lower third of the Case 1 mesh, in cell order (as LAMMPS's spatial sort keeps them),
+/// each moved by up to half a cell since the last step: locate from the last cell and deposit their volume.
+fn location_and_deposition(c: &mut Criterion) {
+    let n = [80, 180, 40];
+    let h = [0.4676e-3, 0.4167e-3, 0.54e-3];
+    let mesh = box_polymesh(n, h);
+    let locator = CellLocator::new(&mesh).unwrap();
+    let mut rnd = uniform(2);
+    let np = 256_000;
+    let mut x: Vec<[f64; 3]> = (0..np)
+        .map(|_| [rnd() * n[0] as f64 * h[0], rnd() * 60.0 * h[1], rnd() * n[2] as f64 * h[2]])
+        .collect();
+    let mut last: Vec<i32> = x.iter().map(|p| locator.locate(*p, None).unwrap() as i32).collect();
+    let mut order: Vec<usize> = (0..np).collect();
+    order.sort_by_key(|&i| last[i]);
+    x = order.iter().map(|&i| x[i]).collect();
+    last = order.iter().map(|&i| last[i]).collect();
+    let moved: Vec<[f64; 3]> = x
+        .iter()
+        .map(|p| {
+            let q: [f64; 3] = std::array::from_fn(|d| p[d] + 0.5 * h[d] * (2.0 * rnd() - 1.0));
+            std::array::from_fn(|d| q[d].clamp(1e-9, n[d] as f64 * h[d] - 1e-9))
+        })
+        .collect();
+    let volume = vec![std::f64::consts::PI * 0.27e-3f64.powi(3) / 6.0; np];
+    let mut cells = last.clone();
+    let mut field = vec![0.0; locator.n_cells()];
+    let mut g = c.benchmark_group("deposition");
+    g.throughput(Throughput::Elements(np as u64));
+    g.bench_function("baseline: deposition into known cells", |b| {
+        b.iter(|| {
+            field.iter_mut().for_each(|v| *v = 0.0);
+            deposit(black_box(&last), &volume, &mut field);
+        })
+    });
+    g.bench_function("location from last cell + deposition", |b| {
+        b.iter(|| {
+            for i in 0..np {
+                cells[i] = locator.locate(black_box(moved[i]), Some(last[i] as u32)).map_or(-1, |c| c as i32);
+            }
+            field.iter_mut().for_each(|v| *v = 0.0);
+            deposit(black_box(&cells), &volume, &mut field);
+        })
+    });
+    g.finish();
+    assert!(cells.iter().all(|&c| c >= 0));
+}
+
+/// Six implicit smoothing steps to b = 4d on the 576,000-cell Case 1 mesh (uniform cells here), from a bed-like
+/// solid fraction; scripts/bench-smoothing compares it with laplacianFoam on the same mesh.
+fn smoothing(c: &mut Criterion) {
+    let n = [80, 180, 40];
+    let h = 0.4676e-3;
+    let mesh = structured_box(n, h, [0.0; 3], [false; 3]);
+    let mut rnd = uniform(3);
+    let phi0: Vec<f64> = mesh.centres().iter().map(|x| if x[1] < 60.0 * h { 0.6 * rnd() } else { 0.0 }).collect();
+    let mut g = c.benchmark_group("smoothing");
+    g.sample_size(10);
+    for steps in [6u32] {
+        let s = Smoothing { bandwidth: 4.0 * 0.27e-3, steps, ..Smoothing::default() };
+        let mut smoother = Smoother::new(&mesh, &s).unwrap();
+        g.bench_with_input(BenchmarkId::new("576k cells, b = 4d", steps), &steps, |b, _| {
+            b.iter(|| {
+                let mut phi = phi0.clone();
+                smoother.smooth(&mesh, &SerialHalo, &mut phi).unwrap()
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, closures, location_and_deposition, smoothing);
+criterion_main!(benches);
