@@ -70,17 +70,22 @@ pub struct SmoothingReport {
     pub residuals: Vec<f64>,
 }
 
-/// A smoothing operator prepared for one mesh: the face coefficients a_f = n·D·n |S_f|/|d| and work space.
+/// A smoothing operator prepared for one mesh: the face coefficients dtau a_f, with a_f = n·D·n |S_f|/|d|, in
+/// compact arrays, and work space.
 pub struct Smoother {
     dtau: f64,
     steps: u32,
     tolerance: f64,
     max_iterations: u32,
-    /// a_f of the internal and cyclic faces, and of the processor faces
-    a: Vec<f64>,
-    a_proc: Vec<f64>,
-    /// V_i + dtau sum_f a_f, the diagonal
+    /// (owner, neighbour) of the internal and cyclic faces, and their dtau a_f
+    cells: Vec<[u32; 2]>,
+    da: Vec<f64>,
+    /// the cell of each processor face, and its dtau a_f
+    proc_cell: Vec<u32>,
+    da_proc: Vec<f64>,
+    /// V_i + dtau sum_f a_f, the diagonal, and its inverse (the Jacobi preconditioner)
     diag: Vec<f64>,
+    inv_diag: Vec<f64>,
     work: Work,
 }
 
@@ -127,50 +132,38 @@ impl Smoother {
             return Err(err("smoothDirection", format!("gives a negative diffusivity across face {k}: not positive semi-definite")));
         }
         let dtau = if s.bandwidth > 0.0 { s.bandwidth * s.bandwidth / 4.0 / s.steps as f64 } else { 0.0 };
+        let cells: Vec<[u32; 2]> = mesh.faces().iter().map(|f| [f.owner, f.neighbour]).collect();
+        let da: Vec<f64> = a.iter().map(|a| dtau * a).collect();
+        let proc_cell: Vec<u32> = mesh.processor_patches().iter().flat_map(|p| p.faces.iter().map(|f| f.cell)).collect();
+        let da_proc: Vec<f64> = a_proc.iter().map(|a| dtau * a).collect();
         let mut diag = mesh.volumes().to_vec();
-        for (f, af) in mesh.faces().iter().zip(&a) {
-            diag[f.owner as usize] += dtau * af;
-            diag[f.neighbour as usize] += dtau * af;
+        for ([o, n], d) in cells.iter().zip(&da) {
+            diag[*o as usize] += d;
+            diag[*n as usize] += d;
         }
-        let proc_cells = mesh.processor_patches().iter().flat_map(|p| p.faces.iter().map(|f| f.cell as usize));
-        for (c, af) in proc_cells.zip(&a_proc) {
-            diag[c] += dtau * af;
+        for (c, d) in proc_cell.iter().zip(&da_proc) {
+            diag[*c as usize] += d;
         }
+        let inv_diag = diag.iter().map(|d| 1.0 / d).collect();
         Ok(Smoother {
             dtau,
             steps: if dtau > 0.0 { s.steps } else { 0 },
             tolerance: s.tolerance,
             max_iterations: s.max_iterations,
-            a,
-            a_proc,
+            cells,
+            da,
+            proc_cell,
+            da_proc,
             diag,
+            inv_diag,
             work: Work::default(),
         })
-    }
-
-    /// q = (V + dtau L) p, with p's values at the other side of processor faces from the halo.
-    fn apply(&mut self, mesh: &MeshGraph, halo: &dyn Halo) {
-        let w = &mut self.work;
-        exchange(mesh, halo, &w.p, &mut w.send, &mut w.recv);
-        for i in 0..w.p.len() {
-            w.q[i] = self.diag[i] * w.p[i];
-        }
-        let da = self.dtau;
-        for (f, af) in mesh.faces().iter().zip(&self.a) {
-            let (o, n) = (f.owner as usize, f.neighbour as usize);
-            w.q[o] -= da * af * w.p[n];
-            w.q[n] -= da * af * w.p[o];
-        }
-        let proc_cells = mesh.processor_patches().iter().flat_map(|p| p.faces.iter().map(|f| f.cell as usize));
-        for ((c, af), remote) in proc_cells.zip(&self.a_proc).zip(&w.recv) {
-            w.q[c] -= da * af * remote;
-        }
     }
 
     /// Smooth a cell field in place (an intensive quantity: per unit volume). Returns the iterations and residuals.
     pub fn smooth(&mut self, mesh: &MeshGraph, halo: &dyn Halo, phi: &mut [f64]) -> Result<SmoothingReport> {
         let n = mesh.n_cells();
-        if phi.len() != n {
+        if phi.len() != n || self.diag.len() != n {
             return Err(BridgeError::usage(format!("smooth: {} values for {n} cells", phi.len())));
         }
         if let Some(i) = phi.iter().position(|v| !v.is_finite()) {
@@ -189,49 +182,97 @@ impl Smoother {
         Ok(report)
     }
 
-    /// Solve (V + dtau L) x = V phi by Jacobi-preconditioned conjugate gradients from x = phi.
+    /// q = M p for M = V + dtau L; returns this rank's part of p·q. The diagonal part is done by the caller's
+    /// loop (`q = diag p`, with its sum of diag p^2 in `pdp`), this adds the faces: each face subtracts
+    /// dtau a_f p_j from q_i, and 2 dtau a_f p_i p_j from p·q.
+    fn add_faces(&mut self, mesh: &MeshGraph, halo: &dyn Halo, pdp: f64) -> f64 {
+        let w = &mut self.work;
+        exchange(mesh, halo, &w.p, &mut w.send, &mut w.recv);
+        let (p, q) = (&w.p, &mut w.q);
+        let mut off = 0.0;
+        for ([o, n], d) in self.cells.iter().zip(&self.da) {
+            let (o, n) = (*o as usize, *n as usize);
+            let (po, pn) = (p[o], p[n]);
+            q[o] -= d * pn;
+            q[n] -= d * po;
+            off += d * po * pn;
+        }
+        let mut off_proc = 0.0;
+        for ((c, d), remote) in self.proc_cell.iter().zip(&self.da_proc).zip(&w.recv) {
+            let c = *c as usize;
+            q[c] -= d * remote;
+            off_proc += d * p[c] * remote;
+        }
+        pdp - 2.0 * off - off_proc
+    }
+
+    /// Solve (V + dtau L) x = V phi by Jacobi-preconditioned conjugate gradients from x = phi, with the vector
+    /// updates fused into few passes over memory (the solve is bound by memory traffic).
     fn solve_step(&mut self, mesh: &MeshGraph, halo: &dyn Halo, phi: &[f64]) -> Result<(u32, f64)> {
         let n = phi.len();
         let vol = mesh.volumes();
-        self.work.x.copy_from_slice(phi);
-        self.work.p.copy_from_slice(phi);
-        self.apply(mesh, halo);
+        {
+            let w = &mut self.work;
+            w.x.copy_from_slice(phi);
+            w.p.copy_from_slice(phi);
+            for i in 0..n {
+                w.q[i] = self.diag[i] * phi[i];
+            }
+        }
+        self.add_faces(mesh, halo, 0.0);
         // OpenFOAM's normalisation: sum |Ax − A xRef| + |b − A xRef|, xRef the mean of x; A xRef = V xRef,
         // because L annihilates a uniform field.
         let mean = halo.sum(phi.iter().sum()) / halo.sum(n as f64);
-        let mut norm_local = 0.0;
-        for i in 0..n {
-            let a_ref = vol[i] * mean;
-            let b = vol[i] * phi[i];
-            norm_local += (self.work.q[i] - a_ref).abs() + (b - a_ref).abs();
-            self.work.r[i] = b - self.work.q[i];
+        let (mut norm_local, mut res_local, mut rz_local) = (0.0, 0.0, 0.0);
+        {
+            let w = &mut self.work;
+            for i in 0..n {
+                let a_ref = vol[i] * mean;
+                let b = vol[i] * phi[i];
+                norm_local += (w.q[i] - a_ref).abs() + (b - a_ref).abs();
+                let r = b - w.q[i];
+                w.r[i] = r;
+                w.z[i] = r * self.inv_diag[i];
+                res_local += r.abs();
+                rz_local += r * w.z[i];
+            }
         }
         let norm = halo.sum(norm_local) + 1e-300;
-        let residual = |r: &[f64]| halo.sum(r.iter().map(|v| v.abs()).sum()) / norm;
-        let mut res = residual(&self.work.r);
+        let mut res = halo.sum(res_local) / norm;
+        let mut rz = halo.sum(rz_local);
+        let mut beta = 0.0;
         let mut it = 0;
-        let mut rz = 0.0;
         while res > self.tolerance && it < self.max_iterations {
-            let w = &mut self.work;
-            for i in 0..n {
-                w.z[i] = w.r[i] / self.diag[i];
+            let mut pdp = 0.0;
+            {
+                let w = &mut self.work;
+                for i in 0..n {
+                    let p = w.z[i] + beta * w.p[i];
+                    w.p[i] = p;
+                    w.q[i] = self.diag[i] * p;
+                    pdp += self.diag[i] * p * p;
+                }
             }
-            let rz_new = halo.sum((0..n).map(|i| w.r[i] * w.z[i]).sum());
-            let beta = if it == 0 { 0.0 } else { rz_new / rz };
-            rz = rz_new;
-            for i in 0..n {
-                w.p[i] = w.z[i] + beta * w.p[i];
-            }
-            self.apply(mesh, halo);
-            let w = &mut self.work;
-            let pq = halo.sum((0..n).map(|i| w.p[i] * w.q[i]).sum());
+            let pq = halo.sum(self.add_faces(mesh, halo, pdp));
             let alpha = rz / pq;
-            for i in 0..n {
-                w.x[i] += alpha * w.p[i];
-                w.r[i] -= alpha * w.q[i];
+            let (mut res_local, mut rz_local) = (0.0, 0.0);
+            {
+                let w = &mut self.work;
+                for i in 0..n {
+                    w.x[i] += alpha * w.p[i];
+                    let r = w.r[i] - alpha * w.q[i];
+                    w.r[i] = r;
+                    let z = r * self.inv_diag[i];
+                    w.z[i] = z;
+                    res_local += r.abs();
+                    rz_local += r * z;
+                }
             }
+            let rz_new = halo.sum(rz_local);
+            res = halo.sum(res_local) / norm;
+            beta = rz_new / rz;
+            rz = rz_new;
             it += 1;
-            res = residual(&w.r);
         }
         if res > self.tolerance {
             return Err(BridgeError::usage(format!(
@@ -242,23 +283,23 @@ impl Smoother {
         Ok((it, res))
     }
 
-    /// phi_i += dtau / V_i sum_f a_f (x_j − x_i): the step in conservative flux form.
+    /// phi_i += 1 / V_i sum_f dtau a_f (x_j − x_i): the step in conservative flux form.
     fn flux_update(&mut self, mesh: &MeshGraph, halo: &dyn Halo, phi: &mut [f64]) {
         let w = &mut self.work;
         exchange(mesh, halo, &w.x, &mut w.send, &mut w.recv);
         w.q.iter_mut().for_each(|v| *v = 0.0);
-        for (f, af) in mesh.faces().iter().zip(&self.a) {
-            let (o, n) = (f.owner as usize, f.neighbour as usize);
-            let flux = af * (w.x[n] - w.x[o]);
+        for ([o, n], d) in self.cells.iter().zip(&self.da) {
+            let (o, n) = (*o as usize, *n as usize);
+            let flux = d * (w.x[n] - w.x[o]);
             w.q[o] += flux;
             w.q[n] -= flux;
         }
-        let proc_cells = mesh.processor_patches().iter().flat_map(|p| p.faces.iter().map(|f| f.cell as usize));
-        for ((c, af), remote) in proc_cells.zip(&self.a_proc).zip(&w.recv) {
-            w.q[c] += af * (remote - w.x[c]);
+        for ((c, d), remote) in self.proc_cell.iter().zip(&self.da_proc).zip(&w.recv) {
+            let c = *c as usize;
+            w.q[c] += d * (remote - w.x[c]);
         }
         for ((p, q), v) in phi.iter_mut().zip(&w.q).zip(mesh.volumes()) {
-            *p += self.dtau * q / v;
+            *p += q / v;
         }
     }
 }
