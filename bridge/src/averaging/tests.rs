@@ -1,44 +1,6 @@
 use super::*;
 use crate::halo::{SerialHalo, ThreadHalo};
-use crate::mesh::{structured_box, Face, ProcessorFace, ProcessorPatch};
-
-/// Split a mesh among ranks by `rank_of[cell]`: each part keeps its cells (in order) and its internal faces, and
-/// gets a processor face for each face that joins two parts, listed in the global face order on both sides.
-fn decompose(mesh: &MeshGraph, rank_of: &[i32], n_ranks: i32) -> Vec<(MeshGraph, Vec<usize>)> {
-    let mut local = vec![0u32; mesh.n_cells()];
-    let mut cells: Vec<Vec<usize>> = vec![Vec::new(); n_ranks as usize];
-    for (c, &r) in rank_of.iter().enumerate() {
-        local[c] = cells[r as usize].len() as u32;
-        cells[r as usize].push(c);
-    }
-    (0..n_ranks)
-        .map(|r| {
-            let mine = &cells[r as usize];
-            let mut faces = Vec::new();
-            let mut patches: Vec<ProcessorPatch> = Vec::new();
-            for f in mesh.faces() {
-                let (ro, rn) = (rank_of[f.owner as usize], rank_of[f.neighbour as usize]);
-                let (cell, other, normal) = match (ro == r, rn == r) {
-                    (true, true) => {
-                        faces.push(Face { owner: local[f.owner as usize], neighbour: local[f.neighbour as usize], ..*f });
-                        continue;
-                    }
-                    (true, false) => (f.owner, rn, f.normal),
-                    (false, true) => (f.neighbour, ro, f.normal.map(|c| -c)),
-                    (false, false) => continue,
-                };
-                let face = ProcessorFace { cell: local[cell as usize], coeff: f.coeff, normal };
-                match patches.iter_mut().find(|p| p.neighbour_rank == other) {
-                    Some(p) => p.faces.push(face),
-                    None => patches.push(ProcessorPatch { neighbour_rank: other, faces: vec![face] }),
-                }
-            }
-            let volumes = mine.iter().map(|&c| mesh.volumes()[c]).collect();
-            let centres = mine.iter().map(|&c| mesh.centres()[c]).collect();
-            (MeshGraph::new(volumes, centres, faces, patches).unwrap(), mine.clone())
-        })
-        .collect()
-}
+use crate::mesh::{decompose, structured_box};
 
 fn total(mesh: &MeshGraph, phi: &[f64]) -> f64 {
     mesh.volumes().iter().zip(phi).map(|(v, p)| v * p).sum()
