@@ -33,6 +33,39 @@ pub fn deposit(cells: &[i32], amount: &[f64], out: &mut [f64]) {
     }
 }
 
+/// PCM deposition of a vector quantity (momentum, force): `amount[i]` added to the cell `cells[i]`.
+pub fn deposit_vector(cells: &[i32], amount: &[[f64; 3]], out: &mut [[f64; 3]]) {
+    for (&c, a) in cells.iter().zip(amount) {
+        if c >= 0 {
+            let o = &mut out[c as usize];
+            for k in 0..3 {
+                o[k] += a[k];
+            }
+        }
+    }
+}
+
+/// The fluid fraction eps_f = 1 − min(eps_s, max_alpha) of each cell. The solid fraction is capped at
+/// `max_alpha` (SediFoam's `maxPossibleAlpha`), so that eps_f never falls below 1 − max_alpha where smoothing
+/// or a coarse mesh packs more particle volume into a cell than a packing can hold; eps_f stays in (0, 1].
+/// A negative or non-finite eps_s is an error naming the cell.
+pub fn fluid_fraction(eps_s: &[f64], max_alpha: f64, eps_f: &mut [f64]) -> Result<()> {
+    if !(max_alpha > 0.0 && max_alpha < 1.0) {
+        return Err(BridgeError::Dictionary {
+            file: crate::config::CLOUD_PROPERTIES.into(),
+            entry: "maxPossibleAlpha".into(),
+            message: format!("{max_alpha} is not in (0, 1)"),
+        });
+    }
+    for (i, (e, f)) in eps_s.iter().zip(eps_f.iter_mut()).enumerate() {
+        if !(e.is_finite() && *e >= 0.0) {
+            return Err(BridgeError::usage(format!("cell {i}: solid fraction {e} is not a non-negative number")));
+        }
+        *f = 1.0 - e.min(max_alpha);
+    }
+    Ok(())
+}
+
 /// Settings of the smoothing, from `constant/cloudProperties`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Smoothing {
@@ -300,6 +333,21 @@ impl Smoother {
             }
             layers *= 2;
         }
+    }
+
+    /// Smooth a vector field component by component.
+    pub fn smooth_vector(&mut self, mesh: &MeshGraph, halo: &dyn Halo, field: &mut [[f64; 3]]) -> Result<()> {
+        let mut component = vec![0.0; field.len()];
+        for k in 0..3 {
+            for (c, v) in component.iter_mut().zip(field.iter()) {
+                *c = v[k];
+            }
+            self.smooth(mesh, halo, &mut component)?;
+            for (v, c) in field.iter_mut().zip(&component) {
+                v[k] = *c;
+            }
+        }
+        Ok(())
     }
 
     /// Mark the cells within `layers` face layers of a non-zero value or a processor face, and build the region's

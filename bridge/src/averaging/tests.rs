@@ -249,3 +249,29 @@ fn region_smoothing_matches_the_whole_mesh() {
     assert!((ta - tb).abs() < 1e-12 * tb);
     println!("region: {} of {} cells, iterations {:?}", ra.cells_solved, tall.n_cells(), ra.iterations);
 }
+
+#[test]
+fn vectors_deposit_and_smooth_by_component() {
+    let mesh = structured_box([6, 6, 6], 1.0, [0.0; 3], [true; 3]);
+    let mut field = vec![[0.0; 3]; mesh.n_cells()];
+    deposit_vector(&[10, -1, 100], &[[1.0, -2.0, 0.5], [9.0; 3], [0.0, 1.0, 0.0]], &mut field);
+    assert_eq!(field[10], [1.0, -2.0, 0.5]);
+    let mut smoother = Smoother::new(&mesh, &smoothing(1.5, 6)).unwrap();
+    smoother.smooth_vector(&mesh, &SerialHalo, &mut field).unwrap();
+    let sum = field.iter().fold([0.0; 3], |s, v| [s[0] + v[0], s[1] + v[1], s[2] + v[2]]);
+    assert!((sum[0] - 1.0).abs() < 1e-13 && (sum[1] + 1.0).abs() < 1e-13 && (sum[2] - 0.5).abs() < 1e-13, "{sum:?}");
+    assert!(field[10][0] < 1.0 && field[10][0] > 0.0);
+}
+
+/// The solid fraction is capped at maxPossibleAlpha; bad values are named.
+#[test]
+fn fluid_fraction_caps_the_solid_fraction() {
+    let mut eps_f = vec![0.0; 3];
+    fluid_fraction(&[0.0, 0.3, 0.9], 0.64, &mut eps_f).unwrap();
+    assert_eq!(eps_f[0], 1.0);
+    assert!((eps_f[1] - 0.7).abs() < 1e-15 && (eps_f[2] - 0.36).abs() < 1e-15);
+    let e = fluid_fraction(&[0.1, -0.2, 0.0], 0.64, &mut eps_f).unwrap_err().to_string();
+    assert!(e.contains("cell 1: solid fraction -0.2"), "{e}");
+    let e = fluid_fraction(&[0.1], 1.0, &mut eps_f).unwrap_err().to_string();
+    assert!(e.contains("entry 'maxPossibleAlpha'"), "{e}");
+}
