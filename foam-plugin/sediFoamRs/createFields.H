@@ -47,18 +47,69 @@ autoPtr<incompressible::turbulenceModel> turbulence
     incompressible::turbulenceModel::New(U, phi, laminarTransport)
 );
 
-Info<< "Reading cloudProperties\n" << endl;
-IOdictionary cloudProperties
+// The coupling dictionary; without it the run has no particles
+IOobject cloudPropertiesIO
+(
+    "cloudProperties",
+    runTime.constant(),
+    mesh,
+    IOobject::MUST_READ,
+    IOobject::NO_WRITE
+);
+const bool particles = cloudPropertiesIO.typeHeaderOk<IOdictionary>(true);
+if (!particles)
+{
+    Info<< "No constant/cloudProperties: a fluid-only run\n" << endl;
+}
+
+// Solid and fluid volume fractions, eps_s and eps_f = 1 - eps_s, and the
+// solid phase's velocity and flux: zero where there are no particles
+volScalarField epss
 (
     IOobject
     (
-        "cloudProperties",
-        runTime.constant(),
+        "epss",
+        runTime.timeName(),
         mesh,
-        IOobject::MUST_READ,
-        IOobject::NO_WRITE
-    )
+        IOobject::READ_IF_PRESENT,
+        IOobject::AUTO_WRITE
+    ),
+    mesh,
+    dimensionedScalar(dimless, Zero)
 );
+
+volScalarField epsf
+(
+    IOobject
+    (
+        "epsf",
+        runTime.timeName(),
+        mesh,
+        IOobject::NO_READ,
+        IOobject::AUTO_WRITE
+    ),
+    1 - epss
+);
+
+volVectorField Us
+(
+    IOobject
+    (
+        "Us",
+        runTime.timeName(),
+        mesh,
+        IOobject::READ_IF_PRESENT,
+        IOobject::AUTO_WRITE
+    ),
+    mesh,
+    dimensionedVector(dimVelocity, Zero)
+);
+
+surfaceScalarField phiS("phiS", fvc::flux(Us));
+
+// What drives the flow (constant/driveProperties; none if it is absent)
+autoPtr<fluidDrive> drive(fluidDrive::New(mesh));
+drive->checkInitial(U, epsf);
 
 // The particles' reaction on the fluid (N/m^3), from the bridge
 volVectorField fParticle

@@ -1,27 +1,29 @@
+// Pressure correction for the mixture's continuity,
+//   div(eps_f phi + eps_s phiS) = 0,
+// with the fluid flux phi = phiHbyA - eps_f rAU snGrad(p) |Sf|:
+//   laplacian(eps_f^2 rAU, p) = div(eps_f phiHbyA + eps_s phiS).
+
 volScalarField rAU(1.0/UEqn.A());
+surfaceScalarField rAUf("rAUf", fvc::interpolate(rAU));
 volVectorField HbyA(constrainHbyA(rAU*UEqn.H(), U, p));
 surfaceScalarField phiHbyA
 (
     "phiHbyA",
     fvc::flux(HbyA)
-  + MRF.zeroFilter(fvc::interpolate(rAU)*fvc::ddtCorr(U, phi))
+  + MRF.zeroFilter(rAUf*fvc::ddtCorr(U, phi))
 );
 
 MRF.makeRelative(phiHbyA);
 
 adjustPhi(phiHbyA, U, p);
 
-// Update the pressure BCs to ensure flux consistency
-constrainPressure(p, U, phiHbyA, rAU, MRF);
-
 // Non-orthogonal pressure corrector loop
 while (piso.correctNonOrthogonal())
 {
-    // Pressure corrector
-
     fvScalarMatrix pEqn
     (
-        fvm::laplacian(rAU, p) == fvc::div(phiHbyA)
+        fvm::laplacian(sqr(epsff)*rAUf, p)
+     == fvc::div(epsff*phiHbyA + epssf*phiS)
     );
 
     pEqn.setReference(pRefCell, pRefValue);
@@ -30,12 +32,13 @@ while (piso.correctNonOrthogonal())
 
     if (piso.finalNonOrthogonalIter())
     {
-        phi = phiHbyA - pEqn.flux();
+        phi = phiHbyA - pEqn.flux()/epsff;
     }
 }
 
-#include "continuityErrs.H"
+#include "mixtureContinuityErrs.H"
 
-U = HbyA - rAU*fvc::grad(p);
+U = HbyA - rAU*epsf*fvc::grad(p);
 U.correctBoundaryConditions();
+drive->correct(U, epsf);
 fvOptions.correct(U);

@@ -7,10 +7,13 @@ Application
 
 Description
     Transient solver for an incompressible fluid carrying discrete particles
-    that LAMMPS moves, coupled through the sedibridge library: PISO for the
-    fluid, any incompressible turbulence model (laminar, LES kEqn, ...), the
-    particles' reaction as a momentum source. The fluid phase is single-phase
-    here (the particles' volume is not yet taken from the fluid).
+    that LAMMPS moves, coupled through the sedibridge library: the locally
+    averaged equations (paper Eq. 2) in the fluid fractions eps_f = epsf and
+    eps_s = epss, PISO, any incompressible turbulence model (laminar, LES
+    kEqn, ...), a driving pressure gradient (constant/driveProperties), and
+    the particles' reaction as a momentum source. In this version the coupled
+    particles do not yet set epss and Us: they stay as read from the start
+    time (zero by default).
 
     One CFD step:
       1. the bridge gathers the particles at t_n; the solver locates them and
@@ -19,7 +22,8 @@ Description
       2. PISO advances the fluid to t_n+1 with that source;
       3. LAMMPS runs the DEM sub-steps to t_n+1 with the forces held.
 
-    The coupling is set in constant/cloudProperties; the fluid density
+    The coupling is set in constant/cloudProperties (without it the run has
+    no particles and needs no LAMMPS); the fluid density
     (rhob) and viscosity (nu) in constant/transportProperties.
 
 \*---------------------------------------------------------------------------*/
@@ -31,6 +35,7 @@ Description
 #include "fvOptions.H"
 #include "clockTime.H"
 #include "sediBridge.H"
+#include "fluidDrive.H"
 
 // * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * //
 
@@ -55,7 +60,16 @@ int main(int argc, char *argv[])
     turbulence->validate();
 
     // The bridge is destroyed before args, so LAMMPS closes before MPI ends.
-    sediBridge bridge(mesh, cloudProperties, rhob.value(), nu.value());
+    autoPtr<sediBridge> bridge;
+    if (particles)
+    {
+        Info<< "Reading cloudProperties\n" << endl;
+        const IOdictionary cloudProperties(cloudPropertiesIO);
+        bridge.reset
+        (
+            new sediBridge(mesh, cloudProperties, rhob.value(), nu.value())
+        );
+    }
 
     // * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * //
 
@@ -72,12 +86,19 @@ int main(int argc, char *argv[])
         #include "CourantNo.H"
 
         // Particles and fluid at the start of the step
-        bridge.couple
-        (
-            runTime.value() - runTime.deltaTValue(),
-            U,
-            fParticle
-        );
+        if (bridge.valid())
+        {
+            bridge->couple
+            (
+                runTime.value() - runTime.deltaTValue(),
+                U,
+                fParticle
+            );
+        }
+
+        // Face values of the volume fractions for this step
+        const surfaceScalarField epsff("epsff", fvc::interpolate(epsf));
+        const surfaceScalarField epssf("epssf", 1 - epsff);
 
         // Pressure-velocity PISO corrector
         {
@@ -93,7 +114,10 @@ int main(int argc, char *argv[])
         laminarTransport.correct();
         turbulence->correct();
 
-        bridge.evolve();
+        if (bridge.valid())
+        {
+            bridge->evolve();
+        }
         ++stepsDone;
 
         runTime.write();
