@@ -18,10 +18,8 @@ namespace Foam
         TypeName("none");
         noDrive(const fvMesh& mesh, const dictionary& coeffs)
         :
-            fluidDrive(mesh, coeffs)
-        {
-            checkEntries(coeffs, {});
-        }
+            fluidDrive(mesh, coeffs, {})
+        {}
         vector acceleration() const
         {
             return Zero;
@@ -33,11 +31,18 @@ namespace Foam
 }
 
 
-Foam::fluidDrive::fluidDrive(const fvMesh& mesh, const dictionary& coeffs)
+Foam::fluidDrive::fluidDrive
+(
+    const fvMesh& mesh,
+    const dictionary& coeffs,
+    std::initializer_list<const char*> allowed
+)
 :
     mesh_(mesh),
     coeffs_(coeffs)
-{}
+{
+    checkEntries(coeffs, allowed);
+}
 
 
 void Foam::fluidDrive::checkEntries

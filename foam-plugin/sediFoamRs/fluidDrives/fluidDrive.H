@@ -56,7 +56,13 @@ public:
         (mesh, coeffs)
     );
 
-    fluidDrive(const fvMesh& mesh, const dictionary& coeffs);
+    //- Construct, checking that coeffs has no entries but the allowed ones
+    fluidDrive
+    (
+        const fvMesh& mesh,
+        const dictionary& coeffs,
+        std::initializer_list<const char*> allowed
+    );
 
     //- Read constant/driveProperties and select the drive
     static autoPtr<fluidDrive> New(const fvMesh& mesh);

@@ -22,7 +22,7 @@ Foam::fluidDrives::meanVelocity::meanVelocity
     const dictionary& coeffs
 )
 :
-    fluidDrive(mesh, coeffs),
+    fluidDrive(mesh, coeffs, {"Ubar", "relaxation"}),
     Ubar_(coeffs.get<vector>("Ubar")),
     flowDir_(Ubar_/max(mag(Ubar_), VSMALL)),
     relaxation_(coeffs.getOrDefault<scalar>("relaxation", 1)),
@@ -30,7 +30,6 @@ Foam::fluidDrives::meanVelocity::meanVelocity
     dGradP_(0),
     rA_(mesh.nCells(), 0)
 {
-    checkEntries(coeffs, {"Ubar", "relaxation"});
     if (mag(Ubar_) < VSMALL || relaxation_ <= 0 || relaxation_ > 1)
     {
         FatalIOErrorInFunction(coeffs)

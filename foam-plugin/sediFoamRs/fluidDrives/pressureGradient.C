@@ -23,10 +23,9 @@ Foam::fluidDrives::pressureGradient::pressureGradient
     const dictionary& coeffs
 )
 :
-    fluidDrive(mesh, coeffs),
+    fluidDrive(mesh, coeffs, {"gradP"}),
     acceleration_(Zero)
 {
-    checkEntries(coeffs, {"gradP"});
     const IOdictionary& transport =
         mesh.lookupObject<IOdictionary>("transportProperties");
     const dimensionedScalar rhob("rhob", dimDensity, transport);

@@ -19,13 +19,12 @@ namespace fluidDrives
 
 Foam::fluidDrives::wave::wave(const fvMesh& mesh, const dictionary& coeffs)
 :
-    fluidDrive(mesh, coeffs),
+    fluidDrive(mesh, coeffs, {"u1", "u2", "period", "direction"}),
     u1_(coeffs.get<scalar>("u1")),
     u2_(coeffs.get<scalar>("u2")),
     period_(coeffs.get<scalar>("period")),
     direction_(coeffs.get<vector>("direction"))
 {
-    checkEntries(coeffs, {"u1", "u2", "period", "direction"});
     if (period_ <= 0 || mag(direction_) < SMALL)
     {
         FatalIOErrorInFunction(coeffs)
