@@ -122,6 +122,8 @@ int main(int argc, char *argv[])
 
         runTime.write();
 
+        runTime.printExecutionTime(Info);
+
         const bool lastStep =
             runTime.value() > runTime.endTime().value() - 0.5*runTime.deltaTValue();
         if (runTime.writeTime() || lastStep)
