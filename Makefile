@@ -48,12 +48,12 @@ FOAM_LDLIBS := -Wl,--no-as-needed -lfiniteVolume -lfvOptions -lmeshTools -lsampl
   -lincompressibleTurbulenceModels -lincompressibleTransportModels -lOpenFOAM -lPstream -ldl -lm
 
 SOLVER_DIR := foam-plugin/sediFoamRs
-SOLVER_SRC := $(wildcard $(SOLVER_DIR)/*.C $(SOLVER_DIR)/fluidDrives/*.C)
+SOLVER_SRC := $(wildcard $(SOLVER_DIR)/*.C $(SOLVER_DIR)/fluidDrives/*.C $(SOLVER_DIR)/boundaryConditions/*.C)
 SOLVER_OBJ := $(patsubst $(SOLVER_DIR)/%.C,$(BUILD)/obj/sediFoamRs/%.o,$(SOLVER_SRC))
 
-$(BUILD)/obj/sediFoamRs/%.o: $(SOLVER_DIR)/%.C $(wildcard $(SOLVER_DIR)/*.H $(SOLVER_DIR)/fluidDrives/*.H) $(HEADER) $(FOAM_INC)/.done
+$(BUILD)/obj/sediFoamRs/%.o: $(SOLVER_DIR)/%.C $(wildcard $(SOLVER_DIR)/*.H $(SOLVER_DIR)/*/*.H) $(HEADER) $(FOAM_INC)/.done
 	@mkdir -p $(dir $@)
-	$(CXX) $(FOAM_CXXFLAGS) -I$(SOLVER_DIR) -I$(SOLVER_DIR)/fluidDrives -c $< -o $@
+	$(CXX) $(FOAM_CXXFLAGS) -I$(SOLVER_DIR) -I$(SOLVER_DIR)/fluidDrives -I$(SOLVER_DIR)/boundaryConditions -c $< -o $@
 
 $(SOLVER): $(SOLVER_OBJ) $(BRIDGE_LIB)
 	@mkdir -p $(dir $@)

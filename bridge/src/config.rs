@@ -29,6 +29,12 @@ pub struct CouplingConfig {
     pub g: [f64; 3],
     /// `trajectoryWriteInterval`: write the particle table every this many CFD steps (0: never). Default 1.
     pub trajectory_write_interval: u64,
+    /// `prescribedSolidFraction`: a fixed, uniform bed of particles at this solid fraction, without LAMMPS
+    /// (fixed porous beds, and verification of the fluid solver). Default 0: off, LAMMPS moves the particles.
+    pub prescribed_solid_fraction: f64,
+    /// `prescribedDiameter`: the diameter (m) of the prescribed bed's particles. Needed when
+    /// `prescribedSolidFraction` is set.
+    pub prescribed_diameter: f64,
 }
 
 impl Default for CouplingConfig {
@@ -40,6 +46,8 @@ impl Default for CouplingConfig {
             particle_buoyancy: true,
             g: [0.0, -9.81, 0.0],
             trajectory_write_interval: 1,
+            prescribed_solid_fraction: 0.0,
+            prescribed_diameter: 0.0,
         }
     }
 }
@@ -103,9 +111,38 @@ pub const KEYWORDS: &[Keyword] = &[
             Ok(())
         },
     },
+    Keyword {
+        name: "prescribedSolidFraction",
+        doc: "solid fraction in [0, 1) of a fixed uniform bed without LAMMPS (default 0: off)",
+        set: |c, v| {
+            let x = parse_scalar(v)?;
+            if !(0.0..1.0).contains(&x) {
+                return Err(format!("{x} is not in [0, 1)"));
+            }
+            c.prescribed_solid_fraction = x;
+            Ok(())
+        },
+    },
+    Keyword {
+        name: "prescribedDiameter",
+        doc: "particle diameter in m of the prescribed bed (no default)",
+        set: |c, v| {
+            let x = parse_scalar(v)?;
+            if x <= 0.0 {
+                return Err(format!("{x} is not a positive length"));
+            }
+            c.prescribed_diameter = x;
+            Ok(())
+        },
+    },
 ];
 
 impl CouplingConfig {
+    /// Whether the particles are a prescribed fixed bed rather than LAMMPS's.
+    pub fn prescribed(&self) -> bool {
+        self.prescribed_solid_fraction > 0.0
+    }
+
     /// Set one entry from its text form (the tokens of the OpenFOAM entry, separated by blanks).
     pub fn set(&mut self, keyword: &str, value: &str) -> Result<()> {
         let err = |message: String| BridgeError::Dictionary {

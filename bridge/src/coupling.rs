@@ -210,6 +210,28 @@ impl Bridge {
         if self.fluid.is_none() {
             return Err(BridgeError::usage("the fluid properties were not set before the start"));
         }
+        if self.config.prescribed() {
+            if self.config.prescribed_diameter <= 0.0 {
+                return Err(BridgeError::Dictionary {
+                    file: CLOUD_PROPERTIES.into(),
+                    entry: "prescribedDiameter".into(),
+                    message: "is needed with prescribedSolidFraction (the particle diameter, m)".into(),
+                });
+            }
+            self.run = Some(CoupledRun {
+                lammps: None,
+                forces: Box::into_raw(Box::<ForceTable>::default()),
+                substeps: 0,
+                dem_runs: 0,
+                step: 0,
+                particles: Particles::default(),
+                owner: Vec::new(),
+                fluid_velocity: Vec::new(),
+                particle_force: Vec::new(),
+                trajectory: None,
+            });
+            return Ok(());
+        }
         let input = self.lammps_input()?;
         let log = self.case_dir.join("log.lammps");
         let lammps = Lammps::open(
@@ -258,7 +280,10 @@ impl Bridge {
 
     /// Gather the particles' current state from LAMMPS onto every rank; returns their positions (m), by tag.
     pub fn gather(&mut self) -> Result<&[[f64; 3]]> {
-        let local = self.running()?.lammps.as_ref().expect("open while running").local_atoms()?;
+        let local = match self.running()?.lammps.as_ref() {
+            Some(lammps) => lammps.local_atoms()?,
+            None => LocalAtoms::default(), // a prescribed bed: no discrete particles
+        };
         let send = pack(&local);
         let size = self.comm.size() as usize;
         let mut counts = vec![0i32; size];
@@ -392,8 +417,42 @@ impl Bridge {
             return Err(BridgeError::usage("evolve: couple the particles to the fluid first, once per CFD step"));
         }
         let pre = if run.dem_runs == 0 { "yes" } else { "no" };
-        run.lammps.as_ref().expect("open while running").command(&format!("run {} pre {pre} post no", run.substeps))?;
-        run.dem_runs += 1;
+        if let Some(lammps) = run.lammps.as_ref() {
+            lammps.command(&format!("run {} pre {pre} post no", run.substeps))?;
+            run.dem_runs += 1;
+        }
+        Ok(())
+    }
+
+    /// The particle phase as cell fields, given the fluid velocity `u` of each cell (m/s): the solid fraction
+    /// `eps_s`, the solid velocity `u_s` (m/s) and the drag coefficient per unit volume and fluid density
+    /// `k_d` (1/s), with which the fluid gets −k_d (U − U_s). For a prescribed bed of diameter d at solid fraction
+    /// eps_s, k_d = eps_s / V_p K(d, 1 − eps_s, |U − U_s|) / rho_f, K the drag law's coefficient of one particle.
+    /// With LAMMPS's particles the fields are zero in this version (their drag reaches the fluid through
+    /// `couple`'s explicit source).
+    pub fn cell_fields(&self, u: &[[f64; 3]], eps_s: &mut [f64], u_s: &mut [[f64; 3]], k_d: &mut [f64]) -> Result<()> {
+        let n = self.cell_volumes.len();
+        if u.len() != n || eps_s.len() != n || u_s.len() != n || k_d.len() != n {
+            return Err(BridgeError::usage(format!("cell_fields: {n} cells, but fields of other sizes given")));
+        }
+        self.running()?;
+        let fluid = self.fluid.expect("checked at start");
+        u_s.iter_mut().for_each(|v| *v = [0.0; 3]);
+        if !self.config.prescribed() {
+            eps_s.iter_mut().for_each(|v| *v = 0.0);
+            k_d.iter_mut().for_each(|v| *v = 0.0);
+            return Ok(());
+        }
+        let (alpha, d) = (self.config.prescribed_solid_fraction, self.config.prescribed_diameter);
+        let per_volume = alpha / sphere_volume(d) / fluid.rho;
+        for i in 0..n {
+            if let Some(c) = u[i].iter().find(|c| !c.is_finite()) {
+                return Err(BridgeError::usage(format!("cell_fields: cell {i} has fluid velocity component {c}")));
+            }
+            let slip = (u[i][0] * u[i][0] + u[i][1] * u[i][1] + u[i][2] * u[i][2]).sqrt();
+            eps_s[i] = alpha;
+            k_d[i] = per_volume * self.config.drag_model.coefficient(&fluid, d, 1.0 - alpha, slip);
+        }
         Ok(())
     }
 

@@ -215,6 +215,28 @@ pub unsafe extern "C" fn sedi_bridge_couple(
     })
 }
 
+/// The particle phase as cell fields (see `Bridge::cell_fields`): from the fluid velocity `u` (3 n_cells, m/s),
+/// the solid fraction `eps_s` (n_cells), solid velocity `u_s` (3 n_cells, m/s) and drag coefficient `k_d`
+/// (n_cells, 1/s; the fluid gets −k_d (U − U_s)).
+#[no_mangle]
+pub unsafe extern "C" fn sedi_bridge_cell_fields(
+    b: *mut SediBridge,
+    n_cells: i32,
+    u: *const f64,
+    eps_s: *mut f64,
+    u_s: *mut f64,
+    k_d: *mut f64,
+) -> SediStatus {
+    guard(|| {
+        let n = count(n_cells, "n_cells")?;
+        let u = slice(u as *const [f64; 3], n, "u")?;
+        let eps_s = slice_mut(eps_s, n, "eps_s")?;
+        let u_s = slice_mut(u_s as *mut [f64; 3], n, "u_s")?;
+        let k_d = slice_mut(k_d, n, "k_d")?;
+        bridge(b)?.cell_fields(u, eps_s, u_s, k_d)
+    })
+}
+
 /// Run LAMMPS over the sub-steps of one CFD step.
 #[no_mangle]
 pub unsafe extern "C" fn sedi_bridge_evolve(b: *mut SediBridge) -> SediStatus {

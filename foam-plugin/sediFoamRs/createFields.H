@@ -75,7 +75,8 @@ volScalarField epss
         IOobject::AUTO_WRITE
     ),
     mesh,
-    dimensionedScalar(dimless, Zero)
+    dimensionedScalar(dimless, Zero),
+    zeroGradientFvPatchScalarField::typeName
 );
 
 volScalarField epsf
@@ -90,6 +91,8 @@ volScalarField epsf
     ),
     1 - epss
 );
+// Keep the old-time level: d(eps_f)/dt enters the momentum equation
+epsf.oldTime();
 
 volVectorField Us
 (
@@ -102,10 +105,28 @@ volVectorField Us
         IOobject::AUTO_WRITE
     ),
     mesh,
-    dimensionedVector(dimVelocity, Zero)
+    dimensionedVector(dimVelocity, Zero),
+    zeroGradientFvPatchVectorField::typeName
 );
 
 surfaceScalarField phiS("phiS", fvc::flux(Us));
+
+// Drag coefficient per unit volume and fluid density (1/s): the fluid gets
+// -Kd (U - Us), treated implicitly in U
+volScalarField Kd
+(
+    IOobject
+    (
+        "Kd",
+        runTime.timeName(),
+        mesh,
+        IOobject::NO_READ,
+        IOobject::AUTO_WRITE
+    ),
+    mesh,
+    dimensionedScalar(dimless/dimTime, Zero),
+    zeroGradientFvPatchScalarField::typeName
+);
 
 // What drives the flow (constant/driveProperties; none if it is absent)
 autoPtr<fluidDrive> drive(fluidDrive::New(mesh));

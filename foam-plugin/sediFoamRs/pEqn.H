@@ -2,6 +2,9 @@
 //   div(eps_f phi + eps_s phiS) = 0,
 // with the fluid flux phi = phiHbyA - eps_f rAU snGrad(p) |Sf|:
 //   laplacian(eps_f^2 rAU, p) = div(eps_f phiHbyA + eps_s phiS).
+// The flux's time-derivative correction carries eps_f, as the time derivative
+// of the momentum equation does (as in DPMFoam): without it, steady flows
+// with strong drag keep the cell velocity apart from the face flux.
 
 volScalarField rAU(1.0/UEqn.A());
 surfaceScalarField rAUf("rAUf", fvc::interpolate(rAU));
@@ -10,12 +13,16 @@ surfaceScalarField phiHbyA
 (
     "phiHbyA",
     fvc::flux(HbyA)
-  + MRF.zeroFilter(rAUf*fvc::ddtCorr(U, phi))
+  + MRF.zeroFilter(epsff*rAUf*fvc::ddtCorr(U, phi))
 );
 
 MRF.makeRelative(phiHbyA);
 
 adjustPhi(phiHbyA, U, p);
+
+// fixedFluxPressure patches: the gradient that gives the boundary flux of U,
+// phi = phiHbyA - eps_f rAU snGrad(p) |Sf|
+constrainPressure(p, U, phiHbyA, surfaceScalarField(epsff*rAUf), MRF);
 
 // Non-orthogonal pressure corrector loop
 while (piso.correctNonOrthogonal())

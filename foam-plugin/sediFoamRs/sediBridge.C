@@ -142,8 +142,17 @@ Foam::sediBridge::sediBridge
         "start"
     );
 
-    Info<< "sedibridge: LAMMPS started, " << substeps()
-        << " DEM sub-steps per CFD step" << nl << endl;
+    const label m = substeps();
+    if (m > 0)
+    {
+        Info<< "sedibridge: LAMMPS started, " << m
+            << " DEM sub-steps per CFD step" << nl << endl;
+    }
+    else
+    {
+        Info<< "sedibridge: a prescribed bed of fixed particles, no LAMMPS"
+            << nl << endl;
+    }
 }
 
 
@@ -210,6 +219,34 @@ void Foam::sediBridge::couple
         "couple"
     );
     fParticle.correctBoundaryConditions();
+}
+
+
+void Foam::sediBridge::cellFields
+(
+    const volVectorField& U,
+    volScalarField& epss,
+    volVectorField& Us,
+    volScalarField& Kd
+)
+{
+    const label n = U.size();
+    check
+    (
+        sedi_bridge_cell_fields
+        (
+            handle_,
+            int32_t(n),
+            reinterpret_cast<const double*>(U.primitiveField().cdata()),
+            epss.primitiveFieldRef().data(),
+            reinterpret_cast<double*>(Us.primitiveFieldRef().data()),
+            Kd.primitiveFieldRef().data()
+        ),
+        "cell fields"
+    );
+    epss.correctBoundaryConditions();
+    Us.correctBoundaryConditions();
+    Kd.correctBoundaryConditions();
 }
 
 

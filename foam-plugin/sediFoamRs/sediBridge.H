@@ -64,6 +64,17 @@ public:
     //  fParticle to the particles' reaction on the fluid (N/m^3)
     void couple(const scalar t, const volVectorField& U, volVectorField& fParticle);
 
+    //- The particle phase as cell fields, from the fluid velocity U: solid
+    //  fraction epss, solid velocity Us and drag coefficient Kd (1/s; the
+    //  fluid gets -Kd (U - Us)). Boundary values follow the patch types.
+    void cellFields
+    (
+        const volVectorField& U,
+        volScalarField& epss,
+        volVectorField& Us,
+        volScalarField& Kd
+    );
+
     //- Run LAMMPS over the sub-steps of one CFD step
     void evolve();
 };

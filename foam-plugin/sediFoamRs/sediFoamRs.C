@@ -69,6 +69,7 @@ int main(int argc, char *argv[])
         (
             new sediBridge(mesh, cloudProperties, rhob.value(), nu.value())
         );
+        #include "updateParticleFields.H"
     }
 
     // * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * //
@@ -94,6 +95,7 @@ int main(int argc, char *argv[])
                 U,
                 fParticle
             );
+            #include "updateParticleFields.H"
         }
 
         // Face values of the volume fractions for this step

@@ -1,0 +1,117 @@
+"""A fixed porous column: uniform eps_s = 0.4 of fixed grains (cloudProperties' prescribed bed, no LAMMPS), an
+inlet of superficial velocity U_in at the bottom, a fixed pressure at the top, no gravity. In steady plug flow,
+-dp/dy = eps_s C U_in / eps_f^2, C the drag law's coefficient per unit particle volume at the interstitial slip
+U_in / eps_f, taken here from the independent reference script of the closures."""
+import importlib.util
+import math
+
+import numpy as np
+import pytest
+
+from channel import write
+from conftest import TOP, run
+
+spec = importlib.util.spec_from_file_location(
+    "drag_reference", TOP / "bridge" / "src" / "closures" / "reference" / "drag_reference.py")
+
+RHO, NU = 1000.0, 1e-6
+EPS_S, D, U_IN, HEIGHT, NY = 0.4, 1e-3, 0.01, 0.1, 50
+
+
+def reference_law(name):
+    text = spec.loader.get_source("drag_reference")
+    module = {}
+    exec(text.split("LAWS = ")[0], module)  # the law functions, without the table printing
+    return {"SyamlalOBrien": module["syamlal_obrien"], "DiFelice": module["di_felice"],
+            "Gidaspow": module["gidaspow"]}[name]
+
+
+def column_case(case, drag):
+    dx = HEIGHT / NY
+    write(case / "system" / "blockMeshDict", "dictionary", "blockMeshDict", f"""
+vertices ((0 0 0) ({dx} 0 0) ({dx} {HEIGHT} 0) (0 {HEIGHT} 0) (0 0 {dx}) ({dx} 0 {dx}) ({dx} {HEIGHT} {dx}) (0 {HEIGHT} {dx}));
+blocks (hex (0 1 2 3 4 5 6 7) (1 {NY} 1) simpleGrading (1 1 1));
+boundary
+(
+    left {{ type cyclic; neighbourPatch right; faces ((0 4 7 3)); }}
+    right {{ type cyclic; neighbourPatch left; faces ((1 2 6 5)); }}
+    inlet {{ type patch; faces ((0 1 5 4)); }}
+    outlet {{ type patch; faces ((3 7 6 2)); }}
+    frontAndBack {{ type empty; faces ((0 3 2 1) (4 5 6 7)); }}
+);
+""")
+    write(case / "system" / "controlDict", "dictionary", "controlDict", """
+application sediFoamRs; startFrom startTime; startTime 0; stopAt endTime; endTime 0.5; deltaT 1e-3;
+writeControl timeStep; writeInterval 500; writePrecision 14; runTimeModifiable false;
+""")
+    write(case / "system" / "fvSchemes", "dictionary", "fvSchemes", """
+ddtSchemes { default backward; } gradSchemes { default Gauss linear; }
+divSchemes { default none; div(epsfPhi,U) Gauss linear; div((nuEff*dev2(T(grad(U))))) Gauss linear; }
+laplacianSchemes { default Gauss linear corrected; } interpolationSchemes { default linear; }
+snGradSchemes { default corrected; }
+""")
+    write(case / "system" / "fvSolution", "dictionary", "fvSolution", """
+solvers
+{
+    p { solver PCG; preconditioner DIC; tolerance 1e-14; relTol 0; }
+    pFinal { $p; }
+    U { solver PBiCGStab; preconditioner DILU; tolerance 1e-14; relTol 0; }
+}
+PISO { nCorrectors 3; nNonOrthogonalCorrectors 0; }
+""")
+    write(case / "constant" / "transportProperties", "dictionary", "transportProperties",
+          f"transportModel Newtonian; nu {NU}; rhob {RHO};\n")
+    write(case / "constant" / "turbulenceProperties", "dictionary", "turbulenceProperties", "simulationType laminar;\n")
+    write(case / "constant" / "cloudProperties", "dictionary", "cloudProperties",
+          f"dragModel {drag}; prescribedSolidFraction {EPS_S}; prescribedDiameter {D};\n")
+    write(case / "0" / "U", "volVectorField", "U", f"""
+dimensions [0 1 -1 0 0 0 0];
+internalField uniform (0 {U_IN / (1 - EPS_S)} 0);
+boundaryField
+{{
+    left {{ type cyclic; }} right {{ type cyclic; }} frontAndBack {{ type empty; }}
+    inlet {{ type superficialVelocityInlet; superficialVelocity constant (0 {U_IN} 0); value uniform (0 0 0); }}
+    outlet {{ type zeroGradient; }}
+}}
+""")
+    write(case / "0" / "p", "volScalarField", "p", """
+dimensions [0 2 -2 0 0 0 0];
+internalField uniform 0;
+boundaryField
+{
+    left { type cyclic; } right { type cyclic; } frontAndBack { type empty; }
+    inlet { type fixedFluxPressure; } outlet { type fixedValue; value uniform 0; }
+}
+""")
+
+
+def cell_values(path, components=1):
+    body = path.read_text().split("internalField")[1].split(";")[0]
+    if "nonuniform" not in body:
+        raise AssertionError(f"{path}: uniform")
+    inner = body.split("(", 1)[1].rsplit(")", 1)[0]
+    values = np.array(inner.replace("(", " ").replace(")", " ").split(), dtype=float)
+    return values.reshape(-1, components) if components > 1 else values
+
+
+@pytest.mark.parametrize("drag", ["SyamlalOBrien", "DiFelice", "Gidaspow"])
+def test_pressure_drop_of_a_fixed_porous_column(tmp_path, drag):
+    case = tmp_path / drag
+    column_case(case, drag)
+    run(["blockMesh"], case)
+    _, log = run(["sediFoamRs"], case)
+    assert "a prescribed bed of fixed particles, no LAMMPS" in log
+    eps_f = 1 - EPS_S
+    slip = U_IN / eps_f
+    k = reference_law(drag)(D, eps_f, slip) / slip  # one particle's K = |f| / |U_r| (kg/s)
+    c = k / (math.pi * D ** 3 / 6)
+    expected = EPS_S * c * U_IN / eps_f ** 2
+    # Plug flow beyond the first cells: next to the inlet the cell velocity (reconstructed from the pressure
+    # gradient) departs from the face flux, as in OpenFOAM's other solvers; the plug flow holds from cell 10 on.
+    p = cell_values(case / "0.5" / "p")[10:] * RHO
+    y = ((np.arange(NY) + 0.5) * HEIGHT / NY)[10:]
+    u = cell_values(case / "0.5" / "U", 3)[10:, 1]
+    assert np.allclose(u, slip, rtol=1e-5), f"plug flow at the interstitial velocity U_in / eps_f: {u[:3]}"
+    slope = -np.polyfit(y, p, 1)[0]
+    print(f"{drag}: -dp/dy = {slope:.7g} Pa/m, expected {expected:.7g} Pa/m, relative {slope / expected - 1:.2e}")
+    assert abs(slope / expected - 1) < 1e-3
