@@ -4,6 +4,7 @@ inlet of superficial velocity U_in at the bottom, a fixed pressure at the top, n
 U_in / eps_f, taken here from the independent reference script of the closures."""
 import importlib.util
 import math
+import re
 
 import numpy as np
 import pytest
@@ -101,6 +102,9 @@ def test_pressure_drop_of_a_fixed_porous_column(tmp_path, drag):
     run(["blockMesh"], case)
     _, log = run(["sediFoamRs"], case)
     assert "a prescribed bed of fixed particles, no LAMMPS" in log
+    # The mixture's continuity, div(eps_f phi + eps_s phiS), holds to 1e-8 at every step (eps_f = 0.6 here).
+    errors = [float(x) for x in re.findall(r"continuity errors \(eps_f U \+ eps_s Us\) : sum local = ([^,]+),", log)]
+    assert len(errors) == 500 * 3 and max(errors) < 1e-8
     eps_f = 1 - EPS_S
     slip = U_IN / eps_f
     k = reference_law(drag)(D, eps_f, slip) / slip  # one particle's K = |f| / |U_r| (kg/s)

@@ -65,3 +65,20 @@ def test_two_ranks_follow_the_serial_paths(settling_serial, settling_parallel):
     # The grains did cross y = 4 mm, the border between the two LAMMPS subdomains.
     first, last = serial["time"] == 0, serial["time"] == serial["time"].max()
     assert np.any((serial["y"][first] > 4e-3) & (serial["y"][last] < 4e-3))
+
+
+def test_grains_feel_the_drives_pressure_gradient(tmp_path):
+    """With a driving pressure gradient gradP = (-20 0 0) Pa/m (a = 0.02 m/s^2 along x), a grain at rest in water at
+    rest feels, at the first coupling step, exactly the drive's pressure-gradient force V_p rho_f a (no drag yet)."""
+    from conftest import copy_case, run
+    from channel import write
+
+    case = copy_case("settling", tmp_path / "driven")
+    write(case / "constant" / "driveProperties", "dictionary", "driveProperties",
+          "drive pressureGradient; pressureGradientCoeffs { gradP (-20 0 0); }\n")
+    run(["sediFoamRs"], case)
+    table = particle_table(case)
+    first = table["time"] == 0
+    volume = np.pi * table["d"][first] ** 3 / 6
+    expected = volume * RHO_F * 0.02
+    assert np.all(np.abs(table["Fx"][first] / expected - 1) < 1e-12)

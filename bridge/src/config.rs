@@ -24,6 +24,10 @@ pub struct CouplingConfig {
     /// `particleBuoyancy`: apply the buoyancy −rho_f V_p g to the particles. Default `on`.
     /// The fluid's pressure carries no hydrostatic part in this solver, so buoyancy must be added here.
     pub particle_buoyancy: bool,
+    /// `particlePressureGrad`: the pressure-gradient force of the flow's drive on the particles,
+    /// V_p rho_f a_drive, with a_drive = −grad(p_drive)/rho_f (constant/driveProperties). Default `on`.
+    /// (In this version the drive's gradient only; the local gradient of p comes with the two-way coupling.)
+    pub particle_pressure_grad: bool,
     /// `g`: gravitational acceleration (m/s^2) used for buoyancy; it must match the LAMMPS script's gravity.
     /// Default `(0 -9.81 0)` (y vertical, as in the paper's cases).
     pub g: [f64; 3],
@@ -44,6 +48,7 @@ impl Default for CouplingConfig {
             drag_model: DragModel::Stokes,
             particle_drag: true,
             particle_buoyancy: true,
+            particle_pressure_grad: true,
             g: [0.0, -9.81, 0.0],
             trajectory_write_interval: 1,
             prescribed_solid_fraction: 0.0,
@@ -92,6 +97,14 @@ pub const KEYWORDS: &[Keyword] = &[
         doc: "switch: buoyancy -rho_f V_p g on the particles (default on)",
         set: |c, v| {
             c.particle_buoyancy = parse_switch(v)?;
+            Ok(())
+        },
+    },
+    Keyword {
+        name: "particlePressureGrad",
+        doc: "switch: the drive's pressure-gradient force V_p rho_f a_drive on the particles (default on)",
+        set: |c, v| {
+            c.particle_pressure_grad = parse_switch(v)?;
             Ok(())
         },
     },

@@ -9,7 +9,7 @@
 //! 4. the solver advances the fluid to t_{n+1} with that source;
 //! 5. `evolve`: LAMMPS runs the M = dt_CFD / dt_DEM sub-steps, the fix holding the forces of step 3.
 
-use crate::closures::{buoyancy, sphere_volume};
+use crate::closures::{buoyancy, pressure_gradient_force, sphere_volume};
 use crate::config::{CouplingConfig, FluidProperties, CLOUD_PROPERTIES};
 use crate::error::{BridgeError, Result};
 use crate::fix_link::{register_fix_styles, ForceTable};
@@ -139,6 +139,8 @@ pub struct Bridge {
     config: CouplingConfig,
     fluid: Option<FluidProperties>,
     cell_volumes: Vec<f64>,
+    /// the drive's acceleration −grad(p_drive)/rho_f (m/s^2) of the current CFD step
+    drive_acceleration: [f64; 3],
     run: Option<CoupledRun>,
     comm: SimpleCommunicator,
     /// Set when the bridge itself initialised MPI (a serial solver run); finalises MPI when dropped, last.
@@ -155,6 +157,7 @@ impl Bridge {
             config: CouplingConfig::default(),
             fluid: None,
             cell_volumes: Vec::new(),
+            drive_acceleration: [0.0; 3],
             run: None,
             comm,
             _universe: universe,
@@ -170,6 +173,15 @@ impl Bridge {
 
     pub fn set_fluid(&mut self, fluid: FluidProperties) {
         self.fluid = Some(fluid);
+    }
+
+    /// The drive's acceleration a = −grad(p_drive)/rho_f (m/s^2) for the next coupling step.
+    pub fn set_drive_acceleration(&mut self, a: [f64; 3]) -> Result<()> {
+        if a.iter().any(|c| !c.is_finite()) {
+            return Err(BridgeError::usage(format!("drive acceleration {a:?} is not finite")));
+        }
+        self.drive_acceleration = a;
+        Ok(())
     }
 
     /// Hand the bridge this rank's part of the mesh: the cell volumes (m^3).
@@ -384,6 +396,13 @@ impl Bridge {
                 let b = buoyancy(&fluid, p.d[i], config.g);
                 for k in 0..3 {
                     f[k] += b[k];
+                }
+            }
+            if config.particle_pressure_grad {
+                let grad_p = self.drive_acceleration.map(|a| -fluid.rho * a);
+                let fp = pressure_gradient_force(p.d[i], grad_p);
+                for k in 0..3 {
+                    f[k] += fp[k];
                 }
             }
             run.particle_force.push(f);

@@ -148,6 +148,15 @@ pub unsafe extern "C" fn sedi_bridge_set_fluid(b: *mut SediBridge, rho: f64, nu:
     })
 }
 
+/// The drive's acceleration a = −grad(p_drive)/rho_f (m/s^2, three components) for the next coupling step.
+#[no_mangle]
+pub unsafe extern "C" fn sedi_bridge_set_drive_acceleration(b: *mut SediBridge, a: *const f64) -> SediStatus {
+    guard(|| {
+        let a = slice(a, 3, "a")?;
+        bridge(b)?.set_drive_acceleration([a[0], a[1], a[2]])
+    })
+}
+
 /// Hand over this rank's mesh: `n_cells` cell volumes (m^3).
 #[no_mangle]
 pub unsafe extern "C" fn sedi_bridge_set_mesh(b: *mut SediBridge, n_cells: i32, volumes: *const f64) -> SediStatus {

@@ -174,6 +174,12 @@ Foam::label Foam::sediBridge::substeps()
 }
 
 
+void Foam::sediBridge::setDriveAcceleration(const vector& a)
+{
+    check(sedi_bridge_set_drive_acceleration(handle_, a.cdata()), "drive");
+}
+
+
 void Foam::sediBridge::couple
 (
     const scalar t,

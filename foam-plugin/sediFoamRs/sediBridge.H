@@ -60,6 +60,10 @@ public:
     //- DEM sub-steps per CFD step
     label substeps();
 
+    //- The drive's acceleration -grad(p_drive)/rho_f (m/s^2) for the next
+    //  coupling step: the particles' pressure-gradient force
+    void setDriveAcceleration(const vector& a);
+
     //- Couple the particles at time t (s) to the fluid velocity U; set
     //  fParticle to the particles' reaction on the fluid (N/m^3)
     void couple(const scalar t, const volVectorField& U, volVectorField& fParticle);

@@ -89,6 +89,7 @@ int main(int argc, char *argv[])
         // Particles and fluid at the start of the step
         if (bridge.valid())
         {
+            bridge->setDriveAcceleration(drive->acceleration());
             bridge->couple
             (
                 runTime.value() - runTime.deltaTValue(),
