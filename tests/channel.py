@@ -14,6 +14,27 @@ def write(path, cls, obj, body):
     path.write_text(HEADER.format(cls=cls, obj=obj) + body)
 
 
+def write_numerics(case: Path, tolerance=1e-13, n_correctors=2, reference_cell=True):
+    """system/fvSchemes and system/fvSolution of the verification cases: second order in space and time, tight
+    tolerances; a pressure reference cell for domains without a fixed-pressure boundary."""
+    write(case / "system" / "fvSchemes", "dictionary", "fvSchemes", """
+ddtSchemes { default backward; } gradSchemes { default Gauss linear; }
+divSchemes { default none; div(epsfPhi,U) Gauss linear; div((nuEff*dev2(T(grad(U))))) Gauss linear; }
+laplacianSchemes { default Gauss linear corrected; } interpolationSchemes { default linear; }
+snGradSchemes { default corrected; }
+""")
+    reference = "pRefCell 0; pRefValue 0;" if reference_cell else ""
+    write(case / "system" / "fvSolution", "dictionary", "fvSolution", f"""
+solvers
+{{
+    p {{ solver PCG; preconditioner DIC; tolerance {tolerance}; relTol 0; }}
+    pFinal {{ $p; }}
+    U {{ solver PBiCGStab; preconditioner DILU; tolerance {tolerance}; relTol 0; }}
+}}
+PISO {{ nCorrectors {n_correctors}; nNonOrthogonalCorrectors 0; {reference} }}
+""")
+
+
 def channel_case(case: Path, ny, height, dt, end, write_interval, drive, U, top="slip", nu=1e-6,
                  n_ranks=1, probe_y=None):
     """`drive`: the text of constant/driveProperties; `U`: the initial x-velocity of each cell (array of ny)."""
@@ -48,21 +69,7 @@ writeControl timeStep; writeInterval {write_interval}; writeFormat ascii; writeP
 timeFormat general; timePrecision 8; runTimeModifiable false;
 {probes}
 """)
-    write(case / "system" / "fvSchemes", "dictionary", "fvSchemes", """
-ddtSchemes { default backward; } gradSchemes { default Gauss linear; }
-divSchemes { default none; div(epsfPhi,U) Gauss linear; div((nuEff*dev2(T(grad(U))))) Gauss linear; }
-laplacianSchemes { default Gauss linear corrected; } interpolationSchemes { default linear; }
-snGradSchemes { default corrected; }
-""")
-    write(case / "system" / "fvSolution", "dictionary", "fvSolution", """
-solvers
-{
-    p { solver PCG; preconditioner DIC; tolerance 1e-13; relTol 0; }
-    pFinal { $p; }
-    U { solver PBiCGStab; preconditioner DILU; tolerance 1e-13; relTol 0; }
-}
-PISO { nCorrectors 2; nNonOrthogonalCorrectors 0; pRefCell 0; pRefValue 0; }
-""")
+    write_numerics(case)
     if n_ranks > 1:
         write(case / "system" / "decomposeParDict", "dictionary", "decomposeParDict",
               f"numberOfSubdomains {n_ranks}; method simple; simpleCoeffs {{ n (1 {n_ranks} 1); delta 0.001; }}\n")

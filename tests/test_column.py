@@ -9,7 +9,7 @@ import re
 import numpy as np
 import pytest
 
-from channel import write
+from channel import write, write_numerics
 from conftest import TOP, run
 
 spec = importlib.util.spec_from_file_location(
@@ -45,21 +45,7 @@ boundary
 application sediFoamRs; startFrom startTime; startTime 0; stopAt endTime; endTime 0.5; deltaT 1e-3;
 writeControl timeStep; writeInterval 500; writePrecision 14; runTimeModifiable false;
 """)
-    write(case / "system" / "fvSchemes", "dictionary", "fvSchemes", """
-ddtSchemes { default backward; } gradSchemes { default Gauss linear; }
-divSchemes { default none; div(epsfPhi,U) Gauss linear; div((nuEff*dev2(T(grad(U))))) Gauss linear; }
-laplacianSchemes { default Gauss linear corrected; } interpolationSchemes { default linear; }
-snGradSchemes { default corrected; }
-""")
-    write(case / "system" / "fvSolution", "dictionary", "fvSolution", """
-solvers
-{
-    p { solver PCG; preconditioner DIC; tolerance 1e-14; relTol 0; }
-    pFinal { $p; }
-    U { solver PBiCGStab; preconditioner DILU; tolerance 1e-14; relTol 0; }
-}
-PISO { nCorrectors 3; nNonOrthogonalCorrectors 0; }
-""")
+    write_numerics(case, tolerance=1e-14, n_correctors=3, reference_cell=False)
     write(case / "constant" / "transportProperties", "dictionary", "transportProperties",
           f"transportModel Newtonian; nu {NU}; rhob {RHO};\n")
     write(case / "constant" / "turbulenceProperties", "dictionary", "turbulenceProperties", "simulationType laminar;\n")

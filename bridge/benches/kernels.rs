@@ -9,17 +9,7 @@ use sedibridge::halo::SerialHalo;
 use sedibridge::locate::{CellLocator, PolyMesh};
 use sedibridge::mesh::structured_box;
 use std::hint::black_box;
-
-fn uniform(seed: u64) -> impl FnMut() -> f64 {
-    let mut s = seed;
-    move || {
-        s = s.wrapping_add(0x9E3779B97F4A7C15);
-        let mut z = s;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
+use sedibridge::testing::uniform;
 
 /// Sheet-flow-like particle states: d = 0.27 mm, eps_f in [0.4, 1], slip up to 0.1 m/s, vorticity up to 100 1/s.
 fn closures(c: &mut Criterion) {

@@ -128,6 +128,22 @@ impl Drop for CoupledRun {
 }
 
 impl CoupledRun {
+    /// A run hosting `lammps`, or a prescribed bed (None).
+    fn new(lammps: Option<Lammps>) -> Self {
+        CoupledRun {
+            lammps,
+            forces: Box::into_raw(Box::<ForceTable>::default()),
+            substeps: 0,
+            dem_runs: 0,
+            step: 0,
+            particles: Particles::default(),
+            owner: Vec::new(),
+            fluid_velocity: Vec::new(),
+            particle_force: Vec::new(),
+            trajectory: None,
+        }
+    }
+
     fn table(&self) -> &ForceTable {
         unsafe { &*self.forces }
     }
@@ -230,18 +246,7 @@ impl Bridge {
                     message: "is needed with prescribedSolidFraction (the particle diameter, m)".into(),
                 });
             }
-            self.run = Some(CoupledRun {
-                lammps: None,
-                forces: Box::into_raw(Box::<ForceTable>::default()),
-                substeps: 0,
-                dem_runs: 0,
-                step: 0,
-                particles: Particles::default(),
-                owner: Vec::new(),
-                fluid_velocity: Vec::new(),
-                particle_force: Vec::new(),
-                trajectory: None,
-            });
+            self.run = Some(CoupledRun::new(None));
             return Ok(());
         }
         let input = self.lammps_input()?;
@@ -250,21 +255,9 @@ impl Bridge {
             self.comm.duplicate(),
             &["-log".into(), log.to_string_lossy().into_owned(), "-nocite".into()],
         )?;
-        let forces = Box::into_raw(Box::<ForceTable>::default());
-        let mut run = CoupledRun {
-            lammps: Some(lammps),
-            forces,
-            substeps: 0,
-            dem_runs: 0,
-            step: 0,
-            particles: Particles::default(),
-            owner: Vec::new(),
-            fluid_velocity: Vec::new(),
-            particle_force: Vec::new(),
-            trajectory: None,
-        };
+        let mut run = CoupledRun::new(Some(lammps));
         let lammps = run.lammps.as_ref().expect("opened above");
-        register_fix_styles(lammps, forces)?;
+        register_fix_styles(lammps, run.forces)?;
         lammps.file(&input)?;
 
         let script_error = |message: String| BridgeError::LammpsInput { path: input.clone(), message };

@@ -23,3 +23,5 @@ pub mod lammps;
 pub mod locate;
 pub mod mesh;
 pub mod output;
+#[doc(hidden)]
+pub mod testing;

@@ -1,21 +1,10 @@
 use super::*;
 use crate::halo::{SerialHalo, ThreadHalo};
 use crate::mesh::{decompose, structured_box};
+use crate::testing::uniform;
 
 fn total(mesh: &MeshGraph, phi: &[f64]) -> f64 {
     mesh.volumes().iter().zip(phi).map(|(v, p)| v * p).sum()
-}
-
-/// A deterministic pseudo-random sequence in [0, 1) (splitmix64), so the tests need no crate.
-fn uniform(seed: u64) -> impl FnMut() -> f64 {
-    let mut s = seed;
-    move || {
-        s = s.wrapping_add(0x9E3779B97F4A7C15);
-        let mut z = s;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
 }
 
 fn smoothing(bandwidth: f64, steps: u32) -> Smoothing {

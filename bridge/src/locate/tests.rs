@@ -1,17 +1,6 @@
 use super::*;
 use std::collections::HashMap;
-
-/// splitmix64 in [0, 1)
-fn uniform(seed: u64) -> impl FnMut() -> f64 {
-    let mut s = seed;
-    move || {
-        s = s.wrapping_add(0x9E3779B97F4A7C15);
-        let mut z = s;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
+use crate::testing::uniform;
 
 /// A mesh from cells given as vertex lists and their faces (vertex loops oriented out of the cell): faces shared
 /// by two cells are matched by their vertex sets, the first cell to list a face owning it.
