@@ -82,3 +82,17 @@ def test_grains_feel_the_drives_pressure_gradient(tmp_path):
     volume = np.pi * table["d"][first] ** 3 / 6
     expected = volume * RHO_F * 0.02
     assert np.all(np.abs(table["Fx"][first] / expected - 1) < 1e-12)
+
+
+def test_solid_fraction_holds_the_grains_volume(settling_serial):
+    """The averaged solid fraction written by the solver integrates to the grains' volume (the averaging conserves
+    it), and is spread beyond the grains' cells (b = 4 d by default)."""
+    field = (settling_serial / "0.01" / "epss").read_text()
+    body = field.split("internalField")[1].split(";")[0]
+    values = np.array(body.split("(", 1)[1].rsplit(")", 1)[0].split(), dtype=float)
+    cell_volume = 0.5e-3 ** 3
+    table = particle_table(settling_serial)
+    grains = np.pi * table["d"][table["time"] == 0] ** 3 / 6
+    assert abs(values.sum() * cell_volume / grains.sum() - 1) < 1e-10
+    assert (values > 0).sum() > 4 * 8, "smoothed beyond the four grains' cells"
+    assert values.min() >= 0

@@ -33,6 +33,16 @@ pub struct CouplingConfig {
     pub g: [f64; 3],
     /// `trajectoryWriteInterval`: write the particle table every this many CFD steps (0: never). Default 1.
     pub trajectory_write_interval: u64,
+    /// `diffusionBandWidth`: bandwidth b (m) of the diffusion-based averaging of the particle fields; 0 gives
+    /// PCM. Default (None): 4 times the largest particle diameter, the paper's choice.
+    pub diffusion_bandwidth: Option<f64>,
+    /// `diffusionSteps`: backward-Euler steps of the averaging. Default 6, as SediFoam's example cases.
+    pub diffusion_steps: u32,
+    /// `smoothDirection`: the averaging's diffusion tensor, row-major. Default the unit tensor (isotropic).
+    pub smooth_direction: [[f64; 3]; 3],
+    /// `maxPossibleAlpha`: cap of the solid fraction, so that eps_f >= 1 − maxPossibleAlpha. Default 0.64, the
+    /// random close packing of spheres.
+    pub max_possible_alpha: f64,
     /// `prescribedSolidFraction`: a fixed, uniform bed of particles at this solid fraction, without LAMMPS
     /// (fixed porous beds, and verification of the fluid solver). Default 0: off, LAMMPS moves the particles.
     pub prescribed_solid_fraction: f64,
@@ -51,6 +61,10 @@ impl Default for CouplingConfig {
             particle_pressure_grad: true,
             g: [0.0, -9.81, 0.0],
             trajectory_write_interval: 1,
+            diffusion_bandwidth: None,
+            diffusion_steps: 6,
+            smooth_direction: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+            max_possible_alpha: 0.64,
             prescribed_solid_fraction: 0.0,
             prescribed_diameter: 0.0,
         }
@@ -121,6 +135,51 @@ pub const KEYWORDS: &[Keyword] = &[
         doc: "write postProcessing/particles every this many CFD steps, 0 for never (default 1)",
         set: |c, v| {
             c.trajectory_write_interval = parse_count(v)?;
+            Ok(())
+        },
+    },
+    Keyword {
+        name: "diffusionBandWidth",
+        doc: "bandwidth in m of the averaging, 0 for PCM (default 4 times the largest particle diameter)",
+        set: |c, v| {
+            let x = parse_scalar(v)?;
+            if x < 0.0 {
+                return Err(format!("{x} is negative"));
+            }
+            c.diffusion_bandwidth = Some(x);
+            Ok(())
+        },
+    },
+    Keyword {
+        name: "diffusionSteps",
+        doc: "backward-Euler steps of the averaging, at least 1 (default 6)",
+        set: |c, v| {
+            let n = parse_count(v)?;
+            if n == 0 || n > 10_000 {
+                return Err(format!("{n} is not between 1 and 10000"));
+            }
+            c.diffusion_steps = n as u32;
+            Ok(())
+        },
+    },
+    Keyword {
+        name: "smoothDirection",
+        doc: "the averaging's diffusion tensor (xx xy xz yx yy yz zx zy zz) (default the unit tensor)",
+        set: |c, v| {
+            let t = parse_tensor(v)?;
+            c.smooth_direction = t;
+            Ok(())
+        },
+    },
+    Keyword {
+        name: "maxPossibleAlpha",
+        doc: "cap of the solid fraction, in (0, 1) (default 0.64)",
+        set: |c, v| {
+            let x = parse_scalar(v)?;
+            if !(x > 0.0 && x < 1.0) {
+                return Err(format!("{x} is not in (0, 1)"));
+            }
+            c.max_possible_alpha = x;
             Ok(())
         },
     },
@@ -223,6 +282,24 @@ fn parse_vector(v: &str) -> std::result::Result<[f64; 3], String> {
         *o = parse_scalar(p)?;
     }
     Ok(out)
+}
+
+/// A tensor in OpenFOAM's form `(xx xy xz yx yy yz zx zy zz)`.
+fn parse_tensor(v: &str) -> std::result::Result<[[f64; 3]; 3], String> {
+    let inner = v
+        .trim()
+        .strip_prefix('(')
+        .and_then(|s| s.strip_suffix(')'))
+        .ok_or_else(|| format!("'{v}' is not a tensor (xx xy xz yx yy yz zx zy zz)"))?;
+    let parts: Vec<&str> = inner.split_whitespace().collect();
+    if parts.len() != 9 {
+        return Err(format!("'{v}' has {} components, not 9", parts.len()));
+    }
+    let mut t = [[0.0; 3]; 3];
+    for (k, p) in parts.into_iter().enumerate() {
+        t[k / 3][k % 3] = parse_scalar(p)?;
+    }
+    Ok(t)
 }
 
 /// The known name nearest to `word` by edit distance, if it is plausibly a misspelling of it.

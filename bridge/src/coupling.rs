@@ -9,7 +9,10 @@
 //! 4. the solver advances the fluid to t_{n+1} with that source;
 //! 5. `evolve`: LAMMPS runs the M = dt_CFD / dt_DEM sub-steps, the fix holding the forces of step 3.
 
+use crate::averaging::{deposit, fluid_fraction, Smoother, Smoothing};
 use crate::closures::{buoyancy, pressure_gradient_force, sphere_volume};
+use crate::halo::{Halo, MpiHalo};
+use crate::mesh::MeshGraph;
 use crate::config::{CouplingConfig, FluidProperties, CLOUD_PROPERTIES};
 use crate::error::{BridgeError, Result};
 use crate::fix_link::{register_fix_styles, ForceTable};
@@ -154,7 +157,14 @@ pub struct Bridge {
     case_dir: PathBuf,
     config: CouplingConfig,
     fluid: Option<FluidProperties>,
-    cell_volumes: Vec<f64>,
+    mesh: Option<MeshGraph>,
+    /// built at the first coupling step (its default bandwidth depends on the particles)
+    smoother: Option<Smoother>,
+    halo: MpiHalo,
+    /// the particle phase of the last coupling step, per cell: eps_s, U_s (m/s), Kd (1/s)
+    eps_s: Vec<f64>,
+    u_s: Vec<[f64; 3]>,
+    k_d: Vec<f64>,
     /// the drive's acceleration −grad(p_drive)/rho_f (m/s^2) of the current CFD step
     drive_acceleration: [f64; 3],
     run: Option<CoupledRun>,
@@ -172,7 +182,12 @@ impl Bridge {
             case_dir: case_dir.to_path_buf(),
             config: CouplingConfig::default(),
             fluid: None,
-            cell_volumes: Vec::new(),
+            mesh: None,
+            smoother: None,
+            halo: MpiHalo::new(comm.duplicate()),
+            eps_s: Vec::new(),
+            u_s: Vec::new(),
+            k_d: Vec::new(),
             drive_acceleration: [0.0; 3],
             run: None,
             comm,
@@ -200,13 +215,18 @@ impl Bridge {
         Ok(())
     }
 
-    /// Hand the bridge this rank's part of the mesh: the cell volumes (m^3).
-    pub fn set_mesh(&mut self, cell_volumes: &[f64]) -> Result<()> {
-        if let Some(i) = cell_volumes.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
-            return Err(BridgeError::usage(format!("cell {i} has volume {} m^3", cell_volumes[i])));
-        }
-        self.cell_volumes = cell_volumes.to_vec();
-        Ok(())
+    /// Hand the bridge this rank's part of the mesh.
+    pub fn set_mesh(&mut self, mesh: MeshGraph) {
+        let n = mesh.n_cells();
+        self.eps_s = vec![0.0; n];
+        self.u_s = vec![[0.0; 3]; n];
+        self.k_d = vec![0.0; n];
+        self.mesh = Some(mesh);
+        self.smoother = None;
+    }
+
+    fn mesh(&self) -> Result<&MeshGraph> {
+        self.mesh.as_ref().ok_or_else(|| BridgeError::usage("the mesh was not handed to the bridge"))
     }
 
     fn running(&self) -> Result<&CoupledRun> {
@@ -309,9 +329,12 @@ impl Bridge {
     /// Couple the gathered particles to the fluid at simulated time `time` (s).
     ///
     /// `cells[i]` is the local cell holding particle i on this rank, or −1 if this rank's mesh does not hold it;
-    /// `fluid_velocity[i]` is the fluid velocity there (m/s, read only where `cells[i] >= 0`). On return,
-    /// `force_density` (three per local cell) holds the particles' reaction on the fluid, −sum(f_drag) / V_cell
-    /// (N/m^3), and `fix fluid/drag` has the new forces.
+    /// `fluid_velocity[i]` is the fluid velocity there (m/s, read only where `cells[i] >= 0`). The particle
+    /// phase is averaged onto the mesh (deposition and diffusion smoothing): the solid fraction eps_s (capped at
+    /// maxPossibleAlpha), the solid velocity U_s and the drag coefficient Kd, for `cell_fields`; each particle's
+    /// drag uses eps_f = 1 − eps_s of its cell. On return, `force_density` (three per local cell) holds the
+    /// smoothed reaction of the particles' drag on the fluid (N/m^3), whose integral is minus the sum of the drag
+    /// forces to 1e-10 (checked), and `fix fluid/drag` has the new forces.
     pub fn couple(
         &mut self,
         time: f64,
@@ -319,11 +342,12 @@ impl Bridge {
         fluid_velocity: &[[f64; 3]],
         force_density: &mut [[f64; 3]],
     ) -> Result<()> {
-        let n_cells = self.cell_volumes.len();
         let rank = self.comm.rank();
         let size = self.comm.size();
         let fluid = self.fluid.expect("checked at start");
         let config = self.config.clone();
+        let mesh = self.mesh.as_ref().ok_or_else(|| BridgeError::usage("the mesh was not handed to the bridge"))?;
+        let n_cells = mesh.n_cells();
         let comm = &self.comm;
         let run = self.run.as_mut().ok_or_else(|| BridgeError::usage("the coupled run has not been started"))?;
         let n = run.particles.len();
@@ -339,7 +363,7 @@ impl Bridge {
             return Err(BridgeError::usage(format!("couple: cell {} of particle {} is not a cell of this rank", cells[i], run.particles.tag[i])));
         }
 
-        // The owner of each particle is the lowest rank that holds it.
+        // The owner of each particle is the lowest rank that holds it; only the owner deposits it.
         let claim: Vec<i32> = cells.iter().map(|&c| if c >= 0 { rank } else { size }).collect();
         run.owner.resize(n, 0);
         comm.all_reduce_into(&claim[..], &mut run.owner[..], SystemOperation::min());
@@ -352,55 +376,145 @@ impl Bridge {
                 ),
             });
         }
+        let p = &run.particles;
+        let owned: Vec<i32> = (0..n).map(|i| if run.owner[i] == rank { cells[i] } else { -1 }).collect();
+
+        // The averaging's bandwidth defaults to 4 times the largest diameter (the paper's b = 4 d).
+        if self.smoother.is_none() {
+            let bandwidth = match config.diffusion_bandwidth {
+                Some(b) => b,
+                None => {
+                    let local = p.d.iter().cloned().fold(0.0, f64::max);
+                    let mut largest = 0.0;
+                    comm.all_reduce_into(&local, &mut largest, SystemOperation::max());
+                    4.0 * largest
+                }
+            };
+            let smoothing = Smoothing {
+                bandwidth,
+                steps: config.diffusion_steps,
+                tensor: config.smooth_direction,
+                ..Smoothing::default()
+            };
+            self.smoother = Some(Smoother::new(mesh, &smoothing)?);
+        }
+        let smoother = self.smoother.as_mut().expect("built above");
+        let halo = &self.halo;
+        let volumes = mesh.volumes();
+        // Deposit an extensive quantity per particle, turn it into a density and smooth it.
+        let mut average = |amount: &[f64]| -> Result<Vec<f64>> {
+            let mut field = vec![0.0; n_cells];
+            deposit(&owned, amount, &mut field);
+            for (f, v) in field.iter_mut().zip(volumes) {
+                *f /= v;
+            }
+            smoother.smooth(mesh, halo, &mut field)?;
+            Ok(field)
+        };
+
+        // Solid fraction first: the drag of each particle depends on eps_f at it.
+        let particle_volume: Vec<f64> = p.d.iter().map(|d| sphere_volume(*d)).collect();
+        let solid = average(&particle_volume)?;
+        let mut eps_f_cells = vec![0.0; n_cells];
+        fluid_fraction(&solid, config.max_possible_alpha, &mut eps_f_cells)?;
+
+        // Fluid velocity and fraction at each particle, from its owner.
         let mine: Vec<f64> = (0..n)
-            .flat_map(|i| if run.owner[i] == rank { fluid_velocity[i] } else { [0.0; 3] })
+            .flat_map(|i| {
+                if run.owner[i] == rank {
+                    let u = fluid_velocity[i];
+                    [u[0], u[1], u[2], eps_f_cells[cells[i] as usize]]
+                } else {
+                    [0.0; 4]
+                }
+            })
             .collect();
-        let mut summed = vec![0.0; 3 * n];
+        let mut summed = vec![0.0; 4 * n];
         comm.all_reduce_into(&mine[..], &mut summed[..], SystemOperation::sum());
-        run.fluid_velocity = summed.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+        run.fluid_velocity = summed.chunks_exact(4).map(|c| [c[0], c[1], c[2]]).collect();
+        let eps_f: Vec<f64> = summed.chunks_exact(4).map(|c| c[3]).collect();
         if let Some(i) = run.fluid_velocity.iter().position(|u| u.iter().any(|c| !c.is_finite())) {
             return Err(BridgeError::Particle {
-                tag: run.particles.tag[i].into(),
+                tag: p.tag[i].into(),
                 message: format!("the fluid velocity at the particle is {:?}", run.fluid_velocity[i]),
             });
         }
 
-        force_density.iter_mut().for_each(|f| *f = [0.0; 3]);
+        // Forces on the particles: drag (implicit coefficient K and force), buoyancy, the drive's gradient.
         run.particle_force.clear();
-        let p = &run.particles;
+        let mut k = vec![0.0; n];
+        let mut drag = vec![[0.0; 3]; n];
         for i in 0..n {
             let mut f = [0.0; 3];
             if config.particle_drag {
-                let slip: [f64; 3] = std::array::from_fn(|k| run.fluid_velocity[i][k] - p.v[i][k]);
-                // The fluid is single-phase in this solver: the grains see eps_f = 1.
+                let slip: [f64; 3] = std::array::from_fn(|c| run.fluid_velocity[i][c] - p.v[i][c]);
                 let speed = (slip[0] * slip[0] + slip[1] * slip[1] + slip[2] * slip[2]).sqrt();
-                let k_drag = config.drag_model.coefficient(&fluid, p.d[i], 1.0, speed);
-                let drag: [f64; 3] = std::array::from_fn(|k| k_drag * slip[k]);
-                if run.owner[i] == rank {
-                    let c = cells[i] as usize;
-                    let v = self.cell_volumes[c];
-                    for k in 0..3 {
-                        force_density[c][k] -= drag[k] / v;
-                    }
-                }
-                f = drag;
+                k[i] = config.drag_model.coefficient(&fluid, p.d[i], eps_f[i], speed);
+                drag[i] = slip.map(|c| k[i] * c);
+                f = drag[i];
             }
             if config.particle_buoyancy {
                 let b = buoyancy(&fluid, p.d[i], config.g);
-                for k in 0..3 {
-                    f[k] += b[k];
+                for c in 0..3 {
+                    f[c] += b[c];
                 }
             }
             if config.particle_pressure_grad {
                 let grad_p = self.drive_acceleration.map(|a| -fluid.rho * a);
                 let fp = pressure_gradient_force(p.d[i], grad_p);
-                for k in 0..3 {
-                    f[k] += fp[k];
+                for c in 0..3 {
+                    f[c] += fp[c];
                 }
             }
             run.particle_force.push(f);
         }
         run.table().publish(&p.tag, &run.particle_force);
+
+        // The particle phase on the mesh: eps_s, U_s = (V_p u_p averaged) / eps_s, Kd = (K averaged) / rho_f,
+        // and the drag's reaction, minus the averaged drag forces.
+        let k_d = average(&k)?;
+        let mut reaction = vec![[0.0; 3]; n_cells];
+        let mut momentum = vec![[0.0; 3]; n_cells];
+        for c in 0..3 {
+            let r = average(&drag.iter().map(|f| -f[c]).collect::<Vec<f64>>())?;
+            let m = average(&(0..n).map(|i| particle_volume[i] * p.v[i][c]).collect::<Vec<f64>>())?;
+            for j in 0..n_cells {
+                reaction[j][c] = r[j];
+                momentum[j][c] = m[j];
+            }
+        }
+        // The reaction conserves momentum: its integral is minus the sum of the drag forces.
+        let mut check = [0.0; 4];
+        for j in 0..n_cells {
+            for c in 0..3 {
+                check[c] += reaction[j][c] * volumes[j];
+            }
+        }
+        let (mut integral, mut magnitude) = ([0.0; 3], 0.0);
+        for c in 0..3 {
+            integral[c] = halo.sum(check[c]);
+        }
+        let mut sum_drag = [0.0; 3];
+        for f in &drag {
+            for c in 0..3 {
+                sum_drag[c] += f[c];
+            }
+            magnitude += (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
+        }
+        let imbalance = (0..3).map(|c| (integral[c] + sum_drag[c]).abs()).fold(0.0, f64::max);
+        if imbalance > 1e-10 * magnitude {
+            return Err(BridgeError::usage(format!(
+                "CFD step {}: the averaged reaction integrates to {integral:?} N but the particles' drag sums to \
+                 {sum_drag:?} N (imbalance {imbalance:e} N, more than 1e-10 of {magnitude:e} N)",
+                run.step
+            )));
+        }
+        force_density.copy_from_slice(&reaction);
+        for j in 0..n_cells {
+            self.eps_s[j] = (1.0 - eps_f_cells[j]).max(0.0);
+            self.k_d[j] = k_d[j] / fluid.rho;
+            self.u_s[j] = if solid[j] > 0.0 { momentum[j].map(|m| m / solid[j]) } else { [0.0; 3] };
+        }
 
         let interval = config.trajectory_write_interval;
         if let Some(out) = run.trajectory.as_mut().filter(|_| interval > 0 && run.step % interval == 0) {
@@ -437,30 +551,41 @@ impl Bridge {
     }
 
     /// The particle phase as cell fields, given the fluid velocity `u` of each cell (m/s): the solid fraction
-    /// `eps_s`, the solid velocity `u_s` (m/s) and the drag coefficient per unit volume and fluid density
-    /// `k_d` (1/s), with which the fluid gets −k_d (U − U_s). For a prescribed bed of diameter d at solid fraction
-    /// eps_s, k_d = eps_s / V_p K(d, 1 − eps_s, |U − U_s|) / rho_f, K the drag law's coefficient of one particle.
-    /// With LAMMPS's particles the fields are zero in this version (their drag reaches the fluid through
-    /// `couple`'s explicit source).
-    pub fn cell_fields(&self, u: &[[f64; 3]], eps_s: &mut [f64], u_s: &mut [[f64; 3]], k_d: &mut [f64]) -> Result<()> {
-        let n = self.cell_volumes.len();
-        if u.len() != n || eps_s.len() != n || u_s.len() != n || k_d.len() != n {
+    /// `eps_s`, the solid velocity `u_s` (m/s), and the drag's implicit part, a coefficient `k_d` (1/s) and the
+    /// velocity `u_d` it pulls the fluid toward (m/s): the fluid gets −k_d (U − u_d).
+    /// - LAMMPS's particles: the averages of the last `couple`, and u_d = u, the fluid velocity of the coupling:
+    ///   the implicit part then only stabilises the explicit reaction of `couple`, and vanishes as U → u.
+    /// - A prescribed bed of diameter d at solid fraction eps_s: u_s = u_d = 0 and
+    ///   k_d = eps_s / V_p K(d, 1 − eps_s, |U|) / rho_f, K the drag law's coefficient of one particle.
+    pub fn cell_fields(
+        &self,
+        u: &[[f64; 3]],
+        eps_s: &mut [f64],
+        u_s: &mut [[f64; 3]],
+        k_d: &mut [f64],
+        u_d: &mut [[f64; 3]],
+    ) -> Result<()> {
+        let n = self.mesh()?.n_cells();
+        if u.len() != n || eps_s.len() != n || u_s.len() != n || k_d.len() != n || u_d.len() != n {
             return Err(BridgeError::usage(format!("cell_fields: {n} cells, but fields of other sizes given")));
         }
         self.running()?;
-        let fluid = self.fluid.expect("checked at start");
-        u_s.iter_mut().for_each(|v| *v = [0.0; 3]);
+        if let Some(i) = u.iter().position(|v| v.iter().any(|c| !c.is_finite())) {
+            return Err(BridgeError::usage(format!("cell_fields: cell {i} has fluid velocity {:?}", u[i])));
+        }
         if !self.config.prescribed() {
-            eps_s.iter_mut().for_each(|v| *v = 0.0);
-            k_d.iter_mut().for_each(|v| *v = 0.0);
+            eps_s.copy_from_slice(&self.eps_s);
+            u_s.copy_from_slice(&self.u_s);
+            k_d.copy_from_slice(&self.k_d);
+            u_d.copy_from_slice(u);
             return Ok(());
         }
+        let fluid = self.fluid.expect("checked at start");
         let (alpha, d) = (self.config.prescribed_solid_fraction, self.config.prescribed_diameter);
         let per_volume = alpha / sphere_volume(d) / fluid.rho;
+        u_s.iter_mut().for_each(|v| *v = [0.0; 3]);
+        u_d.iter_mut().for_each(|v| *v = [0.0; 3]);
         for i in 0..n {
-            if let Some(c) = u[i].iter().find(|c| !c.is_finite()) {
-                return Err(BridgeError::usage(format!("cell_fields: cell {i} has fluid velocity component {c}")));
-            }
             let slip = (u[i][0] * u[i][0] + u[i][1] * u[i][1] + u[i][2] * u[i][2]).sqrt();
             eps_s[i] = alpha;
             k_d[i] = per_volume * self.config.drag_model.coefficient(&fluid, d, 1.0 - alpha, slip);

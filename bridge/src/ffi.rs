@@ -8,6 +8,7 @@ use crate::config::FluidProperties;
 use crate::coupling::Bridge;
 use crate::error::{BridgeError, Result};
 use crate::fix_link::ForceTable;
+use crate::mesh::{Face, MeshGraph, ProcessorFace, ProcessorPatch};
 use std::cell::RefCell;
 use std::ffi::{c_char, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -157,12 +158,62 @@ pub unsafe extern "C" fn sedi_bridge_set_drive_acceleration(b: *mut SediBridge, 
     })
 }
 
-/// Hand over this rank's mesh: `n_cells` cell volumes (m^3).
+/// Hand over this rank's mesh as a graph: `n_cells` cells with their volumes (m^3) and centres (3 n_cells, m);
+/// `n_faces` faces between two cells of this rank (internal faces and cyclic pairs) with their two cells,
+/// coefficient |S_f|/|d| (m) and unit normal from the first to the second cell (3 n_faces); `n_proc` processor
+/// faces with the neighbour's rank, this rank's cell, the coefficient and the outward unit normal, grouped by
+/// patch in the order both ranks list them. Walls are zero-flux and are not listed.
 #[no_mangle]
-pub unsafe extern "C" fn sedi_bridge_set_mesh(b: *mut SediBridge, n_cells: i32, volumes: *const f64) -> SediStatus {
+pub unsafe extern "C" fn sedi_bridge_set_mesh(
+    b: *mut SediBridge,
+    n_cells: i32,
+    volumes: *const f64,
+    centres: *const f64,
+    n_faces: i32,
+    owners: *const i32,
+    neighbours: *const i32,
+    coeffs: *const f64,
+    normals: *const f64,
+    n_proc: i32,
+    proc_ranks: *const i32,
+    proc_cells: *const i32,
+    proc_coeffs: *const f64,
+    proc_normals: *const f64,
+) -> SediStatus {
     guard(|| {
-        let v = slice(volumes, count(n_cells, "n_cells")?, "volumes")?;
-        bridge(b)?.set_mesh(v)
+        let nc = count(n_cells, "n_cells")?;
+        let nf = count(n_faces, "n_faces")?;
+        let np = count(n_proc, "n_proc")?;
+        let cell = |c: i32, what: &str| -> Result<u32> {
+            u32::try_from(c).map_err(|_| BridgeError::usage(format!("mesh: {what} refers to cell {c}")))
+        };
+        let volumes = slice(volumes, nc, "volumes")?.to_vec();
+        let centres = slice(centres as *const [f64; 3], nc, "centres")?.to_vec();
+        let (own, nei) = (slice(owners, nf, "owners")?, slice(neighbours, nf, "neighbours")?);
+        let (coeff, normal) = (slice(coeffs, nf, "coeffs")?, slice(normals as *const [f64; 3], nf, "normals")?);
+        let mut faces = Vec::with_capacity(nf);
+        for k in 0..nf {
+            faces.push(Face {
+                owner: cell(own[k], &format!("face {k}"))?,
+                neighbour: cell(nei[k], &format!("face {k}"))?,
+                coeff: coeff[k],
+                normal: normal[k],
+            });
+        }
+        let ranks = slice(proc_ranks, np, "proc_ranks")?;
+        let (pc, pk) = (slice(proc_cells, np, "proc_cells")?, slice(proc_coeffs, np, "proc_coeffs")?);
+        let pn = slice(proc_normals as *const [f64; 3], np, "proc_normals")?;
+        let mut patches: Vec<ProcessorPatch> = Vec::new();
+        for k in 0..np {
+            let face = ProcessorFace { cell: cell(pc[k], &format!("processor face {k}"))?, coeff: pk[k], normal: pn[k] };
+            match patches.last_mut().filter(|p| p.neighbour_rank == ranks[k]) {
+                Some(p) => p.faces.push(face),
+                None => patches.push(ProcessorPatch { neighbour_rank: ranks[k], faces: vec![face] }),
+            }
+        }
+        let mesh = MeshGraph::new(volumes, centres, faces, patches)?;
+        bridge(b)?.set_mesh(mesh);
+        Ok(())
     })
 }
 
@@ -225,8 +276,8 @@ pub unsafe extern "C" fn sedi_bridge_couple(
 }
 
 /// The particle phase as cell fields (see `Bridge::cell_fields`): from the fluid velocity `u` (3 n_cells, m/s),
-/// the solid fraction `eps_s` (n_cells), solid velocity `u_s` (3 n_cells, m/s) and drag coefficient `k_d`
-/// (n_cells, 1/s; the fluid gets −k_d (U − U_s)).
+/// the solid fraction `eps_s` (n_cells), solid velocity `u_s` (3 n_cells, m/s), drag coefficient `k_d`
+/// (n_cells, 1/s) and drag velocity `u_d` (3 n_cells, m/s): the fluid gets −k_d (U − u_d).
 #[no_mangle]
 pub unsafe extern "C" fn sedi_bridge_cell_fields(
     b: *mut SediBridge,
@@ -235,6 +286,7 @@ pub unsafe extern "C" fn sedi_bridge_cell_fields(
     eps_s: *mut f64,
     u_s: *mut f64,
     k_d: *mut f64,
+    u_d: *mut f64,
 ) -> SediStatus {
     guard(|| {
         let n = count(n_cells, "n_cells")?;
@@ -242,7 +294,8 @@ pub unsafe extern "C" fn sedi_bridge_cell_fields(
         let eps_s = slice_mut(eps_s, n, "eps_s")?;
         let u_s = slice_mut(u_s as *mut [f64; 3], n, "u_s")?;
         let k_d = slice_mut(k_d, n, "k_d")?;
-        bridge(b)?.cell_fields(u, eps_s, u_s, k_d)
+        let u_d = slice_mut(u_d as *mut [f64; 3], n, "u_d")?;
+        bridge(b)?.cell_fields(u, eps_s, u_s, k_d, u_d)
     })
 }
 

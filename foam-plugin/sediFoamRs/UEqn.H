@@ -2,7 +2,7 @@
 // U, per unit fluid density:
 //   d(eps_f U)/dt + div(eps_f phi U) - U (d(eps_f)/dt + div(eps_f phi))
 //     + eps_f div(R)
-//   = -eps_f grad(p) + eps_f a_drive - Kd (U - Us) + f_particles/rho_f
+//   = -eps_f grad(p) + eps_f a_drive - Kd (U - Ud) + f_particles/rho_f
 // The U (...) term makes the transport advective, so that it vanishes with
 // the mixture's continuity; with eps_f = 1 the equation is pisoFoam's.
 
@@ -18,7 +18,7 @@ fvVectorMatrix UEqn
   + epsf()*turbulence->divDevReff(U)
  ==
     epsf*dimensionedVector("aDrive", dimAcceleration, drive->acceleration())
-  - fvm::Sp(Kd, U) + Kd*Us
+  - fvm::Sp(Kd, U) + Kd*Ud
   + fParticle/rhob
   + fvOptions(U)
 );

@@ -111,8 +111,11 @@ volVectorField Us
 
 surfaceScalarField phiS("phiS", fvc::flux(Us));
 
-// Drag coefficient per unit volume and fluid density (1/s): the fluid gets
-// -Kd (U - Us), treated implicitly in U
+// The implicit part of the particles' drag: the fluid gets -Kd (U - Ud), Kd
+// the drag coefficient per unit volume and fluid density (1/s), treated
+// implicitly in U. For LAMMPS's particles Ud is U at the coupling (the term
+// only stabilises the explicit reaction fParticle), for a prescribed bed the
+// bed's velocity (zero).
 volScalarField Kd
 (
     IOobject
@@ -126,6 +129,21 @@ volScalarField Kd
     mesh,
     dimensionedScalar(dimless/dimTime, Zero),
     zeroGradientFvPatchScalarField::typeName
+);
+
+volVectorField Ud
+(
+    IOobject
+    (
+        "Ud",
+        runTime.timeName(),
+        mesh,
+        IOobject::NO_READ,
+        IOobject::NO_WRITE
+    ),
+    mesh,
+    dimensionedVector(dimVelocity, Zero),
+    zeroGradientFvPatchVectorField::typeName
 );
 
 // What drives the flow (constant/driveProperties; none if it is absent)

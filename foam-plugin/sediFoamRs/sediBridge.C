@@ -6,6 +6,9 @@
 #include "sediBridge.H"
 #include "OStringStream.H"
 #include "Time.H"
+#include "surfaceFields.H"
+#include "cyclicFvPatch.H"
+#include "processorFvPatch.H"
 
 #include <charconv>
 #include <vector>
@@ -61,6 +64,96 @@ void Foam::sediBridge::destroy()
             WarningInFunction << "sedibridge: " << sedi_last_error() << endl;
         }
     }
+}
+
+
+void Foam::sediBridge::setMesh()
+{
+    // The mesh as a graph: cells, the faces between two cells of this rank
+    // (internal faces and cyclic pairs, once each), and the processor faces.
+    // Walls and other boundaries are zero-flux for the averaging.
+    const labelUList& own = mesh_.owner();
+    const labelUList& nei = mesh_.neighbour();
+    const surfaceScalarField& deltaCoeffs = mesh_.deltaCoeffs();
+    const surfaceScalarField& magSf = mesh_.magSf();
+    const surfaceVectorField& Sf = mesh_.Sf();
+
+    std::vector<int32_t> owners, neighbours;
+    std::vector<double> coeffs, normals;
+    auto addFace = [&](label a, label b, scalar coeff, const vector& n)
+    {
+        if (a == b)
+        {
+            return;   // a cyclic of one cell's width: no flux between a cell and itself
+        }
+        owners.push_back(int32_t(a));
+        neighbours.push_back(int32_t(b));
+        coeffs.push_back(coeff);
+        normals.insert(normals.end(), {n.x(), n.y(), n.z()});
+    };
+    forAll(own, facei)
+    {
+        addFace
+        (
+            own[facei], nei[facei],
+            magSf[facei]*deltaCoeffs[facei], Sf[facei]/magSf[facei]
+        );
+    }
+
+    std::vector<int32_t> procRanks, procCells;
+    std::vector<double> procCoeffs, procNormals;
+    forAll(mesh_.boundary(), patchi)
+    {
+        const fvPatch& patch = mesh_.boundary()[patchi];
+        const labelUList& faceCells = patch.faceCells();
+        const scalarField& dc = deltaCoeffs.boundaryField()[patchi];
+        const vectorField nf(patch.nf());
+        if (isA<processorFvPatch>(patch))
+        {
+            const label rank =
+                refCast<const processorFvPatch>(patch).neighbProcNo();
+            forAll(faceCells, i)
+            {
+                procRanks.push_back(int32_t(rank));
+                procCells.push_back(int32_t(faceCells[i]));
+                procCoeffs.push_back(patch.magSf()[i]*dc[i]);
+                procNormals.insert(procNormals.end(), {nf[i].x(), nf[i].y(), nf[i].z()});
+            }
+        }
+        else if (isA<cyclicFvPatch>(patch))
+        {
+            const cyclicFvPatch& cyclic = refCast<const cyclicFvPatch>(patch);
+            if (cyclic.owner())
+            {
+                const labelUList& other = cyclic.neighbFvPatch().faceCells();
+                forAll(faceCells, i)
+                {
+                    addFace
+                    (
+                        faceCells[i], other[i],
+                        patch.magSf()[i]*dc[i], nf[i]
+                    );
+                }
+            }
+        }
+    }
+
+    const scalarField& V = mesh_.V();
+    const vectorField& C = mesh_.C().primitiveField();
+    check
+    (
+        sedi_bridge_set_mesh
+        (
+            handle_,
+            int32_t(V.size()), V.cdata(),
+            reinterpret_cast<const double*>(C.cdata()),
+            int32_t(owners.size()), owners.data(), neighbours.data(),
+            coeffs.data(), normals.data(),
+            int32_t(procRanks.size()), procRanks.data(), procCells.data(),
+            procCoeffs.data(), procNormals.data()
+        ),
+        "mesh"
+    );
 }
 
 
@@ -123,12 +216,7 @@ Foam::sediBridge::sediBridge
 
     check(sedi_bridge_set_fluid(handle_, rhoFluid, nu), "fluid properties");
 
-    const scalarField& V = mesh.V();
-    check
-    (
-        sedi_bridge_set_mesh(handle_, int32_t(V.size()), V.cdata()),
-        "mesh"
-    );
+    setMesh();
 
     const Time& runTime = mesh.time();
     check
@@ -233,7 +321,8 @@ void Foam::sediBridge::cellFields
     const volVectorField& U,
     volScalarField& epss,
     volVectorField& Us,
-    volScalarField& Kd
+    volScalarField& Kd,
+    volVectorField& Ud
 )
 {
     const label n = U.size();
@@ -246,13 +335,15 @@ void Foam::sediBridge::cellFields
             reinterpret_cast<const double*>(U.primitiveField().cdata()),
             epss.primitiveFieldRef().data(),
             reinterpret_cast<double*>(Us.primitiveFieldRef().data()),
-            Kd.primitiveFieldRef().data()
+            Kd.primitiveFieldRef().data(),
+            reinterpret_cast<double*>(Ud.primitiveFieldRef().data())
         ),
         "cell fields"
     );
     epss.correctBoundaryConditions();
     Us.correctBoundaryConditions();
     Kd.correctBoundaryConditions();
+    Ud.correctBoundaryConditions();
 }
 
 

@@ -37,6 +37,9 @@ class sediBridge
 
     void destroy();
 
+    //- Hand the bridge the mesh as a graph (for the averaging)
+    void setMesh();
+
     // No copy
     sediBridge(const sediBridge&) = delete;
     void operator=(const sediBridge&) = delete;
@@ -69,14 +72,16 @@ public:
     void couple(const scalar t, const volVectorField& U, volVectorField& fParticle);
 
     //- The particle phase as cell fields, from the fluid velocity U: solid
-    //  fraction epss, solid velocity Us and drag coefficient Kd (1/s; the
-    //  fluid gets -Kd (U - Us)). Boundary values follow the patch types.
+    //  fraction epss, solid velocity Us, drag coefficient Kd (1/s) and drag
+    //  velocity Ud: the fluid gets -Kd (U - Ud). Boundary values follow the
+    //  patch types.
     void cellFields
     (
         const volVectorField& U,
         volScalarField& epss,
         volVectorField& Us,
-        volScalarField& Kd
+        volScalarField& Kd,
+        volVectorField& Ud
     );
 
     //- Run LAMMPS over the sub-steps of one CFD step

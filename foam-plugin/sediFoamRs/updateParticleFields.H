@@ -1,5 +1,5 @@
-// The particle phase from the bridge: eps_s, Us, Kd, and from them eps_f and
-// the solid flux
-bridge->cellFields(U, epss, Us, Kd);
+// The particle phase from the bridge: eps_s, Us, the implicit drag Kd and Ud,
+// and from them eps_f and the solid flux
+bridge->cellFields(U, epss, Us, Kd, Ud);
 epsf = 1 - epss;
 phiS = fvc::flux(Us);
