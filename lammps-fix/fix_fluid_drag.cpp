@@ -24,6 +24,7 @@
 
 #include "sedibridge.h"
 
+#include <cstring>
 #include <map>
 #include <vector>
 
@@ -129,6 +130,33 @@ void FixFluidDrag::fetch_forces()
     for (int d = 0; d < 3; d++) fluid_force[index[k]][d] = forces[3 * k + d];
 }
 
+/* ----------------------------------------------------------------------
+   LAMMPS does no set-up for 'run N pre no': the first half-step of the run
+   integrates the forces left in atom->f by the last step of the previous
+   run, which hold the previous CFD step's fluid force. Swap it for the new
+   one there, so that the new force acts over the whole CFD step.
+------------------------------------------------------------------------- */
+
+void FixFluidDrag::refresh()
+{
+  uint64_t current = 0;
+  check(sedi_fix_generation(bridge, &current), "generation");
+  if (current == generation) return;
+
+  const int nlocal = atom->nlocal;
+  std::vector<double> previous(3 * nlocal);
+  for (int i = 0; i < nlocal; i++)
+    for (int d = 0; d < 3; d++) previous[3 * i + d] = fluid_force[i][d];
+  fetch_forces();
+  generation = current;
+
+  double **f = atom->f;
+  const int *mask = atom->mask;
+  for (int i = 0; i < nlocal; i++)
+    if (mask[i] & groupbit)
+      for (int d = 0; d < 3; d++) f[i][d] += fluid_force[i][d] - previous[3 * i + d];
+}
+
 /* ---------------------------------------------------------------------- */
 
 void FixFluidDrag::post_force(int /*vflag*/)
@@ -179,6 +207,21 @@ int FixFluidDrag::unpack_exchange(int nlocal, double *buf)
 double FixFluidDrag::memory_usage()
 {
   return 3.0 * atom->nmax * sizeof(double);
+}
+
+/* ----------------------------------------------------------------------
+   called by sedibridge before each 'run N pre no': refresh every fix
+   fluid/drag of the instance
+------------------------------------------------------------------------- */
+
+extern "C" int sedi_lammps_refresh_forces(void *handle)
+{
+  auto lmp = static_cast<LAMMPS *>(handle);
+  if (!lmp || !lmp->modify) return 1;
+  for (int i = 0; i < lmp->modify->nfix; i++)
+    if (strcmp(lmp->modify->fix[i]->style, "fluid/drag") == 0)
+      static_cast<FixFluidDrag *>(lmp->modify->fix[i])->refresh();
+  return 0;
 }
 
 /* ----------------------------------------------------------------------

@@ -33,6 +33,10 @@ class FixFluidDrag : public Fix {
   int unpack_exchange(int, double *) override;
   double memory_usage() override;
 
+  // Before a run without set-up ('run N pre no'): put this CFD step's forces into the atoms' forces now, since
+  // the run's first half-step uses the forces left by the last step
+  void refresh();
+
  private:
   const SediForceTable *bridge;    // the coupled run's force table
   unsigned long long generation;   // generation of the forces held in fluid_force

@@ -15,7 +15,7 @@ use crate::halo::{Halo, MpiHalo};
 use crate::mesh::MeshGraph;
 use crate::config::{CouplingConfig, FluidProperties, CLOUD_PROPERTIES};
 use crate::error::{BridgeError, Result};
-use crate::fix_link::{register_fix_styles, ForceTable};
+use crate::fix_link::{register_fix_styles, FixLibrary, ForceTable};
 use crate::lammps::{Lammps, LocalAtoms};
 use crate::output::{TrajectoryRow, TrajectoryWriter};
 use mpi::collective::SystemOperation;
@@ -109,6 +109,7 @@ pub fn substeps(dt_cfd: f64, dt_dem: f64) -> std::result::Result<u64, String> {
 
 struct CoupledRun {
     lammps: Option<Lammps>,
+    fix_library: Option<FixLibrary>,
     /// Owned here; LAMMPS's fix instances hold a pointer to it until LAMMPS is closed.
     forces: *mut ForceTable,
     substeps: u64,
@@ -135,6 +136,7 @@ impl CoupledRun {
     fn new(lammps: Option<Lammps>) -> Self {
         CoupledRun {
             lammps,
+            fix_library: None,
             forces: Box::into_raw(Box::<ForceTable>::default()),
             substeps: 0,
             dem_runs: 0,
@@ -277,7 +279,7 @@ impl Bridge {
         )?;
         let mut run = CoupledRun::new(Some(lammps));
         let lammps = run.lammps.as_ref().expect("opened above");
-        register_fix_styles(lammps, run.forces)?;
+        run.fix_library = Some(register_fix_styles(lammps, run.forces)?);
         lammps.file(&input)?;
 
         let script_error = |message: String| BridgeError::LammpsInput { path: input.clone(), message };
@@ -527,6 +529,7 @@ impl Bridge {
                     x: &p.x[i],
                     v: &p.v[i],
                     fluid_velocity: &run.fluid_velocity[i],
+                    eps_f: eps_f[i],
                     force: &run.particle_force[i],
                 })?;
             }
@@ -544,6 +547,9 @@ impl Bridge {
         }
         let pre = if run.dem_runs == 0 { "yes" } else { "no" };
         if let Some(lammps) = run.lammps.as_ref() {
+            if let Some(fix) = run.fix_library.as_ref() {
+                fix.refresh_forces(lammps)?;
+            }
             lammps.command(&format!("run {} pre {pre} post no", run.substeps))?;
             run.dem_runs += 1;
         }

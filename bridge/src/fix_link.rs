@@ -96,10 +96,26 @@ fn fix_library_path() -> Result<std::path::PathBuf> {
     Ok(bin.join("..").join("lib").join(FIX_LIBRARY))
 }
 
+/// The entry points of the fix library.
+pub struct FixLibrary {
+    refresh: unsafe extern "C" fn(*mut libc::c_void) -> i32,
+}
+
+impl FixLibrary {
+    /// Before a `run N pre no`: have every `fix fluid/drag` put the new forces into the atoms' forces, which the
+    /// run's first half-step integrates (LAMMPS does no set-up for such a run).
+    pub fn refresh_forces(&self, lammps: &crate::lammps::Lammps) -> Result<()> {
+        if unsafe { (self.refresh)(lammps.raw()) } != 0 {
+            return Err(BridgeError::Lammps("the fix library could not refresh the fluid forces".into()));
+        }
+        Ok(())
+    }
+}
+
 /// Register the project's fix styles (`fluid/drag`) in a LAMMPS instance, so that its input scripts can use them.
 /// `ctx` is the force table of a coupled run, or null when LAMMPS runs without a fluid (the fix then refuses to be
 /// created, with a message that says why).
-pub fn register_fix_styles(lammps: &crate::lammps::Lammps, ctx: *mut ForceTable) -> Result<()> {
+pub fn register_fix_styles(lammps: &crate::lammps::Lammps, ctx: *mut ForceTable) -> Result<FixLibrary> {
     let path = fix_library_path()?;
     if !path.is_file() {
         return Err(BridgeError::File {
@@ -109,18 +125,19 @@ pub fn register_fix_styles(lammps: &crate::lammps::Lammps, ctx: *mut ForceTable)
         });
     }
     type Register = unsafe extern "C" fn(*mut libc::c_void, *mut ForceTable) -> i32;
+    type Refresh = unsafe extern "C" fn(*mut libc::c_void) -> i32;
     // The library stays loaded for the life of the process: LAMMPS keeps pointers to its fix creators.
     let lib = unsafe { libloading::Library::new(&path) }
         .map_err(|e| BridgeError::Lammps(format!("cannot load {}: {e}", path.display())))?;
-    let status = unsafe {
-        let register: libloading::Symbol<Register> = lib
-            .get(b"sedi_lammps_register_fix\0")
-            .map_err(|e| BridgeError::Lammps(format!("{}: {e}", path.display())))?;
-        register(lammps.raw(), ctx)
+    let symbol_error = |e: libloading::Error| BridgeError::Lammps(format!("{}: {e}", path.display()));
+    let (status, refresh) = unsafe {
+        let register: libloading::Symbol<Register> = lib.get(b"sedi_lammps_register_fix\0").map_err(symbol_error)?;
+        let refresh: libloading::Symbol<Refresh> = lib.get(b"sedi_lammps_refresh_forces\0").map_err(symbol_error)?;
+        (register(lammps.raw(), ctx), *refresh)
     };
     std::mem::forget(lib);
     if status != 0 {
         return Err(BridgeError::Lammps(format!("{} could not register fix fluid/drag", path.display())));
     }
-    Ok(())
+    Ok(FixLibrary { refresh })
 }

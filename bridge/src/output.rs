@@ -7,7 +7,7 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-pub const TRAJECTORY_COLUMNS: &str = "time tag d rho x y z vx vy vz Ufx Ufy Ufz Fx Fy Fz";
+pub const TRAJECTORY_COLUMNS: &str = "time tag d rho x y z vx vy vz Ufx Ufy Ufz epsf Fx Fy Fz";
 
 pub struct TrajectoryWriter {
     path: PathBuf,
@@ -15,7 +15,7 @@ pub struct TrajectoryWriter {
 }
 
 /// One particle's row: time (s), tag, diameter (m), density (kg/m^3), position (m), velocity (m/s), fluid velocity
-/// at the particle (m/s) and the fluid force on it (N).
+/// and fluid fraction at the particle (m/s, −) and the fluid force on it (N).
 pub struct TrajectoryRow<'a> {
     pub time: f64,
     pub tag: i32,
@@ -24,6 +24,7 @@ pub struct TrajectoryRow<'a> {
     pub x: &'a [f64; 3],
     pub v: &'a [f64; 3],
     pub fluid_velocity: &'a [f64; 3],
+    pub eps_f: f64,
     pub force: &'a [f64; 3],
 }
 
@@ -43,8 +44,8 @@ impl TrajectoryWriter {
         let [x, v, u, f] = [r.x, r.v, r.fluid_velocity, r.force];
         writeln!(
             self.out,
-            "{:e} {} {:e} {:e} {:e} {:e} {:e} {:e} {:e} {:e} {:e} {:e} {:e} {:e} {:e} {:e}",
-            r.time, r.tag, r.d, r.rho, x[0], x[1], x[2], v[0], v[1], v[2], u[0], u[1], u[2], f[0], f[1], f[2]
+            "{:e} {} {:e} {:e} {:e} {:e} {:e} {:e} {:e} {:e} {:e} {:e} {:e} {:e} {:e} {:e} {:e}",
+            r.time, r.tag, r.d, r.rho, x[0], x[1], x[2], v[0], v[1], v[2], u[0], u[1], u[2], r.eps_f, f[0], f[1], f[2]
         )
         .map_err(BridgeError::io(format!("write {}", self.path.display())))
     }

@@ -1,0 +1,59 @@
+"""SediFoam's single-particle benchmark (its test "xiaocase3"), run for real: a sphere (d = 83 um, 2000 kg/m^3)
+at rest in a 0.05 m/s water stream, Syamlal-O'Brien drag, no gravity, CFD step 2e-5 s, 100 DEM steps of 2e-7 s."""
+import importlib.util
+
+import numpy as np
+import pytest
+
+from conftest import TOP, copy_case, particle_table, run
+
+U_STREAM, DT_CFD = 0.05, 2e-5
+
+
+@pytest.fixture(scope="module")
+def sphere(tmp_path_factory):
+    case = copy_case("single-particle", tmp_path_factory.mktemp("single") / "single-particle")
+    run(["sediFoamRs"], case)
+    return case, particle_table(case)
+
+
+def reference_drag():
+    spec = importlib.util.spec_from_file_location(
+        "drag_reference", TOP / "bridge" / "src" / "closures" / "reference" / "drag_reference.py")
+    module = {}
+    exec(spec.loader.get_source("drag_reference").split("LAWS = ")[0], module)
+    return module["syamlal_obrien"]
+
+
+def test_against_the_equation_of_motion_with_the_solvers_own_fluid(sphere):
+    """The sphere's velocity against m dv/dt = K (U_f - v), K from the independent drag script, with the fluid
+    velocity and fraction the solver has at the sphere and the force held over each CFD step. The coupling asks
+    for 0.5%; it holds to round-off, 1e-9, which also catches a force that lags by one DEM step at each CFD step
+    (2e-4 here: LAMMPS's 'run N pre no' integrates the previous forces in its first half-step)."""
+    _, t = sphere
+    drag = reference_drag()
+    d, rho = t["d"][0], t["rho"][0]
+    mass = rho * np.pi * d ** 3 / 6
+    v = 0.0
+    worst = 0.0
+    for n in range(len(t["time"]) - 1):
+        slip = np.array([t[f"Uf{c}"][n] - t[f"v{c}"][n] for c in "xyz"])
+        speed = np.linalg.norm(slip)
+        force = drag(d, t["epsf"][n], speed) / speed * slip[1]
+        assert abs(force - t["Fy"][n]) <= 1e-9 * abs(force) + 1e-30, f"step {n}: force {t['Fy'][n]} vs {force}"
+        v += force / mass * DT_CFD
+        worst = max(worst, abs(v - t["vy"][n + 1]) / U_STREAM)
+    print(f"largest difference from the equation of motion: {worst:.2e} of the stream speed")
+    assert worst < 1e-9
+    assert 0.99 < t["epsf"].min() < 1.0, "the sphere's own volume, averaged, lowers eps_f a little"
+
+
+def test_against_sediFoams_reference_curve(sphere):
+    """Within 5% of the stream speed at every point of the reference curve, and within 2% after 2.5 ms."""
+    case, t = sphere
+    ref = np.loadtxt(case / "reference" / "single-particle-acceleration.dat")
+    v = np.interp(ref[:, 0], t["time"], t["vy"])
+    diff = np.abs(v - ref[:, 1]) / U_STREAM
+    print(f"largest difference from the curve: {diff.max():.2%}; after 2.5 ms: {diff[ref[:, 0] > 2.5e-3].max():.2%}")
+    assert diff.max() < 0.05
+    assert diff[ref[:, 0] > 2.5e-3].max() < 0.02
