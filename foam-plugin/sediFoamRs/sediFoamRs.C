@@ -11,14 +11,14 @@ Description
     averaged equations (paper Eq. 2) in the fluid fractions eps_f = epsf and
     eps_s = epss, PISO, any incompressible turbulence model (laminar, LES
     kEqn, ...), a driving pressure gradient (constant/driveProperties), and
-    the particles' reaction as a momentum source. In this version the coupled
-    particles do not yet set epss and Us: they stay as read from the start
-    time (zero by default).
+    the particles averaged onto the mesh by the bridge: epss, Us, and their
+    drag as an explicit force with an implicit stabilisation.
 
     One CFD step:
       1. the bridge gathers the particles at t_n; the solver locates them and
-         samples the fluid; the bridge returns their reaction on the fluid and
-         gives fix fluid/drag their forces;
+         samples the fluid; the bridge averages them onto the mesh, returns
+         the particle phase and its reaction on the fluid, and gives fix
+         fluid/drag their forces;
       2. PISO advances the fluid to t_n+1 with that source;
       3. LAMMPS runs the DEM sub-steps to t_n+1 with the forces held.
 
