@@ -61,7 +61,8 @@ def particle_table(case):
 @pytest.fixture(scope="session")
 def settling_serial(tmp_path_factory):
     case = copy_case("settling", tmp_path_factory.mktemp("serial") / "settling")
-    run(["sediFoamRs"], case)
+    _, out = run(["sediFoamRs"], case)
+    (case / "log.sediFoamRs").write_text(out)
     return case
 
 

@@ -96,3 +96,20 @@ def test_solid_fraction_holds_the_grains_volume(settling_serial):
     assert abs(values.sum() * cell_volume / grains.sum() - 1) < 1e-10
     assert (values > 0).sum() > 4 * 8, "smoothed beyond the four grains' cells"
     assert values.min() >= 0
+
+
+def test_timing_breakdown_is_written_at_write_times(settling_serial):
+    """postProcessing/timing holds, at each write time, the cumulative wall seconds of each part of the step; they
+    only grow, and together they are no more than the run's wall time."""
+    path = settling_serial / "postProcessing" / "timing" / "0" / "timing.dat"
+    lines = path.read_text().splitlines()
+    assert lines[1].split()[1:] == ["time", "steps", "cfd", "dem", "routing", "location", "averaging", "closures",
+                                    "fix_exchange"]
+    rows = np.loadtxt(path, ndmin=2)
+    assert np.allclose(rows[:, 0], [0.01, 0.02, 0.03]) and list(rows[:, 1]) == [100, 200, 300]
+    assert np.all(np.diff(rows[:, 2:], axis=0) >= 0) and np.all(rows[:, 2:] >= 0)
+    log = (settling_serial / "log.sediFoamRs").read_text()
+    import re
+    wall = float(re.findall(r"ClockTime = ([0-9]+) s", log)[-1])  # whole seconds
+    assert rows[-1, 2:].sum() <= wall + 1
+    assert "Timing (wall s, slowest rank): cfd" in log

@@ -11,13 +11,15 @@
 
 use crate::averaging::{deposit, fluid_fraction, Smoother, Smoothing};
 use crate::closures::{buoyancy, pressure_gradient_force, sphere_volume};
-use crate::halo::{Halo, MpiHalo};
+use crate::halo::{Halo, MpiHalo, SerialHalo};
 use crate::mesh::MeshGraph;
 use crate::config::{CouplingConfig, FluidProperties, CLOUD_PROPERTIES};
 use crate::error::{BridgeError, Result};
 use crate::fix_link::{register_fix_styles, FixLibrary, ForceTable};
 use crate::lammps::{Lammps, LocalAtoms};
 use crate::output::{TrajectoryRow, TrajectoryWriter};
+use crate::timing::{SediTimer, Timers, TimingWriter};
+use std::time::Instant;
 use mpi::collective::SystemOperation;
 use mpi::datatype::PartitionMut;
 use mpi::environment::Universe;
@@ -162,13 +164,17 @@ pub struct Bridge {
     mesh: Option<MeshGraph>,
     /// built at the first coupling step (its default bandwidth depends on the particles)
     smoother: Option<Smoother>,
-    halo: MpiHalo,
+    /// MPI across processor faces; on one rank, no MPI calls at all (the smoothing's reductions dominate
+    /// small meshes otherwise)
+    halo: Box<dyn Halo>,
     /// the particle phase of the last coupling step, per cell: eps_s, U_s (m/s), Kd (1/s)
     eps_s: Vec<f64>,
     u_s: Vec<[f64; 3]>,
     k_d: Vec<f64>,
     /// the drive's acceleration −grad(p_drive)/rho_f (m/s^2) of the current CFD step
     drive_acceleration: [f64; 3],
+    timers: Timers,
+    timing: Option<TimingWriter>,
     run: Option<CoupledRun>,
     comm: SimpleCommunicator,
     /// Set when the bridge itself initialised MPI (a serial solver run); finalises MPI when dropped, last.
@@ -186,11 +192,13 @@ impl Bridge {
             fluid: None,
             mesh: None,
             smoother: None,
-            halo: MpiHalo::new(comm.duplicate()),
+            halo: if comm.size() > 1 { Box::new(MpiHalo::new(comm.duplicate())) } else { Box::new(SerialHalo) },
             eps_s: Vec::new(),
             u_s: Vec::new(),
             k_d: Vec::new(),
             drive_acceleration: [0.0; 3],
+            timers: Timers::default(),
+            timing: None,
             run: None,
             comm,
             _universe: universe,
@@ -260,6 +268,9 @@ impl Bridge {
         if self.fluid.is_none() {
             return Err(BridgeError::usage("the fluid properties were not set before the start"));
         }
+        if self.comm.rank() == 0 {
+            self.timing = Some(TimingWriter::create(&self.case_dir, start_time)?);
+        }
         if self.config.prescribed() {
             if self.config.prescribed_diameter <= 0.0 {
                 return Err(BridgeError::Dictionary {
@@ -307,6 +318,7 @@ impl Bridge {
 
     /// Gather the particles' current state from LAMMPS onto every rank; returns their positions (m), by tag.
     pub fn gather(&mut self) -> Result<&[[f64; 3]]> {
+        let start = Instant::now();
         let local = match self.running()?.lammps.as_ref() {
             Some(lammps) => lammps.local_atoms()?,
             None => LocalAtoms::default(), // a prescribed bed: no discrete particles
@@ -323,6 +335,7 @@ impl Bridge {
             self.comm.all_gather_varcount_into(&send[..], &mut partition);
         }
         let particles = unpack(&recv)?;
+        self.timers.add(SediTimer::Routing, start.elapsed().as_secs_f64());
         let run = self.running_mut()?;
         run.particles = particles;
         Ok(&run.particles.x)
@@ -366,6 +379,7 @@ impl Bridge {
         }
 
         // The owner of each particle is the lowest rank that holds it; only the owner deposits it.
+        let clock = Instant::now();
         let claim: Vec<i32> = cells.iter().map(|&c| if c >= 0 { rank } else { size }).collect();
         run.owner.resize(n, 0);
         comm.all_reduce_into(&claim[..], &mut run.owner[..], SystemOperation::min());
@@ -378,6 +392,8 @@ impl Bridge {
                 ),
             });
         }
+        self.timers.add(SediTimer::Routing, clock.elapsed().as_secs_f64());
+        let clock = Instant::now();
         let p = &run.particles;
         let owned: Vec<i32> = (0..n).map(|i| if run.owner[i] == rank { cells[i] } else { -1 }).collect();
 
@@ -401,7 +417,7 @@ impl Bridge {
             self.smoother = Some(Smoother::new(mesh, &smoothing)?);
         }
         let smoother = self.smoother.as_mut().expect("built above");
-        let halo = &self.halo;
+        let halo = self.halo.as_ref();
         let volumes = mesh.volumes();
         // Deposit an extensive quantity per particle, turn it into a density and smooth it.
         let mut average = |amount: &[f64]| -> Result<Vec<f64>> {
@@ -420,6 +436,8 @@ impl Bridge {
         let mut eps_f_cells = vec![0.0; n_cells];
         fluid_fraction(&solid, config.max_possible_alpha, &mut eps_f_cells)?;
 
+        self.timers.add(SediTimer::Averaging, clock.elapsed().as_secs_f64());
+        let clock = Instant::now();
         // Fluid velocity and fraction at each particle, from its owner.
         let mine: Vec<f64> = (0..n)
             .flat_map(|i| {
@@ -442,6 +460,8 @@ impl Bridge {
             });
         }
 
+        self.timers.add(SediTimer::Routing, clock.elapsed().as_secs_f64());
+        let clock = Instant::now();
         // Forces on the particles: drag (implicit coefficient K and force), buoyancy, the drive's gradient.
         run.particle_force.clear();
         let mut k = vec![0.0; n];
@@ -472,6 +492,8 @@ impl Bridge {
         }
         run.table().publish(&p.tag, &run.particle_force);
 
+        self.timers.add(SediTimer::Closures, clock.elapsed().as_secs_f64());
+        let clock = Instant::now();
         // The particle phase on the mesh: eps_s, U_s = (V_p u_p averaged) / eps_s, Kd = (K averaged) / rho_f,
         // and the drag's reaction, minus the averaged drag forces.
         let k_d = average(&k)?;
@@ -511,6 +533,7 @@ impl Bridge {
                 run.step
             )));
         }
+        self.timers.add(SediTimer::Averaging, clock.elapsed().as_secs_f64());
         force_density.copy_from_slice(&reaction);
         for j in 0..n_cells {
             self.eps_s[j] = (1.0 - eps_f_cells[j]).max(0.0);
@@ -547,11 +570,15 @@ impl Bridge {
         }
         let pre = if run.dem_runs == 0 { "yes" } else { "no" };
         if let Some(lammps) = run.lammps.as_ref() {
+            let (clock, fetched) = (Instant::now(), run.table().lookup_seconds());
             if let Some(fix) = run.fix_library.as_ref() {
                 fix.refresh_forces(lammps)?;
             }
             lammps.command(&format!("run {} pre {pre} post no", run.substeps))?;
             run.dem_runs += 1;
+            let exchange = run.table().lookup_seconds() - fetched;
+            self.timers.add(SediTimer::FixExchange, exchange);
+            self.timers.add(SediTimer::Dem, clock.elapsed().as_secs_f64() - exchange);
         }
         Ok(())
     }
@@ -597,6 +624,23 @@ impl Bridge {
             k_d[i] = per_volume * self.config.drag_model.coefficient(&fluid, d, 1.0 - alpha, slip);
         }
         Ok(())
+    }
+
+    /// Add wall time measured by the solver (the fluid, the cell location).
+    pub fn add_time(&mut self, part: SediTimer, seconds: f64) {
+        self.timers.add(part, seconds);
+    }
+
+    /// The timing so far, the slowest rank's per part (collective): written as a row of the timing file at
+    /// simulated time `time` and returned.
+    pub fn timing(&mut self, time: f64) -> Result<Timers> {
+        let mut slowest = Timers::default();
+        self.comm.all_reduce_into(&self.timers.seconds[..], &mut slowest.seconds[..], SystemOperation::max());
+        let steps = self.running()?.step;
+        if let Some(out) = self.timing.as_mut() {
+            out.write(time, steps, &slowest)?;
+        }
+        Ok(slowest)
     }
 
     /// Number of particles in the last gather.

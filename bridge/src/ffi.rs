@@ -9,6 +9,7 @@ use crate::coupling::Bridge;
 use crate::error::{BridgeError, Result};
 use crate::fix_link::ForceTable;
 use crate::mesh::{Face, MeshGraph, ProcessorFace, ProcessorPatch};
+use crate::timing::SediTimer;
 use std::cell::RefCell;
 use std::ffi::{c_char, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -296,6 +297,27 @@ pub unsafe extern "C" fn sedi_bridge_cell_fields(
         let k_d = slice_mut(k_d, n, "k_d")?;
         let u_d = slice_mut(u_d as *mut [f64; 3], n, "u_d")?;
         bridge(b)?.cell_fields(u, eps_s, u_s, k_d, u_d)
+    })
+}
+
+/// Add `seconds` of wall time spent by the solver on `part` (the fluid, or the cell location).
+#[no_mangle]
+pub unsafe extern "C" fn sedi_bridge_add_time(b: *mut SediBridge, part: SediTimer, seconds: f64) -> SediStatus {
+    guard(|| {
+        bridge(b)?.add_time(part, seconds);
+        Ok(())
+    })
+}
+
+/// The cumulative wall seconds per part (7 values, in the order of `SediTimer`), the slowest rank's; also written
+/// to postProcessing/timing at simulated time `time`. Collective: every rank calls it.
+#[no_mangle]
+pub unsafe extern "C" fn sedi_bridge_timing(b: *mut SediBridge, time: f64, seconds: *mut f64) -> SediStatus {
+    guard(|| {
+        let out = slice_mut(seconds, 7, "seconds")?;
+        let t = bridge(b)?.timing(time)?;
+        out.copy_from_slice(&t.seconds);
+        Ok(())
     })
 }
 

@@ -14,6 +14,8 @@ pub struct ForceTable {
     generation: Cell<u64>,
     forces: RefCell<HashMap<i32, [f64; 3]>>,
     fix_instances: Cell<u32>,
+    /// wall seconds the fix spent fetching forces
+    lookup_seconds: Cell<f64>,
 }
 
 impl ForceTable {
@@ -29,8 +31,20 @@ impl ForceTable {
         self.generation.get()
     }
 
+    /// Wall seconds spent in `lookup` so far.
+    pub fn lookup_seconds(&self) -> f64 {
+        self.lookup_seconds.get()
+    }
+
     /// Write the forces of `tags` into `out` (three per tag).
     pub fn lookup(&self, tags: &[i32], out: &mut [f64]) -> Result<()> {
+        let start = std::time::Instant::now();
+        let result = self.lookup_into(tags, out);
+        self.lookup_seconds.set(self.lookup_seconds.get() + start.elapsed().as_secs_f64());
+        result
+    }
+
+    fn lookup_into(&self, tags: &[i32], out: &mut [f64]) -> Result<()> {
         if self.generation.get() == 0 {
             return Err(BridgeError::usage(
                 "fix fluid/drag asked for forces before the first coupling step (a 'run' in the LAMMPS input script \

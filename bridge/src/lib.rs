@@ -7,7 +7,7 @@
 //! - [`lammps`]: LAMMPS hosted through its C library interface;
 //! - [`fix_link`]: the force table shared with `fix fluid/drag`;
 //! - [`coupling`]: one coupled run, step by step;
-//! - [`output`]: the particle table written during a run;
+//! - [`output`], [`timing`]: the particle table and the timing breakdown written during a run;
 //! - [`ffi`]: the C ABI used by the solver and the fix.
 
 pub mod averaging;
@@ -23,5 +23,6 @@ pub mod lammps;
 pub mod locate;
 pub mod mesh;
 pub mod output;
+pub mod timing;
 #[doc(hidden)]
 pub mod testing;

@@ -11,6 +11,7 @@
 #include "processorFvPatch.H"
 
 #include <charconv>
+#include <chrono>
 #include <vector>
 
 // * * * * * * * * * * * * * * * Local Functions * * * * * * * * * * * * * * //
@@ -281,6 +282,7 @@ void Foam::sediBridge::couple
 
     // Locate each particle in this rank's part of the mesh and sample the
     // fluid velocity of its cell.
+    const auto locationStart = std::chrono::steady_clock::now();
     std::vector<int32_t> cells(n, -1);
     std::vector<double> Uf(3*size_t(n), 0.0);
     for (int32_t i = 0; i < n; ++i)
@@ -296,6 +298,15 @@ void Foam::sediBridge::couple
             }
         }
     }
+
+    addTime
+    (
+        SEDI_TIMER_LOCATION,
+        std::chrono::duration<double>
+        (
+            std::chrono::steady_clock::now() - locationStart
+        ).count()
+    );
 
     vectorField& f = fParticle.primitiveFieldRef();
     check
@@ -350,6 +361,28 @@ void Foam::sediBridge::cellFields
 void Foam::sediBridge::evolve()
 {
     check(sedi_bridge_evolve(handle_), "evolve");
+}
+
+
+void Foam::sediBridge::addTime(SediTimer part, scalar seconds)
+{
+    check(sedi_bridge_add_time(handle_, part, seconds), "timing");
+}
+
+
+void Foam::sediBridge::reportTiming(const scalar t)
+{
+    double s[7];
+    check(sedi_bridge_timing(handle_, t, s), "timing");
+    const double coupling = s[2] + s[3] + s[4] + s[5] + s[6];
+    const double total = max(s[0] + s[1] + coupling, VSMALL);
+    auto pc = [total](double x) { return label(100*x/total + 0.5); };
+    Info<< "Timing (wall s, slowest rank): cfd " << s[0] << " (" << pc(s[0])
+        << "%), dem " << s[1] << " (" << pc(s[1]) << "%), coupling "
+        << coupling << " (" << pc(coupling) << "%: routing " << s[2]
+        << ", location " << s[3] << ", averaging " << s[4]
+        << ", closures " << s[5] << ", fix exchange " << s[6] << ")"
+        << nl << endl;
 }
 
 

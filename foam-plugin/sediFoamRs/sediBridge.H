@@ -86,6 +86,13 @@ public:
 
     //- Run LAMMPS over the sub-steps of one CFD step
     void evolve();
+
+    //- Add wall time the solver spent on a part of the step
+    void addTime(SediTimer part, scalar seconds);
+
+    //- Print where the wall time went so far (slowest rank), and write it
+    //  to postProcessing/timing at simulated time t. Collective.
+    void reportTiming(const scalar t);
 };
 
 } // End namespace Foam

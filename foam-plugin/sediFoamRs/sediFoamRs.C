@@ -34,6 +34,7 @@ Description
 #include "pisoControl.H"
 #include "fvOptions.H"
 #include "clockTime.H"
+#include <chrono>
 #include "sediBridge.H"
 #include "fluidDrive.H"
 
@@ -103,6 +104,8 @@ int main(int argc, char *argv[])
         const surfaceScalarField epsff("epsff", fvc::interpolate(epsf));
         const surfaceScalarField epssf("epssf", 1 - epsff);
 
+        const auto cfdStart = std::chrono::steady_clock::now();
+
         // Pressure-velocity PISO corrector
         {
             #include "UEqn.H"
@@ -116,9 +119,14 @@ int main(int argc, char *argv[])
 
         laminarTransport.correct();
         turbulence->correct();
+        const double cfdSeconds = std::chrono::duration<double>
+        (
+            std::chrono::steady_clock::now() - cfdStart
+        ).count();
 
         if (bridge.valid())
         {
+            bridge->addTime(SEDI_TIMER_CFD, cfdSeconds);
             bridge->evolve();
         }
         ++stepsDone;
@@ -132,6 +140,10 @@ int main(int argc, char *argv[])
         if (runTime.writeTime() || lastStep)
         {
             #include "reportProgress.H"
+            if (bridge.valid())
+            {
+                bridge->reportTiming(runTime.value());
+            }
         }
     }
 

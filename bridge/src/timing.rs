@@ -1,0 +1,81 @@
+//! Where a coupled run's wall time goes, after SediFoam's breakdown: the fluid, LAMMPS, and each part of the
+//! coupling. Cumulative seconds per part; written with the run's write times to
+//! `postProcessing/timing/<startTime>/timing.dat` and printed by the solver.
+
+use crate::error::{BridgeError, Result};
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::Path;
+use std::time::Instant;
+
+/// The parts of a coupling step, in the order of the timing file's columns.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SediTimer {
+    /// the fluid solver (measured by the solver)
+    Cfd = 0,
+    /// LAMMPS's sub-steps, without the fix's exchange with the bridge
+    Dem = 1,
+    /// moving particle data between the ranks of the two codes
+    Routing = 2,
+    /// finding each particle's cell (measured by the solver)
+    Location = 3,
+    /// deposition and smoothing
+    Averaging = 4,
+    /// the fluid–particle forces
+    Closures = 5,
+    /// fix fluid/drag fetching its atoms' forces
+    FixExchange = 6,
+}
+
+pub const TIMER_NAMES: [&str; 7] = ["cfd", "dem", "routing", "location", "averaging", "closures", "fix_exchange"];
+
+/// Cumulative seconds per part.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Timers {
+    pub seconds: [f64; 7],
+}
+
+impl Timers {
+    pub fn add(&mut self, part: SediTimer, seconds: f64) {
+        self.seconds[part as usize] += seconds;
+    }
+
+    /// Time `f` and add it to `part`.
+    pub fn time<T>(&mut self, part: SediTimer, f: impl FnOnce() -> T) -> T {
+        let start = Instant::now();
+        let out = f();
+        self.add(part, start.elapsed().as_secs_f64());
+        out
+    }
+}
+
+/// The timing file, written by rank 0.
+pub struct TimingWriter {
+    out: BufWriter<File>,
+    path: std::path::PathBuf,
+}
+
+impl TimingWriter {
+    pub fn create(case_dir: &Path, start_time: &str) -> Result<Self> {
+        let dir = case_dir.join("postProcessing").join("timing").join(start_time);
+        std::fs::create_dir_all(&dir).map_err(BridgeError::io(format!("create {}", dir.display())))?;
+        let path = dir.join("timing.dat");
+        let file = File::create(&path).map_err(BridgeError::io(format!("create {}", path.display())))?;
+        let mut out = BufWriter::new(file);
+        writeln!(
+            out,
+            "# sedibridge timing: cumulative wall seconds per part (the slowest rank's)\n# time steps {}",
+            TIMER_NAMES.join(" ")
+        )
+        .map_err(BridgeError::io(format!("write {}", path.display())))?;
+        Ok(TimingWriter { out, path })
+    }
+
+    pub fn write(&mut self, time: f64, steps: u64, t: &Timers) -> Result<()> {
+        let cols: Vec<String> = t.seconds.iter().map(|s| format!("{s:.6e}")).collect();
+        writeln!(self.out, "{time:e} {steps} {}", cols.join(" "))
+            .and_then(|_| self.out.flush())
+            .map_err(BridgeError::io(format!("write {}", self.path.display())))
+    }
+}
