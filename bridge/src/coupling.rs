@@ -464,6 +464,7 @@ impl Bridge {
         let clock = Instant::now();
         // Forces on the particles: drag (implicit coefficient K and force), buoyancy, the drive's gradient.
         run.particle_force.clear();
+        let drive_grad_p = self.drive_acceleration.map(|a| -fluid.rho * a);
         let mut k = vec![0.0; n];
         let mut drag = vec![[0.0; 3]; n];
         for i in 0..n {
@@ -482,8 +483,7 @@ impl Bridge {
                 }
             }
             if config.particle_pressure_grad {
-                let grad_p = self.drive_acceleration.map(|a| -fluid.rho * a);
-                let fp = pressure_gradient_force(p.d[i], grad_p);
+                let fp = pressure_gradient_force(p.d[i], drive_grad_p);
                 for c in 0..3 {
                     f[c] += fp[c];
                 }

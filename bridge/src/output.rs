@@ -28,15 +28,22 @@ pub struct TrajectoryRow<'a> {
     pub force: &'a [f64; 3],
 }
 
+/// Create `postProcessing/<folder>/<startTime>/<file>` in the case, as OpenFOAM's function objects lay out their
+/// output, and write its header lines.
+pub fn create_table(case_dir: &Path, folder: &str, start_time: &str, file: &str, header: &str) -> Result<(PathBuf, BufWriter<File>)> {
+    let dir = case_dir.join("postProcessing").join(folder).join(start_time);
+    std::fs::create_dir_all(&dir).map_err(BridgeError::io(format!("create {}", dir.display())))?;
+    let path = dir.join(file);
+    let created = File::create(&path).map_err(BridgeError::io(format!("create {}", path.display())))?;
+    let mut out = BufWriter::new(created);
+    writeln!(out, "{header}").map_err(BridgeError::io(format!("write {}", path.display())))?;
+    Ok((path, out))
+}
+
 impl TrajectoryWriter {
     pub fn create(case_dir: &Path, start_time: &str) -> Result<Self> {
-        let dir = case_dir.join("postProcessing").join("particles").join(start_time);
-        std::fs::create_dir_all(&dir).map_err(BridgeError::io(format!("create {}", dir.display())))?;
-        let path = dir.join("particles.dat");
-        let file = File::create(&path).map_err(BridgeError::io(format!("create {}", path.display())))?;
-        let mut out = BufWriter::new(file);
-        writeln!(out, "# sedibridge particle table (SI units)\n# {TRAJECTORY_COLUMNS}")
-            .map_err(BridgeError::io(format!("write {}", path.display())))?;
+        let header = format!("# sedibridge particle table (SI units)\n# {TRAJECTORY_COLUMNS}");
+        let (path, out) = create_table(case_dir, "particles", start_time, "particles.dat", &header)?;
         Ok(TrajectoryWriter { path, out })
     }
 

@@ -3,6 +3,7 @@
 //! `postProcessing/timing/<startTime>/timing.dat` and printed by the solver.
 
 use crate::error::{BridgeError, Result};
+use crate::output::create_table;
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::Path;
@@ -58,17 +59,11 @@ pub struct TimingWriter {
 
 impl TimingWriter {
     pub fn create(case_dir: &Path, start_time: &str) -> Result<Self> {
-        let dir = case_dir.join("postProcessing").join("timing").join(start_time);
-        std::fs::create_dir_all(&dir).map_err(BridgeError::io(format!("create {}", dir.display())))?;
-        let path = dir.join("timing.dat");
-        let file = File::create(&path).map_err(BridgeError::io(format!("create {}", path.display())))?;
-        let mut out = BufWriter::new(file);
-        writeln!(
-            out,
+        let header = format!(
             "# sedibridge timing: cumulative wall seconds per part (the slowest rank's)\n# time steps {}",
             TIMER_NAMES.join(" ")
-        )
-        .map_err(BridgeError::io(format!("write {}", path.display())))?;
+        );
+        let (path, out) = create_table(case_dir, "timing", start_time, "timing.dat", &header)?;
         Ok(TimingWriter { out, path })
     }
 
