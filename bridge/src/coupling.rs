@@ -12,7 +12,9 @@
 use crate::averaging::{deposit, fluid_fraction, Smoother, Smoothing};
 use crate::closures::{buoyancy, pressure_gradient_force, sphere_volume};
 use crate::halo::{Halo, MpiHalo, SerialHalo};
+use crate::locate::{CellLocator, PolyMesh};
 use crate::mesh::MeshGraph;
+use std::collections::HashMap;
 use crate::config::{CouplingConfig, FluidProperties, CLOUD_PROPERTIES};
 use crate::error::{BridgeError, Result};
 use crate::fix_link::{register_fix_styles, FixLibrary, ForceTable};
@@ -162,6 +164,9 @@ pub struct Bridge {
     config: CouplingConfig,
     fluid: Option<FluidProperties>,
     mesh: Option<MeshGraph>,
+    /// this rank's cells as polyhedra, for finding each particle's cell, and each local particle's last cell
+    locator: Option<CellLocator>,
+    last_cell: HashMap<i32, u32>,
     /// built at the first coupling step (its default bandwidth depends on the particles)
     smoother: Option<Smoother>,
     /// MPI across processor faces; on one rank, no MPI calls at all (the smoothing's reductions dominate
@@ -191,6 +196,8 @@ impl Bridge {
             config: CouplingConfig::default(),
             fluid: None,
             mesh: None,
+            locator: None,
+            last_cell: HashMap::new(),
             smoother: None,
             halo: if comm.size() > 1 { Box::new(MpiHalo::new(comm.duplicate())) } else { Box::new(SerialHalo) },
             eps_s: Vec::new(),
@@ -233,6 +240,13 @@ impl Bridge {
         self.k_d = vec![0.0; n];
         self.mesh = Some(mesh);
         self.smoother = None;
+    }
+
+    /// Hand the bridge this rank's cells as polyhedra, for locating the particles.
+    pub fn set_polymesh(&mut self, mesh: &PolyMesh) -> Result<()> {
+        self.locator = Some(CellLocator::new(mesh)?);
+        self.last_cell.clear();
+        Ok(())
     }
 
     fn mesh(&self) -> Result<&MeshGraph> {
@@ -316,8 +330,8 @@ impl Bridge {
         Ok(self.running()?.substeps)
     }
 
-    /// Gather the particles' current state from LAMMPS onto every rank; returns their positions (m), by tag.
-    pub fn gather(&mut self) -> Result<&[[f64; 3]]> {
+    /// Gather the particles' current state from LAMMPS onto every rank (sorted by tag).
+    fn gather(&mut self) -> Result<()> {
         let start = Instant::now();
         let local = match self.running()?.lammps.as_ref() {
             Some(lammps) => lammps.local_atoms()?,
@@ -336,12 +350,43 @@ impl Bridge {
         }
         let particles = unpack(&recv)?;
         self.timers.add(SediTimer::Routing, start.elapsed().as_secs_f64());
-        let run = self.running_mut()?;
-        run.particles = particles;
-        Ok(&run.particles.x)
+        self.running_mut()?.particles = particles;
+        Ok(())
     }
 
-    /// Couple the gathered particles to the fluid at simulated time `time` (s).
+    /// One coupling step at simulated time `time` (s), given the fluid velocity `u` of this rank's cells (m/s):
+    /// gather the particles, find their cells (from each particle's last cell), take the fluid velocity of its
+    /// cell, and couple them ([`couple_located`](Self::couple_located)), filling `force_density`.
+    pub fn couple(&mut self, time: f64, u: &[[f64; 3]], force_density: &mut [[f64; 3]]) -> Result<()> {
+        self.gather()?;
+        let clock = Instant::now();
+        let locator = self.locator.as_ref().ok_or_else(|| BridgeError::usage("the cells were not handed to the bridge"))?;
+        if u.len() != locator.n_cells() {
+            return Err(BridgeError::usage(format!("couple: {} velocities for {} cells", u.len(), locator.n_cells())));
+        }
+        let particles = &self.run.as_ref().ok_or_else(|| BridgeError::usage("the coupled run has not been started"))?.particles;
+        let mut cells = Vec::with_capacity(particles.len());
+        let mut fluid_velocity = Vec::with_capacity(particles.len());
+        for (tag, x) in particles.tag.iter().zip(&particles.x) {
+            let cell = locator.locate(*x, self.last_cell.get(tag).copied());
+            match cell {
+                Some(c) => {
+                    self.last_cell.insert(*tag, c);
+                    cells.push(c as i32);
+                    fluid_velocity.push(u[c as usize]);
+                }
+                None => {
+                    self.last_cell.remove(tag);
+                    cells.push(-1);
+                    fluid_velocity.push([0.0; 3]);
+                }
+            }
+        }
+        self.timers.add(SediTimer::Location, clock.elapsed().as_secs_f64());
+        self.couple_located(time, &cells, &fluid_velocity, force_density)
+    }
+
+    /// Couple the gathered particles, located, to the fluid at simulated time `time` (s).
     ///
     /// `cells[i]` is the local cell holding particle i on this rank, or −1 if this rank's mesh does not hold it;
     /// `fluid_velocity[i]` is the fluid velocity there (m/s, read only where `cells[i] >= 0`). The particle
@@ -350,7 +395,7 @@ impl Bridge {
     /// drag uses eps_f = 1 − eps_s of its cell. On return, `force_density` (three per local cell) holds the
     /// smoothed reaction of the particles' drag on the fluid (N/m^3), whose integral is minus the sum of the drag
     /// forces to 1e-10 (checked), and `fix fluid/drag` has the new forces.
-    pub fn couple(
+    pub fn couple_located(
         &mut self,
         time: f64,
         cells: &[i32],

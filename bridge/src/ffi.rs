@@ -8,6 +8,7 @@ use crate::config::FluidProperties;
 use crate::coupling::Bridge;
 use crate::error::{BridgeError, Result};
 use crate::fix_link::ForceTable;
+use crate::locate::PolyMesh;
 use crate::mesh::{Face, MeshGraph, ProcessorFace, ProcessorPatch};
 use crate::timing::SediTimer;
 use std::cell::RefCell;
@@ -238,41 +239,63 @@ pub unsafe extern "C" fn sedi_bridge_substeps(b: *mut SediBridge, out: *mut u64)
     })
 }
 
-/// Gather the particles onto this rank: `*n` particles, `*positions` their 3 n coordinates (m), valid until the
-/// next call into the bridge.
-#[no_mangle]
-pub unsafe extern "C" fn sedi_bridge_gather(b: *mut SediBridge, n: *mut i32, positions: *mut *const f64) -> SediStatus {
-    guard(|| {
-        if n.is_null() || positions.is_null() {
-            return Err(BridgeError::usage("sedi_bridge_gather: null output pointer"));
-        }
-        let x = bridge(b)?.gather()?;
-        *n = i32::try_from(x.len()).map_err(|_| BridgeError::usage("more than 2^31 particles"))?;
-        *positions = x.as_ptr() as *const f64;
-        Ok(())
-    })
-}
-
-/// Couple the gathered particles at time `time` (s). `cells[i]`: the local cell of particle i, or −1;
-/// `fluid_velocity`: 3 n values (m/s); on return `force_density` (3 n_cells) holds the particles' reaction on the
-/// fluid (N/m^3).
+/// One coupling step at time `time` (s): gather the particles, find their cells on this rank, take the fluid
+/// velocity `u` of their cells (3 n_cells, m/s), average them onto the mesh and compute their forces; on return
+/// `force_density` (3 n_cells) holds their drag's reaction on the fluid (N/m^3) and `fix fluid/drag` has the new
+/// forces. Collective.
 #[no_mangle]
 pub unsafe extern "C" fn sedi_bridge_couple(
     b: *mut SediBridge,
     time: f64,
-    n: i32,
-    cells: *const i32,
-    fluid_velocity: *const f64,
     n_cells: i32,
+    u: *const f64,
     force_density: *mut f64,
 ) -> SediStatus {
     guard(|| {
-        let n = count(n, "n")?;
         let nc = count(n_cells, "n_cells")?;
-        let cells = slice(cells, n, "cells")?;
-        let u = slice(fluid_velocity as *const [f64; 3], n, "fluid_velocity")?;
+        let u = slice(u as *const [f64; 3], nc, "u")?;
         let f = slice_mut(force_density as *mut [f64; 3], nc, "force_density")?;
-        bridge(b)?.couple(time, cells, u, f)
+        bridge(b)?.couple(time, u, f)
+    })
+}
+
+/// Hand over this rank's cells as polyhedra, for locating the particles: `n_points` points (3 each, m), `n_faces`
+/// faces, face k's vertices at `face_vertices[face_offsets[k]..face_offsets[k + 1]]` (ordered so that the normal
+/// points out of the owner), its owner cell and its neighbour cell (−1 on a boundary, processor faces included).
+#[no_mangle]
+pub unsafe extern "C" fn sedi_bridge_set_polymesh(
+    b: *mut SediBridge,
+    n_points: i32,
+    points: *const f64,
+    n_faces: i32,
+    face_offsets: *const i32,
+    face_vertices: *const i32,
+    owners: *const i32,
+    neighbours: *const i32,
+) -> SediStatus {
+    guard(|| {
+        let np = count(n_points, "n_points")?;
+        let nf = count(n_faces, "n_faces")?;
+        let offsets = slice(face_offsets, nf + 1, "face_offsets")?;
+        let total = count(offsets[nf], "face_offsets[n_faces]")?;
+        let vertices = slice(face_vertices, total, "face_vertices")?;
+        let index = |v: i32, what: &str| u32::try_from(v).map_err(|_| BridgeError::usage(format!("mesh: {what} is {v}")));
+        let mut faces = Vec::with_capacity(nf);
+        for k in 0..nf {
+            let (a, z) = (count(offsets[k], "face_offsets")?, count(offsets[k + 1], "face_offsets")?);
+            if a > z || z > total {
+                return Err(BridgeError::usage(format!("mesh: face {k} has offsets {a}..{z}")));
+            }
+            faces.push(vertices[a..z].iter().map(|&v| index(v, "a face vertex")).collect::<Result<Vec<u32>>>()?);
+        }
+        let owner = slice(owners, nf, "owners")?.iter().map(|&o| index(o, "a face owner")).collect::<Result<Vec<u32>>>()?;
+        let mesh = PolyMesh {
+            points: slice(points as *const [f64; 3], np, "points")?.to_vec(),
+            faces,
+            owner,
+            neighbour: slice(neighbours, nf, "neighbours")?.to_vec(),
+        };
+        bridge(b)?.set_polymesh(&mesh)
     })
 }
 

@@ -11,7 +11,6 @@
 #include "processorFvPatch.H"
 
 #include <charconv>
-#include <chrono>
 #include <vector>
 
 // * * * * * * * * * * * * * * * Local Functions * * * * * * * * * * * * * * //
@@ -138,6 +137,39 @@ void Foam::sediBridge::setMesh()
             }
         }
     }
+
+    // The cells as polyhedra, for locating the particles: every face, with
+    // neighbour -1 on boundaries (processor faces included)
+    const pointField& points = mesh_.points();
+    const faceList& faces = mesh_.faces();
+    std::vector<int32_t> offsets(1, 0), vertices, faceOwner, faceNeighbour;
+    forAll(faces, facei)
+    {
+        for (const label v : faces[facei])
+        {
+            vertices.push_back(int32_t(v));
+        }
+        offsets.push_back(int32_t(vertices.size()));
+        faceOwner.push_back(int32_t(mesh_.faceOwner()[facei]));
+        faceNeighbour.push_back
+        (
+            facei < mesh_.nInternalFaces()
+          ? int32_t(mesh_.faceNeighbour()[facei]) : -1
+        );
+    }
+    check
+    (
+        sedi_bridge_set_polymesh
+        (
+            handle_,
+            int32_t(points.size()),
+            reinterpret_cast<const double*>(points.cdata()),
+            int32_t(faces.size()),
+            offsets.data(), vertices.data(),
+            faceOwner.data(), faceNeighbour.data()
+        ),
+        "cells"
+    );
 
     const scalarField& V = mesh_.V();
     const vectorField& C = mesh_.C().primitiveField();
@@ -276,38 +308,6 @@ void Foam::sediBridge::couple
     volVectorField& fParticle
 )
 {
-    int32_t n = 0;
-    const double* x = nullptr;
-    check(sedi_bridge_gather(handle_, &n, &x), "gather");
-
-    // Locate each particle in this rank's part of the mesh and sample the
-    // fluid velocity of its cell.
-    const auto locationStart = std::chrono::steady_clock::now();
-    std::vector<int32_t> cells(n, -1);
-    std::vector<double> Uf(3*size_t(n), 0.0);
-    for (int32_t i = 0; i < n; ++i)
-    {
-        const point p(x[3*i], x[3*i + 1], x[3*i + 2]);
-        const label celli = mesh_.findCell(p);
-        cells[i] = int32_t(celli);
-        if (celli >= 0)
-        {
-            for (direction d = 0; d < 3; ++d)
-            {
-                Uf[3*i + d] = U[celli][d];
-            }
-        }
-    }
-
-    addTime
-    (
-        SEDI_TIMER_LOCATION,
-        std::chrono::duration<double>
-        (
-            std::chrono::steady_clock::now() - locationStart
-        ).count()
-    );
-
     vectorField& f = fParticle.primitiveFieldRef();
     check
     (
@@ -315,10 +315,8 @@ void Foam::sediBridge::couple
         (
             handle_,
             t,
-            n,
-            cells.data(),
-            Uf.data(),
             int32_t(f.size()),
+            reinterpret_cast<const double*>(U.primitiveField().cdata()),
             reinterpret_cast<double*>(f.data())
         ),
         "couple"

@@ -37,7 +37,8 @@ class sediBridge
 
     void destroy();
 
-    //- Hand the bridge the mesh as a graph (for the averaging)
+    //- Hand the bridge the mesh: as a graph (for the averaging) and as
+    //  polyhedra (for locating the particles)
     void setMesh();
 
     // No copy
@@ -67,8 +68,9 @@ public:
     //  coupling step: the particles' pressure-gradient force
     void setDriveAcceleration(const vector& a);
 
-    //- Couple the particles at time t (s) to the fluid velocity U; set
-    //  fParticle to the particles' reaction on the fluid (N/m^3)
+    //- Couple the particles at time t (s) to the fluid velocity U: the
+    //  bridge finds their cells and averages them; set fParticle to their
+    //  reaction on the fluid (N/m^3)
     void couple(const scalar t, const volVectorField& U, volVectorField& fParticle);
 
     //- The particle phase as cell fields, from the fluid velocity U: solid
