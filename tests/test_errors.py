@@ -94,3 +94,10 @@ def test_fix_fluid_drag_without_a_fluid(tmp_path):
 def test_sedi_lammps_with_a_missing_script(tmp_path):
     code, out = run(["sedi-lammps", "-in", "nowhere.in"], tmp_path, check=False)
     assert code == 2 and "the input script 'nowhere.in' does not exist" in out
+
+
+def test_non_symmetric_smoothing_tensor(case):
+    set_entry(case / "constant" / "cloudProperties", "smoothDirection", "(1 0 0 0.5 1 0 0 0 1)")
+    out = solve(case)
+    assert "constant/cloudProperties: entry 'smoothDirection':" in out and "is not a finite symmetric tensor" in out
+    assert not (case / "log.lammps").exists()

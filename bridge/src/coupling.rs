@@ -282,6 +282,15 @@ impl Bridge {
         if self.fluid.is_none() {
             return Err(BridgeError::usage("the fluid properties were not set before the start"));
         }
+        // The averaging's settings are checked now, before LAMMPS starts (its bandwidth may wait for the
+        // particles' diameters).
+        let smoothing = Smoothing {
+            bandwidth: self.config.diffusion_bandwidth.unwrap_or(0.0),
+            steps: self.config.diffusion_steps,
+            tensor: self.config.smooth_direction,
+            ..Smoothing::default()
+        };
+        Smoother::new(self.mesh()?, &smoothing)?;
         if self.comm.rank() == 0 {
             self.timing = Some(TimingWriter::create(&self.case_dir, start_time)?);
         }
