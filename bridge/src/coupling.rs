@@ -697,10 +697,6 @@ impl Bridge {
         Ok(slowest)
     }
 
-    /// Number of particles in the last gather.
-    pub fn particle_count(&self) -> Result<usize> {
-        Ok(self.running()?.particles.len())
-    }
 }
 
 #[cfg(test)]
