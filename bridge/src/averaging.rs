@@ -146,6 +146,9 @@ struct Work {
     frontier: Vec<u32>,
 }
 
+/// Meshes (this rank's part) below this many cells are always solved whole.
+const REGION_MIN_CELLS: usize = 20_000;
+
 /// Mass a smoothing may leave beyond its region, relative to the total: the region around the particles grows
 /// until its outermost layer holds less than this.
 const REGION_TAIL: f64 = 1e-14;
@@ -182,7 +185,8 @@ fn region_layers(op: &Operator, steps: u32) -> u32 {
 /// the processor faces, whose other side may hold particles), with zero flux at its border. K bounds the layers
 /// beyond which the steps leave less than 1e-14 of the mass ([`region_layers`]); if the region's outermost layer
 /// still holds more than that, K is doubled and the smoothing redone. Beyond the region the field stays exactly
-/// zero. When the region would cover more than three quarters of the mesh, the whole mesh is solved.
+/// zero. When the region would cover more than three quarters of the mesh, or the mesh has fewer than 20,000
+/// cells, the whole mesh is solved.
 pub struct Smoother {
     steps: u32,
     tolerance: f64,
@@ -292,7 +296,8 @@ impl Smoother {
         let n_total = halo.sum(n as f64);
         let mut layers = self.layers;
         loop {
-            let use_region = self.build_region(phi, layers);
+            // On small meshes the region costs more to find than it saves.
+            let use_region = n >= REGION_MIN_CELLS && self.build_region(phi, layers);
             let mut report = SmoothingReport::default();
             let op = if use_region { &self.region } else { &self.full };
             let w = &mut self.work;

@@ -202,33 +202,36 @@ fn bad_settings_and_fields_are_named() {
 /// the mesh and the whole mesh is solved. Beyond the region the mass is below 1e-14 of the total.
 #[test]
 fn region_smoothing_matches_the_whole_mesh() {
+    // above the size from which regions are used (the short box stays below it)
+    const NX: usize = 24;
+    const NZ: usize = 16;
     let h = 0.4676e-3;
     let s = Smoothing { bandwidth: 4.0 * 0.27e-3, steps: 6, tolerance: 1e-13, ..Smoothing::default() };
     // The same bed in both: a value from each cell's (i, j, k).
     let bed = |ny: usize| -> Vec<f64> {
         let mut v = Vec::new();
-        for k in 0..8 {
+        for k in 0..NZ {
             for j in 0..ny {
-                for i in 0..8 {
-                    v.push(if j < 10 { uniform((i + 8 * (j + 10 * k)) as u64)() } else { 0.0 });
+                for i in 0..NX {
+                    v.push(if j < 10 { uniform((i + NX * (j + 10 * k)) as u64)() } else { 0.0 });
                 }
             }
         }
         v
     };
-    let tall = structured_box([8, 60, 8], h, [0.0; 3], [true, false, true]);
-    let short = structured_box([8, 36, 8], h, [0.0; 3], [true, false, true]);
+    let tall = structured_box([NX, 60, NZ], h, [0.0; 3], [true, false, true]);
+    let short = structured_box([NX, 36, NZ], h, [0.0; 3], [true, false, true]);
     let (mut a, mut b) = (bed(60), bed(36));
     let ra = Smoother::new(&tall, &s).unwrap().smooth(&tall, &SerialHalo, &mut a).unwrap();
     let rb = Smoother::new(&short, &s).unwrap().smooth(&short, &SerialHalo, &mut b).unwrap();
     assert!(ra.cells_solved < tall.n_cells(), "the region was used ({} cells)", ra.cells_solved);
     assert_eq!(rb.cells_solved, short.n_cells());
-    let at = |v: &[f64], ny: usize, i: usize, j: usize, k: usize| v[i + 8 * (j + ny * k)];
+    let at = |v: &[f64], ny: usize, i: usize, j: usize, k: usize| v[i + NX * (j + ny * k)];
     let peak = b.iter().cloned().fold(0.0, f64::max);
     let mut worst: f64 = 0.0;
-    for k in 0..8 {
+    for k in 0..NZ {
         for j in 0..36 {
-            for i in 0..8 {
+            for i in 0..NX {
                 worst = worst.max((at(&a, 60, i, j, k) - at(&b, 36, i, j, k)).abs());
             }
         }
