@@ -101,3 +101,22 @@ def test_non_symmetric_smoothing_tensor(case):
     out = solve(case)
     assert "constant/cloudProperties: entry 'smoothDirection':" in out and "is not a finite symmetric tensor" in out
     assert not (case / "log.lammps").exists()
+
+
+def test_fix_fluid_drag_with_arguments(case):
+    script = case / "in.lammps"
+    script.write_text(script.read_text().replace("fix             fluid all fluid/drag", "fix fluid all fluid/drag 1000"))
+    out = solve(case)
+    assert "ERROR: Illegal fix fluid/drag command: expected 'fix ID group-ID fluid/drag'" in out
+
+
+def test_fix_fluid_drag_needs_spheres(case):
+    script = case / "in.lammps"
+    text = script.read_text().replace("atom_style      sphere", "atom_style      atomic")
+    text = "\n".join(line for line in text.splitlines()
+                     if not line.startswith(("set ", "pair_style", "pair_coeff", "fix             integrate",
+                                             "fix             bottom")))
+    text = text.replace("create_box      1 box", "create_box      1 box\nmass            1 1e-9")
+    script.write_text(text + "\n")
+    out = solve(case)
+    assert "ERROR: Fix fluid/drag requires atom style sphere" in out
