@@ -21,6 +21,7 @@ use crate::fix_link::{register_fix_styles, FixLibrary, ForceTable};
 use crate::lammps::{Lammps, LocalAtoms};
 use crate::output::{TrajectoryRow, TrajectoryWriter};
 use crate::timing::{SediTimer, Timers, TimingWriter};
+use crate::vector3::norm;
 use std::time::Instant;
 use mpi::collective::SystemOperation;
 use mpi::datatype::PartitionMut;
@@ -404,7 +405,7 @@ impl Bridge {
     /// drag uses eps_f = 1 − eps_s of its cell. On return, `force_density` (three per local cell) holds the
     /// smoothed reaction of the particles' drag on the fluid (N/m^3), whose integral is minus the sum of the drag
     /// forces to 1e-10 (checked), and `fix fluid/drag` has the new forces.
-    pub fn couple_located(
+    fn couple_located(
         &mut self,
         time: f64,
         cells: &[i32],
@@ -414,7 +415,7 @@ impl Bridge {
         let rank = self.comm.rank();
         let size = self.comm.size();
         let fluid = self.fluid.expect("checked at start");
-        let config = self.config.clone();
+        let config = &self.config;
         let mesh = self.mesh.as_ref().ok_or_else(|| BridgeError::usage("the mesh was not handed to the bridge"))?;
         let n_cells = mesh.n_cells();
         let comm = &self.comm;
@@ -525,7 +526,7 @@ impl Bridge {
             let mut f = [0.0; 3];
             if config.particle_drag {
                 let slip: [f64; 3] = std::array::from_fn(|c| run.fluid_velocity[i][c] - p.v[i][c]);
-                let speed = (slip[0] * slip[0] + slip[1] * slip[1] + slip[2] * slip[2]).sqrt();
+                let speed = norm(slip);
                 k[i] = config.drag_model.coefficient(&fluid, p.d[i], eps_f[i], speed);
                 drag[i] = slip.map(|c| k[i] * c);
                 f = drag[i];
@@ -562,7 +563,7 @@ impl Bridge {
             }
         }
         // The reaction conserves momentum: its integral is minus the sum of the drag forces.
-        let mut check = [0.0; 4];
+        let mut check = [0.0; 3];
         for j in 0..n_cells {
             for c in 0..3 {
                 check[c] += reaction[j][c] * volumes[j];
@@ -577,7 +578,7 @@ impl Bridge {
             for c in 0..3 {
                 sum_drag[c] += f[c];
             }
-            magnitude += (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
+            magnitude += norm(*f);
         }
         let imbalance = (0..3).map(|c| (integral[c] + sum_drag[c]).abs()).fold(0.0, f64::max);
         if imbalance > 1e-10 * magnitude {
@@ -673,7 +674,7 @@ impl Bridge {
         u_s.iter_mut().for_each(|v| *v = [0.0; 3]);
         u_d.iter_mut().for_each(|v| *v = [0.0; 3]);
         for i in 0..n {
-            let slip = (u[i][0] * u[i][0] + u[i][1] * u[i][1] + u[i][2] * u[i][2]).sqrt();
+            let slip = norm(u[i]);
             eps_s[i] = alpha;
             k_d[i] = per_volume * self.config.drag_model.coefficient(&fluid, d, 1.0 - alpha, slip);
         }

@@ -108,6 +108,11 @@ unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, what: &str) -> Result<&'a mut [T
     Ok(std::slice::from_raw_parts_mut(p, n))
 }
 
+/// A mesh index from C (cell, point): non-negative.
+fn index(v: i32, what: &str) -> Result<u32> {
+    u32::try_from(v).map_err(|_| BridgeError::usage(format!("mesh: {what} is {v}")))
+}
+
 fn count(n: i32, what: &str) -> Result<usize> {
     usize::try_from(n).map_err(|_| BridgeError::usage(format!("{what} is negative ({n})")))
 }
@@ -186,9 +191,6 @@ pub unsafe extern "C" fn sedi_bridge_set_mesh(
         let nc = count(n_cells, "n_cells")?;
         let nf = count(n_faces, "n_faces")?;
         let np = count(n_proc, "n_proc")?;
-        let cell = |c: i32, what: &str| -> Result<u32> {
-            u32::try_from(c).map_err(|_| BridgeError::usage(format!("mesh: {what} refers to cell {c}")))
-        };
         let volumes = slice(volumes, nc, "volumes")?.to_vec();
         let centres = slice(centres as *const [f64; 3], nc, "centres")?.to_vec();
         let (own, nei) = (slice(owners, nf, "owners")?, slice(neighbours, nf, "neighbours")?);
@@ -196,8 +198,8 @@ pub unsafe extern "C" fn sedi_bridge_set_mesh(
         let mut faces = Vec::with_capacity(nf);
         for k in 0..nf {
             faces.push(Face {
-                owner: cell(own[k], &format!("face {k}"))?,
-                neighbour: cell(nei[k], &format!("face {k}"))?,
+                owner: index(own[k], &format!("the owner of face {k}"))?,
+                neighbour: index(nei[k], &format!("the neighbour of face {k}"))?,
                 coeff: coeff[k],
                 normal: normal[k],
             });
@@ -207,7 +209,7 @@ pub unsafe extern "C" fn sedi_bridge_set_mesh(
         let pn = slice(proc_normals as *const [f64; 3], np, "proc_normals")?;
         let mut patches: Vec<ProcessorPatch> = Vec::new();
         for k in 0..np {
-            let face = ProcessorFace { cell: cell(pc[k], &format!("processor face {k}"))?, coeff: pk[k], normal: pn[k] };
+            let face = ProcessorFace { cell: index(pc[k], &format!("the cell of processor face {k}"))?, coeff: pk[k], normal: pn[k] };
             match patches.last_mut().filter(|p| p.neighbour_rank == ranks[k]) {
                 Some(p) => p.faces.push(face),
                 None => patches.push(ProcessorPatch { neighbour_rank: ranks[k], faces: vec![face] }),
@@ -279,7 +281,6 @@ pub unsafe extern "C" fn sedi_bridge_set_polymesh(
         let offsets = slice(face_offsets, nf + 1, "face_offsets")?;
         let total = count(offsets[nf], "face_offsets[n_faces]")?;
         let vertices = slice(face_vertices, total, "face_vertices")?;
-        let index = |v: i32, what: &str| u32::try_from(v).map_err(|_| BridgeError::usage(format!("mesh: {what} is {v}")));
         let mut faces = Vec::with_capacity(nf);
         for k in 0..nf {
             let (a, z) = (count(offsets[k], "face_offsets")?, count(offsets[k + 1], "face_offsets")?);

@@ -24,5 +24,6 @@ pub mod locate;
 pub mod mesh;
 pub mod output;
 pub mod timing;
+pub mod vector3;
 #[doc(hidden)]
 pub mod testing;

@@ -9,6 +9,7 @@
 //! the nearest centre.
 
 use crate::error::{BridgeError, Result};
+use crate::vector3::{cross, dot, norm, sub};
 
 /// A polyhedral mesh in OpenFOAM's form: points, faces as vertex loops (ordered so that the right-hand normal
 /// points out of the owner), each face's owner cell and neighbour cell (−1 on a boundary).
@@ -19,15 +20,6 @@ pub struct PolyMesh {
     pub neighbour: Vec<i32>,
 }
 
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-}
 
 /// Centre and area vector of a polygon, by a fan of triangles about its mean point (as OpenFOAM computes them).
 fn face_geometry(points: &[[f64; 3]], face: &[u32]) -> ([f64; 3], [f64; 3]) {
@@ -43,7 +35,7 @@ fn face_geometry(points: &[[f64; 3]], face: &[u32]) -> ([f64; 3], [f64; 3]) {
         let a = points[face[k] as usize];
         let b = points[face[(k + 1) % face.len()] as usize];
         let t = cross(sub(a, mean), sub(b, mean));
-        let m = dot(t, t).sqrt();
+        let m = norm(t);
         for d in 0..3 {
             area[d] += 0.5 * t[d];
             centre[d] += m * (a[d] + b[d] + mean[d]) / 3.0;
@@ -180,7 +172,7 @@ impl CellLocator {
         let mut centre_sum = vec![[0.0; 3]; n_cells];
         for f in 0..nf {
             let (c, s) = face_geometry(&mesh.points, &mesh.faces[f]);
-            let m = dot(s, s).sqrt();
+            let m = norm(s);
             if !(m > 0.0) {
                 return Err(BridgeError::usage(format!("mesh: face {f} has no area")));
             }

@@ -7,7 +7,6 @@ use crate::output::create_table;
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::Path;
-use std::time::Instant;
 
 /// The parts of a coupling step, in the order of the timing file's columns.
 #[repr(C)]
@@ -40,14 +39,6 @@ pub struct Timers {
 impl Timers {
     pub fn add(&mut self, part: SediTimer, seconds: f64) {
         self.seconds[part as usize] += seconds;
-    }
-
-    /// Time `f` and add it to `part`.
-    pub fn time<T>(&mut self, part: SediTimer, f: impl FnOnce() -> T) -> T {
-        let start = Instant::now();
-        let out = f();
-        self.add(part, start.elapsed().as_secs_f64());
-        out
     }
 }
 

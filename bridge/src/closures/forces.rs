@@ -1,16 +1,13 @@
 //! Forces other than drag, each switchable in `constant/cloudProperties`. SI units: N for forces.
 
 use crate::config::FluidProperties;
+use crate::vector3::{cross, norm};
 use std::f64::consts::PI;
 
 /// Volume of a sphere of diameter d, V_p = pi d^3 / 6 (m^3).
 #[inline]
 pub fn sphere_volume(d: f64) -> f64 {
     PI * d * d * d / 6.0
-}
-
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 }
 
 /// Buoyancy f = −rho_f V_p g (N), for a fluid pressure that carries no hydrostatic part (sediFoamRs's p).
@@ -33,7 +30,7 @@ pub fn pressure_gradient_force(d: f64, grad_p: [f64; 3]) -> [f64; 3] {
 /// U_r = U_f − u_p (m/s) and w = curl U_f (1/s) at the particle; C_l = 1.6 in Saffman's analysis. Zero where w = 0.
 #[inline]
 pub fn lift(fluid: &FluidProperties, c_l: f64, d: f64, slip: [f64; 3], vorticity: [f64; 3]) -> [f64; 3] {
-    let w = (vorticity[0] * vorticity[0] + vorticity[1] * vorticity[1] + vorticity[2] * vorticity[2]).sqrt();
+    let w = norm(vorticity);
     if w == 0.0 {
         return [0.0; 3];
     }

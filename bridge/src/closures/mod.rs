@@ -83,7 +83,7 @@ impl DragModel {
             return Err(ClosureError::FluidFraction { index: i, eps_f: eps_f[i] });
         }
         for i in 0..n {
-            let s = (slip[0][i] * slip[0][i] + slip[1][i] * slip[1][i] + slip[2][i] * slip[2][i]).sqrt();
+            let s = crate::vector3::norm([slip[0][i], slip[1][i], slip[2][i]]);
             k[i] = self.coefficient(fluid, d[i], eps_f[i], s);
         }
         Ok(())
