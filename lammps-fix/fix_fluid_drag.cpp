@@ -2,12 +2,24 @@
    sediFoamRs: fix fluid/drag, the fluid's force on the grains of a CFD-DEM run.
    SPDX-License-Identifier: GPL-3.0-or-later
 
-   Syntax: fix ID group-ID fluid/drag
+   Syntax: fix ID group-ID fluid/drag keyword value ...
 
-   Once per CFD step the bridge (sedibridge) computes the fluid force on every particle: drag, buoyancy and the
-   other closures selected in the case's constant/cloudProperties. This fix fetches the forces of its local atoms
-   by tag at the first DEM sub-step of each CFD step and adds them to the atoms' forces at every sub-step. The
-   held forces are a per-atom array (N, three columns, f_ID[1..3] in dumps) that migrates with the atoms.
+     rhof value   = carrier (fluid) density in kg/m^3: adds the added mass
+                    C_vm rho_f V_p (DU_f/Dt - dv/dt), integrated implicitly (default: no added mass)
+     cvm value    = added-mass coefficient C_vm, with rhof (default 0.5, a sphere)
+     substep yes/no = update the drag at every DEM sub-step (default no: hold it, as SediFoam)
+
+   Once per CFD step the bridge (sedibridge) computes the fluid force on every particle: drag, lift, buoyancy and
+   the pressure-gradient force selected in the case's constant/cloudProperties. This fix fetches the records of
+   its local atoms by tag at the first DEM sub-step of each CFD step and applies them at every sub-step. By default
+   the force is held over the sub-steps (what the fluid's reaction was computed from, so momentum is exchanged
+   exactly). With 'substep yes' the drag follows the atom within the CFD step: K (U_f(x) - v), with the fluid
+   velocity carried from the coupling position by the held velocity gradient, U_f(x) = U_f(x_n) + (x - x_n).grad U_f;
+   stiffer drag (small grains, M large) is then integrated stably, but the fluid's reaction stays the one computed
+   at the coupling step. With 'rhof', the atom's inertia becomes m + C_vm rho_f V_p and it is pushed by
+   C_vm rho_f V_p DU_f/Dt: the fix rescales the total force, so it must come after every other fix that adds
+   forces (fix gravity, wall/gran, freeze...), which init() checks. The fix's own change of the force is a
+   per-atom array (N, three columns, f_ID[1..3] in dumps); the held records migrate with the atoms.
 
    The style exists only in a LAMMPS instance opened by sedibridge: the bridge registers it through
    sedi_lammps_register_fix() below.
@@ -16,11 +28,14 @@
 #include "fix_fluid_drag.h"
 
 #include "atom.h"
+#include "domain.h"
 #include "error.h"
 #include "lammps.h"
 #include "memory.h"
 #include "modify.h"
+#include "math_const.h"
 #include "update.h"
+#include "utils.h"
 
 #include "sedibridge.h"
 
@@ -30,6 +45,7 @@
 
 using namespace LAMMPS_NS;
 using namespace FixConst;
+using MathConst::MY_PI;
 
 namespace {
 // The force table of each LAMMPS instance that the bridge opened (null: opened without a fluid).
@@ -41,14 +57,39 @@ Fix *create_fix_fluid_drag(LAMMPS *lmp, int narg, char **arg)
 }
 }    // namespace
 
+static constexpr int HELD = sizeof(SediHeldForce) / sizeof(double);
+
 /* ---------------------------------------------------------------------- */
 
 FixFluidDrag::FixFluidDrag(LAMMPS *lmp, int narg, char **arg) :
-    Fix(lmp, narg, arg), bridge(nullptr), generation(0), fluid_force(nullptr)
+    Fix(lmp, narg, arg), bridge(nullptr), generation(0), rhof(0.0), cvm(0.5), substep(0), held(nullptr),
+    fluid_force(nullptr)
 {
-  if (narg != 3) error->all(FLERR, "Illegal fix fluid/drag command: expected 'fix ID group-ID fluid/drag'");
   if (!atom->sphere_flag)
     error->all(FLERR, "Fix fluid/drag requires atom style sphere (the closures need each grain's diameter)");
+
+  bool cvm_given = false;
+  for (int iarg = 3; iarg < narg; iarg += 2) {
+    if (iarg + 1 >= narg) error->all(FLERR, "Illegal fix fluid/drag command: keyword {} needs a value", arg[iarg]);
+    if (strcmp(arg[iarg], "rhof") == 0) {
+      rhof = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      if (rhof <= 0.0) error->all(FLERR, "Fix fluid/drag rhof must be a positive density (kg/m^3), not {}", rhof);
+    } else if (strcmp(arg[iarg], "cvm") == 0) {
+      cvm = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      if (cvm < 0.0) error->all(FLERR, "Fix fluid/drag cvm must be non-negative, not {}", cvm);
+      cvm_given = true;
+    } else if (strcmp(arg[iarg], "substep") == 0) {
+      if (strcmp(arg[iarg + 1], "yes") == 0)
+        substep = 1;
+      else if (strcmp(arg[iarg + 1], "no") == 0)
+        substep = 0;
+      else
+        error->all(FLERR, "Fix fluid/drag substep must be yes or no, not {}", arg[iarg + 1]);
+    } else
+      error->all(FLERR, "Illegal fix fluid/drag command: unknown keyword {} (known: rhof, cvm, substep)", arg[iarg]);
+  }
+  if (cvm_given && rhof == 0.0)
+    error->all(FLERR, "Fix fluid/drag: cvm is the added-mass coefficient; give the carrier density with rhof too");
 
   auto it = bridges.find(lmp);
   if (it == bridges.end() || it->second == nullptr)
@@ -58,6 +99,7 @@ FixFluidDrag::FixFluidDrag(LAMMPS *lmp, int narg, char **arg) :
                "constant/cloudProperties (lammpsInput)");
   bridge = it->second;
   check(sedi_fix_attach(bridge), "attach");
+  if (rhof > 0.0) check(sedi_fix_set_carrier_density(bridge, rhof), "rhof");
 
   peratom_flag = 1;
   size_peratom_cols = 3;
@@ -65,7 +107,10 @@ FixFluidDrag::FixFluidDrag(LAMMPS *lmp, int narg, char **arg) :
 
   FixFluidDrag::grow_arrays(atom->nmax);
   atom->add_callback(Atom::GROW);
-  for (int i = 0; i < atom->nlocal; i++) fluid_force[i][0] = fluid_force[i][1] = fluid_force[i][2] = 0.0;
+  for (int i = 0; i < atom->nlocal; i++) {
+    for (int k = 0; k < HELD; k++) held[i][k] = 0.0;
+    for (int d = 0; d < 3; d++) fluid_force[i][d] = 0.0;
+  }
 }
 
 /* ---------------------------------------------------------------------- */
@@ -73,6 +118,7 @@ FixFluidDrag::FixFluidDrag(LAMMPS *lmp, int narg, char **arg) :
 FixFluidDrag::~FixFluidDrag()
 {
   atom->delete_callback(id, Atom::GROW);
+  memory->destroy(held);
   memory->destroy(fluid_force);
   if (bridge) sedi_fix_detach(bridge);
 }
@@ -90,6 +136,18 @@ void FixFluidDrag::init()
 {
   if (update->whichflag == 2)
     error->all(FLERR, "Fix fluid/drag cannot be used with minimization: the fluid forces belong to a dynamic run");
+  if (rhof > 0.0) {
+    bool after = false;
+    for (int i = 0; i < modify->nfix; i++) {
+      if (modify->fix[i] == this) {
+        after = true;
+      } else if (after && (modify->fmask[i] & POST_FORCE))
+        error->all(FLERR,
+                   "Fix fluid/drag with added mass (rhof) rescales the total force, so it must be defined after "
+                   "every fix that adds forces; fix {} (style {}) comes after it",
+                   modify->fix[i]->id, modify->fix[i]->style);
+    }
+  }
 }
 
 /* ---------------------------------------------------------------------- */
@@ -107,7 +165,7 @@ void FixFluidDrag::check(int status, const char *what)
 }
 
 /* ----------------------------------------------------------------------
-   take the forces of this CFD step for the local atoms of the group
+   take the records of this CFD step for the local atoms of the group
 ------------------------------------------------------------------------- */
 
 void FixFluidDrag::fetch_forces()
@@ -123,11 +181,38 @@ void FixFluidDrag::fetch_forces()
       index.push_back(i);
       tags.push_back(tag[i]);
     }
-  std::vector<double> forces(3 * tags.size());
-  check(sedi_fix_forces(bridge, (int32_t) tags.size(), tags.data(), forces.data()), "forces");
-  for (int i = 0; i < nlocal; i++) fluid_force[i][0] = fluid_force[i][1] = fluid_force[i][2] = 0.0;
-  for (size_t k = 0; k < index.size(); k++)
-    for (int d = 0; d < 3; d++) fluid_force[index[k]][d] = forces[3 * k + d];
+  std::vector<SediHeldForce> records(tags.size());
+  check(sedi_fix_forces(bridge, (int32_t) tags.size(), tags.data(), records.data()), "forces");
+  for (int i = 0; i < nlocal; i++)
+    for (int k = 0; k < HELD; k++) held[i][k] = 0.0;
+  for (size_t k = 0; k < index.size(); k++) memcpy(held[index[k]], &records[k], sizeof(SediHeldForce));
+}
+
+/* ----------------------------------------------------------------------
+   the force on atom i after this fix, given the force before it
+------------------------------------------------------------------------- */
+
+void FixFluidDrag::apply(int i, const double *before, double *after)
+{
+  const SediHeldForce &h = *reinterpret_cast<const SediHeldForce *>(held[i]);
+  double f[3] = {h.force[0], h.force[1], h.force[2]};
+  if (substep) {
+    double dx[3] = {atom->x[i][0] - h.position[0], atom->x[i][1] - h.position[1], atom->x[i][2] - h.position[2]};
+    domain->minimum_image(dx[0], dx[1], dx[2]);
+    const double *g = h.velocity_gradient;
+    for (int j = 0; j < 3; j++) {
+      const double du = dx[0] * g[j] + dx[1] * g[3 + j] + dx[2] * g[6 + j];
+      f[j] += h.drag_coefficient * (du - (atom->v[i][j] - h.velocity[j]));
+    }
+  }
+  for (int d = 0; d < 3; d++) after[d] = before[d] + f[d];
+  if (rhof > 0.0) {
+    // (m + m_a) dv/dt = F + m_a DU_f/Dt, integrated by the atom's integrator as m dv/dt = f
+    const double r = atom->radius[i];
+    const double m = atom->rmass[i];
+    const double added = cvm * rhof * 4.0 / 3.0 * MY_PI * r * r * r;
+    for (int d = 0; d < 3; d++) after[d] = m / (m + added) * (after[d] + added * h.fluid_acceleration[d]);
+  }
 }
 
 /* ----------------------------------------------------------------------
@@ -142,19 +227,18 @@ void FixFluidDrag::refresh()
   uint64_t current = 0;
   check(sedi_fix_generation(bridge, &current), "generation");
   if (current == generation) return;
-
-  const int nlocal = atom->nlocal;
-  std::vector<double> previous(3 * nlocal);
-  for (int i = 0; i < nlocal; i++)
-    for (int d = 0; d < 3; d++) previous[3 * i + d] = fluid_force[i][d];
   fetch_forces();
   generation = current;
 
   double **f = atom->f;
   const int *mask = atom->mask;
-  for (int i = 0; i < nlocal; i++)
-    if (mask[i] & groupbit)
-      for (int d = 0; d < 3; d++) f[i][d] += fluid_force[i][d] - previous[3 * i + d];
+  for (int i = 0; i < atom->nlocal; i++)
+    if (mask[i] & groupbit) {
+      const double before[3] = {f[i][0] - fluid_force[i][0], f[i][1] - fluid_force[i][1],
+                                f[i][2] - fluid_force[i][2]};
+      apply(i, before, f[i]);
+      for (int d = 0; d < 3; d++) fluid_force[i][d] = f[i][d] - before[d];
+    }
 }
 
 /* ---------------------------------------------------------------------- */
@@ -170,12 +254,11 @@ void FixFluidDrag::post_force(int /*vflag*/)
 
   double **f = atom->f;
   const int *mask = atom->mask;
-  const int nlocal = atom->nlocal;
-  for (int i = 0; i < nlocal; i++)
+  for (int i = 0; i < atom->nlocal; i++)
     if (mask[i] & groupbit) {
-      f[i][0] += fluid_force[i][0];
-      f[i][1] += fluid_force[i][1];
-      f[i][2] += fluid_force[i][2];
+      const double before[3] = {f[i][0], f[i][1], f[i][2]};
+      apply(i, before, f[i]);
+      for (int d = 0; d < 3; d++) fluid_force[i][d] = f[i][d] - before[d];
     }
 }
 
@@ -183,30 +266,34 @@ void FixFluidDrag::post_force(int /*vflag*/)
 
 void FixFluidDrag::grow_arrays(int nmax)
 {
+  memory->grow(held, nmax, HELD, "fluid/drag:held");
   memory->grow(fluid_force, nmax, 3, "fluid/drag:fluid_force");
   array_atom = fluid_force;
 }
 
 void FixFluidDrag::copy_arrays(int i, int j, int /*delflag*/)
 {
+  for (int k = 0; k < HELD; k++) held[j][k] = held[i][k];
   for (int d = 0; d < 3; d++) fluid_force[j][d] = fluid_force[i][d];
 }
 
 int FixFluidDrag::pack_exchange(int i, double *buf)
 {
-  for (int d = 0; d < 3; d++) buf[d] = fluid_force[i][d];
-  return 3;
+  for (int k = 0; k < HELD; k++) buf[k] = held[i][k];
+  for (int d = 0; d < 3; d++) buf[HELD + d] = fluid_force[i][d];
+  return HELD + 3;
 }
 
 int FixFluidDrag::unpack_exchange(int nlocal, double *buf)
 {
-  for (int d = 0; d < 3; d++) fluid_force[nlocal][d] = buf[d];
-  return 3;
+  for (int k = 0; k < HELD; k++) held[nlocal][k] = buf[k];
+  for (int d = 0; d < 3; d++) fluid_force[nlocal][d] = buf[HELD + d];
+  return HELD + 3;
 }
 
 double FixFluidDrag::memory_usage()
 {
-  return 3.0 * atom->nmax * sizeof(double);
+  return (HELD + 3.0) * atom->nmax * sizeof(double);
 }
 
 /* ----------------------------------------------------------------------

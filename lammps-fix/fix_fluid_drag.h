@@ -39,10 +39,15 @@ class FixFluidDrag : public Fix {
 
  private:
   const SediForceTable *bridge;    // the coupled run's force table
-  unsigned long long generation;   // generation of the forces held in fluid_force
-  double **fluid_force;            // per-atom fluid force (N), held over the DEM sub-steps of a CFD step
+  unsigned long long generation;   // generation of the records held in `held`
+  double rhof;                     // carrier density (kg/m^3) for the added mass; 0: no added mass
+  double cvm;                      // added-mass coefficient C_vm
+  int substep;                     // 1: update the drag at every sub-step from the held gradient
+  double **held;                   // per-atom record of this CFD step (SediHeldForce), migrating with the atom
+  double **fluid_force;            // per-atom change of the force made by this fix at the last sub-step (N)
 
   void fetch_forces();
+  void apply(int i, const double *before, double *after);
   void check(int status, const char *what);
 };
 

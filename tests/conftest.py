@@ -55,6 +55,8 @@ def particle_table(case):
     path = case / "postProcessing" / "particles" / "0" / "particles.dat"
     names = path.read_text().splitlines()[1].lstrip("# ").split()
     data = np.loadtxt(path, ndmin=2)
+    # Each rank writes its own particles: order the rows by time, then tag.
+    data = data[np.lexsort((data[:, names.index("tag")], data[:, names.index("time")]))]
     return {n: data[:, i] for i, n in enumerate(names)}
 
 

@@ -35,7 +35,7 @@ fix             sidesx all wall/gran hooke/history 20 5.7143 9.0e4 4.5e4 0.4 1 x
 fix             sidesz all wall/gran hooke/history 20 5.7143 9.0e4 4.5e4 0.4 1 zplane 0.0 0.002
 fix             fluid all fluid/drag
 compute         cn all contact/atom
-dump            bed all custom 125000 bed.*.dump id x y z c_cn
+dump            bed all custom 200000 bed.*.dump id x y z c_cn
 thermo          25000
 """
 
@@ -49,8 +49,8 @@ def dense_case(path, n_ranks):
     mesh = mesh.replace("(0 0 0) (4 0 0) (4 8 0) (0 8 0)\n    (0 0 4) (4 0 4) (4 8 4) (0 8 4)",
                         "(0 0 0) (2 0 0) (2 4 0) (0 4 0)\n    (0 0 2) (2 0 2) (2 4 2) (0 4 2)").replace("(8 16 8)", "(5 10 5)")
     (case / "system" / "blockMeshDict").write_text(mesh)
-    set_entry(case / "system" / "controlDict", "endTime", "0.25")
-    set_entry(case / "system" / "controlDict", "writeInterval", "2500")
+    set_entry(case / "system" / "controlDict", "endTime", "0.4")
+    set_entry(case / "system" / "controlDict", "writeInterval", "4000")
     set_entry(case / "constant" / "cloudProperties", "dragModel", "SyamlalOBrien")
     (case / "in.lammps").write_text(SCRIPT)
     run(["blockMesh"], case)
@@ -78,7 +78,7 @@ def runs(tmp_path_factory):
 
 def test_no_grain_lost_or_doubled(runs):
     for r in runs:
-        assert r["steps"] == 2500 and np.all(r["counts"] == 490)
+        assert r["steps"] == 4000 and np.all(r["counts"] == 490)
 
 
 def test_one_and_two_ranks_build_the_same_bed(runs):

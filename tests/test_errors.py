@@ -103,11 +103,32 @@ def test_non_symmetric_smoothing_tensor(case):
     assert not (case / "log.lammps").exists()
 
 
-def test_fix_fluid_drag_with_arguments(case):
+@pytest.mark.parametrize("arguments, message", [
+    ("1000", "Illegal fix fluid/drag command: keyword 1000 needs a value"),
+    ("density 1000", "unknown keyword density (known: rhof, cvm, substep)"),
+    ("rhof -1", "rhof must be a positive density (kg/m^3), not -1"),
+    ("cvm 0.5", "give the carrier density with rhof too"),
+    ("substep maybe", "substep must be yes or no, not maybe"),
+])
+def test_fix_fluid_drag_with_bad_arguments(case, arguments, message):
     script = case / "in.lammps"
-    script.write_text(script.read_text().replace("fix             fluid all fluid/drag", "fix fluid all fluid/drag 1000"))
-    out = solve(case)
-    assert "ERROR: Illegal fix fluid/drag command: expected 'fix ID group-ID fluid/drag'" in out
+    script.write_text(script.read_text().replace("fix             fluid all fluid/drag",
+                                                 f"fix fluid all fluid/drag {arguments}"))
+    assert message in solve(case)
+
+
+def test_added_mass_density_must_be_the_fluids(case):
+    script = case / "in.lammps"
+    script.write_text(script.read_text().replace("fix             fluid all fluid/drag", "fix fluid all fluid/drag rhof 1025"))
+    assert "fix fluid/drag gives 'rhof 1025' but the fluid's density is 1000 kg/m^3" in solve(case)
+
+
+def test_added_mass_fix_must_come_after_the_forces(case):
+    script = case / "in.lammps"
+    text = script.read_text().replace("fix             fluid all fluid/drag", "fix fluid all fluid/drag rhof 1000")
+    script.write_text(text + "\nfix late all addforce 0 0 0\n")
+    assert "so it must be defined after every fix that adds forces; fix late (style addforce) comes after it" \
+        in solve(case)
 
 
 def test_fix_fluid_drag_needs_spheres(case):

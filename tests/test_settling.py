@@ -33,14 +33,14 @@ def test_slip_reaches_the_terminal_velocity_of_stokes_drag(settling_serial):
 
 def test_reaction_on_the_fluid_balances_the_drag(settling_serial):
     """Momentum conservation: the force density the particles put into the fluid, integrated over the mesh,
-    equals minus the sum of the drag forces (total fluid force minus buoyancy) of the same coupling step."""
+    equals minus the sum of the drag forces (the table's Fd: the fluid force less buoyancy and the pressure-gradient
+    force) of the same coupling step."""
     table = particle_table(settling_serial)
     t_write = 0.01
     # The field written at t = 0.01 s comes from the coupling at the start of the last step, t = 0.0099 s.
     rows = np.isclose(table["time"], t_write - 1e-4, rtol=0, atol=1e-9)
     assert rows.sum() == 4
-    buoyancy_y = RHO_F * np.pi * table["d"][rows] ** 3 / 6 * G
-    drag_y = table["Fy"][rows] - buoyancy_y
+    drag_y = table["Fdy"][rows]
     field = (settling_serial / "0.01" / "fParticle").read_text()
     body = field.split("internalField")[1].split(";")[0]
     values = np.array(re.findall(r"\(([^()]+)\)", body), dtype=object)

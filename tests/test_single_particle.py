@@ -26,8 +26,9 @@ def reference_drag():
 
 
 def test_against_the_equation_of_motion_with_the_solvers_own_fluid(sphere):
-    """The sphere's velocity against m dv/dt = K (U_f - v), K from the independent drag script, with the fluid
-    velocity and fraction the solver has at the sphere and the force held over each CFD step. The coupling asks
+    """The sphere's velocity against m dv/dt = K (U_f - v) + F_p, K from the independent drag script, with the fluid
+    velocity and fraction the solver has at the sphere, F_p = -V_p grad(p) the pressure-gradient force of the
+    solver's pressure there (the table's F - Fd, about 1% of the drag), and the force held over each CFD step. The coupling asks
     for 0.5%; it holds to round-off, 1e-9, which also catches a force that lags by one DEM step at each CFD step
     (2e-4 here: LAMMPS's 'run N pre no' integrates the previous forces in its first half-step)."""
     _, t = sphere
@@ -40,8 +41,8 @@ def test_against_the_equation_of_motion_with_the_solvers_own_fluid(sphere):
         slip = np.array([t[f"Uf{c}"][n] - t[f"v{c}"][n] for c in "xyz"])
         speed = np.linalg.norm(slip)
         force = drag(d, t["epsf"][n], speed) / speed * slip[1]
-        assert abs(force - t["Fy"][n]) <= 1e-9 * abs(force) + 1e-30, f"step {n}: force {t['Fy'][n]} vs {force}"
-        v += force / mass * DT_CFD
+        assert abs(force - t["Fdy"][n]) <= 1e-9 * abs(force) + 1e-30, f"step {n}: drag {t['Fdy'][n]} vs {force}"
+        v += (force + t["Fy"][n] - t["Fdy"][n]) / mass * DT_CFD
         worst = max(worst, abs(v - t["vy"][n + 1]) / U_STREAM)
     print(f"largest difference from the equation of motion: {worst:.2e} of the stream speed")
     assert worst < 1e-9

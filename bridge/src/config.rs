@@ -7,6 +7,7 @@
 
 use crate::closures::DragModel;
 use crate::error::{BridgeError, Result};
+use crate::interpolate::Interpolation;
 use std::path::PathBuf;
 
 /// File name of the coupling dictionary, relative to the case folder (used in error messages).
@@ -24,10 +25,19 @@ pub struct CouplingConfig {
     /// `particleBuoyancy`: apply the buoyancy −rho_f V_p g to the particles. Default `on`.
     /// The fluid's pressure carries no hydrostatic part in this solver, so buoyancy must be added here.
     pub particle_buoyancy: bool,
-    /// `particlePressureGrad`: the pressure-gradient force of the flow's drive on the particles,
-    /// V_p rho_f a_drive, with a_drive = −grad(p_drive)/rho_f (constant/driveProperties). Default `on`.
-    /// (In this version the drive's gradient only; the local gradient of p comes with the two-way coupling.)
+    /// `particlePressureGrad`: the pressure-gradient force −V_p grad(p_total) on the particles, p_total being the
+    /// solved pressure (its gradient at the particle's cell) plus the drive's, grad(p_drive) = −rho_f a_drive
+    /// (constant/driveProperties). Default `on`: the drag laws are written for this form.
     pub particle_pressure_grad: bool,
+    /// `particleLift`: Saffman lift on the particles (van Rijn's form, as SediFoam). Default `off`, as in the
+    /// paper's runs.
+    pub particle_lift: bool,
+    /// `Cl`: the lift coefficient C_l. Default 1.6 (Saffman).
+    pub lift_coefficient: f64,
+    /// `interpolation`: how the fluid velocity reaches the particles: `cell` (default; the value of the particle's
+    /// cell, what SediFoam does and what PCM deposition mirrors) or `cellLinear` (the cell value corrected by the
+    /// cell's gradient to the particle's position: second order).
+    pub interpolation: Interpolation,
     /// `g`: gravitational acceleration (m/s^2) used for buoyancy; it must match the LAMMPS script's gravity.
     /// Default `(0 -9.81 0)` (y vertical, as in the paper's cases).
     pub g: [f64; 3],
@@ -59,6 +69,9 @@ impl Default for CouplingConfig {
             particle_drag: true,
             particle_buoyancy: true,
             particle_pressure_grad: true,
+            particle_lift: false,
+            lift_coefficient: 1.6,
+            interpolation: Interpolation::Cell,
             g: [0.0, -9.81, 0.0],
             trajectory_write_interval: 1,
             diffusion_bandwidth: None,
@@ -116,9 +129,41 @@ pub const KEYWORDS: &[Keyword] = &[
     },
     Keyword {
         name: "particlePressureGrad",
-        doc: "switch: the drive's pressure-gradient force V_p rho_f a_drive on the particles (default on)",
+        doc: "switch: the pressure-gradient force -V_p grad(p + p_drive) on the particles (default on)",
         set: |c, v| {
             c.particle_pressure_grad = parse_switch(v)?;
+            Ok(())
+        },
+    },
+    Keyword {
+        name: "particleLift",
+        doc: "switch: Saffman lift C_l rho_f nu^0.5 d^2 (U_r x w)/sqrt|w| on the particles (default off)",
+        set: |c, v| {
+            c.particle_lift = parse_switch(v)?;
+            Ok(())
+        },
+    },
+    Keyword {
+        name: "Cl",
+        doc: "lift coefficient C_l, non-negative (default 1.6)",
+        set: |c, v| {
+            let x = parse_scalar(v)?;
+            if x < 0.0 {
+                return Err(format!("{x} is negative"));
+            }
+            c.lift_coefficient = x;
+            Ok(())
+        },
+    },
+    Keyword {
+        name: "interpolation",
+        doc: "fluid velocity at the particles: cell (default, the cell's value) or cellLinear (with the cell gradient)",
+        set: |c, v| {
+            c.interpolation = match parse_word(v)?.as_str() {
+                "cell" => Interpolation::Cell,
+                "cellLinear" => Interpolation::CellLinear,
+                other => return Err(format!("unknown interpolation '{other}' (known: cell, cellLinear)")),
+            };
             Ok(())
         },
     },

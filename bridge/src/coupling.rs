@@ -10,31 +10,33 @@
 //! 5. `evolve`: LAMMPS runs the M = dt_CFD / dt_DEM sub-steps, the fix holding the forces of step 3.
 
 use crate::averaging::{deposit, fluid_fraction, Smoother, Smoothing};
-use crate::closures::{buoyancy, pressure_gradient_force, sphere_volume};
-use crate::halo::{Halo, MpiHalo, SerialHalo};
-use crate::locate::{CellLocator, PolyMesh};
-use crate::mesh::MeshGraph;
-use std::collections::HashMap;
+use crate::closures::{buoyancy, lift, pressure_gradient_force, sphere_volume};
 use crate::config::{CouplingConfig, FluidProperties, CLOUD_PROPERTIES};
 use crate::error::{BridgeError, Result};
-use crate::fix_link::{register_fix_styles, FixLibrary, ForceTable};
+use crate::exchange::{all_to_all, bounds_of, check_count, Bounds, RankBoxes};
+use crate::fix_link::{register_fix_styles, FixLibrary, ForceTable, SediHeldForce, SEDI_HELD_DOUBLES};
+use crate::halo::{Halo, MpiHalo, SerialHalo};
+use crate::interpolate::vector_at;
 use crate::lammps::{Lammps, LocalAtoms};
-use crate::output::{TrajectoryRow, TrajectoryWriter};
+use crate::locate::{CellLocator, PolyMesh};
+use crate::mesh::MeshGraph;
+use crate::output::{TrajectoryWriter, TRAJECTORY_NUMBERS};
 use crate::timing::{SediTimer, Timers, TimingWriter};
 use crate::vector3::norm;
-use std::time::Instant;
 use mpi::collective::SystemOperation;
-use mpi::datatype::PartitionMut;
 use mpi::environment::Universe;
+use mpi::point_to_point::{Destination, Source};
 use mpi::topology::{Communicator, SimpleCommunicator};
 use mpi::traits::*;
+use std::collections::HashMap;
+use std::time::Instant;
 use std::path::{Path, PathBuf};
 
-/// Particles known to every rank after a gather, sorted by tag.
+/// The particles this rank couples in a CFD step (those in its part of the fluid mesh), sorted by tag.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Particles {
     pub tag: Vec<i32>,
-    /// position (m)
+    /// position (m), mapped into the periodic box
     pub x: Vec<[f64; 3]>,
     /// velocity (m/s)
     pub v: Vec<[f64; 3]>,
@@ -42,6 +44,10 @@ pub struct Particles {
     pub d: Vec<f64>,
     /// density (kg/m^3)
     pub rho: Vec<f64>,
+    /// the local cell holding it
+    pub cell: Vec<u32>,
+    /// the LAMMPS rank that owns it, where its force goes
+    pub lammps_rank: Vec<i32>,
 }
 
 impl Particles {
@@ -53,49 +59,97 @@ impl Particles {
     }
 }
 
-/// Numbers per particle in the gather: tag, x(3), v(3), radius, mass.
+/// Numbers per particle in the routing: tag, x(3), v(3), radius, mass.
 const RECORD: usize = 9;
 
-fn pack(local: &LocalAtoms) -> Vec<f64> {
-    let mut buf = Vec::with_capacity(local.tag.len() * RECORD);
-    for i in 0..local.tag.len() {
-        buf.push(f64::from(local.tag[i]));
-        buf.extend_from_slice(&local.x[i]);
-        buf.extend_from_slice(&local.v[i]);
-        buf.push(local.radius[i]);
-        buf.push(local.mass[i]);
-    }
-    buf
+/// One routing record of LAMMPS's local atom i, with its position `x` mapped into the periodic box.
+fn pack(local: &LocalAtoms, i: usize, x: [f64; 3], buf: &mut Vec<f64>) {
+    buf.push(f64::from(local.tag[i]));
+    buf.extend_from_slice(&x);
+    buf.extend_from_slice(&local.v[i]);
+    buf.push(local.radius[i]);
+    buf.push(local.mass[i]);
 }
 
-/// Turn gathered records into particles sorted by tag, checking that every number is usable.
-fn unpack(records: &[f64]) -> Result<Particles> {
-    let mut rows: Vec<&[f64]> = records.chunks_exact(RECORD).collect();
-    rows.sort_by(|a, b| a[0].total_cmp(&b[0]));
-    let mut p = Particles::default();
-    for r in rows {
-        let tag = r[0] as i32;
-        if r[1..].iter().any(|x| !x.is_finite()) {
+/// Check LAMMPS's local atoms: finite state, positive radius and mass (atom style sphere).
+fn check_atoms(local: &LocalAtoms) -> Result<()> {
+    for i in 0..local.tag.len() {
+        let tag = local.tag[i].into();
+        if local.x[i].iter().chain(&local.v[i]).any(|c| !c.is_finite()) {
             return Err(BridgeError::Particle {
-                tag: tag.into(),
-                message: format!("non-finite state from LAMMPS: x = {:?}, v = {:?}", &r[1..4], &r[4..7]),
+                tag,
+                message: format!("non-finite state from LAMMPS: x = {:?}, v = {:?}", local.x[i], local.v[i]),
             });
         }
-        let (radius, mass) = (r[7], r[8]);
-        if radius <= 0.0 || mass <= 0.0 {
+        let (radius, mass) = (local.radius[i], local.mass[i]);
+        if !(radius > 0.0 && mass > 0.0) {
             return Err(BridgeError::Particle {
-                tag: tag.into(),
+                tag,
                 message: format!("radius {radius} m and mass {mass} kg must be positive (atom_style sphere)"),
             });
         }
-        let d = 2.0 * radius;
-        p.tag.push(tag);
-        p.x.push([r[1], r[2], r[3]]);
-        p.v.push([r[4], r[5], r[6]]);
-        p.d.push(d);
-        p.rho.push(mass / sphere_volume(d));
     }
-    Ok(p)
+    Ok(())
+}
+
+/// Add a routed record to `p`: the particle, its cell here and the LAMMPS rank it came from.
+fn unpack_into(r: &[f64], cell: u32, lammps_rank: i32, p: &mut Particles) {
+    let (radius, mass) = (r[7], r[8]);
+    let d = 2.0 * radius;
+    p.tag.push(r[0] as i32);
+    p.x.push([r[1], r[2], r[3]]);
+    p.v.push([r[4], r[5], r[6]]);
+    p.d.push(d);
+    p.rho.push(mass / sphere_volume(d));
+    p.cell.push(cell);
+    p.lammps_rank.push(lammps_rank);
+}
+
+impl Particles {
+    /// The same particles, ordered by tag (so that output and summation orders do not depend on the routing).
+    fn sorted_by_tag(self) -> Particles {
+        let mut order: Vec<usize> = (0..self.len()).collect();
+        order.sort_unstable_by_key(|&i| self.tag[i]);
+        Particles {
+            tag: order.iter().map(|&i| self.tag[i]).collect(),
+            x: order.iter().map(|&i| self.x[i]).collect(),
+            v: order.iter().map(|&i| self.v[i]).collect(),
+            d: order.iter().map(|&i| self.d[i]).collect(),
+            rho: order.iter().map(|&i| self.rho[i]).collect(),
+            cell: order.iter().map(|&i| self.cell[i]).collect(),
+            lammps_rank: order.iter().map(|&i| self.lammps_rank[i]).collect(),
+        }
+    }
+}
+
+/// This rank's cell fields, as the solver hands them over at each coupling step.
+pub struct CellFlow<'a> {
+    /// fluid velocity U_f (m/s)
+    pub u: &'a [[f64; 3]],
+    /// its gradient, grad[i][j] = dU_j/dx_i (1/s)
+    pub grad_u: &'a [[[f64; 3]; 3]],
+    /// gradient of the solved pressure (Pa/m): without its hydrostatic part and without the drive's
+    pub grad_p: &'a [[f64; 3]],
+    /// the fluid's material acceleration DU_f/Dt (m/s^2)
+    pub ddt_u: &'a [[f64; 3]],
+}
+
+impl CellFlow<'_> {
+    fn check(&self, n_cells: usize) -> Result<()> {
+        let sizes = [self.u.len(), self.grad_u.len(), self.grad_p.len(), self.ddt_u.len()];
+        if sizes.iter().any(|&n| n != n_cells) {
+            return Err(BridgeError::usage(format!("couple: {n_cells} cells, but fields of sizes {sizes:?} given")));
+        }
+        if let Some(i) = self.u.iter().position(|v| v.iter().any(|c| !c.is_finite())) {
+            return Err(BridgeError::usage(format!("couple: cell {i} has fluid velocity {:?}", self.u[i])));
+        }
+        Ok(())
+    }
+}
+
+/// The vorticity curl U (1/s) of a velocity gradient grad[i][j] = dU_j/dx_i.
+fn vorticity(g: &[[f64; 3]; 3]) -> [f64; 3] {
+    [g[1][2] - g[2][1], g[2][0] - g[0][2], g[0][1] - g[1][0]]
 }
 
 /// The number of DEM sub-steps per CFD step, M = dt_cfd / dt_dem, which must be an integer to 1e-9 of itself
@@ -120,11 +174,8 @@ struct CoupledRun {
     substeps: u64,
     dem_runs: u64,
     step: u64,
+    /// the particles coupled on this rank in the current CFD step
     particles: Particles,
-    /// Rank whose mesh part holds each gathered particle.
-    owner: Vec<i32>,
-    fluid_velocity: Vec<[f64; 3]>,
-    particle_force: Vec<[f64; 3]>,
     trajectory: Option<TrajectoryWriter>,
 }
 
@@ -147,9 +198,6 @@ impl CoupledRun {
             dem_runs: 0,
             step: 0,
             particles: Particles::default(),
-            owner: Vec::new(),
-            fluid_velocity: Vec::new(),
-            particle_force: Vec::new(),
             trajectory: None,
         }
     }
@@ -167,6 +215,10 @@ pub struct Bridge {
     mesh: Option<MeshGraph>,
     /// this rank's cells as polyhedra, for finding each particle's cell, and each local particle's last cell
     locator: Option<CellLocator>,
+    /// the bounding box of this rank's cells, and every rank's (gathered at the first coupling step)
+    mesh_bounds: Bounds,
+    rank_boxes: Option<RankBoxes>,
+    /// the cell of each particle this rank coupled at the last step, the start of the next step's search
     last_cell: HashMap<i32, u32>,
     /// built at the first coupling step (its default bandwidth depends on the particles)
     smoother: Option<Smoother>,
@@ -177,6 +229,9 @@ pub struct Bridge {
     eps_s: Vec<f64>,
     u_s: Vec<[f64; 3]>,
     k_d: Vec<f64>,
+    /// eps_f and the fluid velocity (m/s) at each particle coupled on this rank, for the particle table
+    eps_f_at: Vec<f64>,
+    fluid_velocity_at: Vec<[f64; 3]>,
     /// the drive's acceleration −grad(p_drive)/rho_f (m/s^2) of the current CFD step
     drive_acceleration: [f64; 3],
     timers: Timers,
@@ -198,12 +253,16 @@ impl Bridge {
             fluid: None,
             mesh: None,
             locator: None,
+            mesh_bounds: bounds_of(&[]),
+            rank_boxes: None,
             last_cell: HashMap::new(),
             smoother: None,
             halo: if comm.size() > 1 { Box::new(MpiHalo::new(comm.duplicate())) } else { Box::new(SerialHalo) },
             eps_s: Vec::new(),
             u_s: Vec::new(),
             k_d: Vec::new(),
+            eps_f_at: Vec::new(),
+            fluid_velocity_at: Vec::new(),
             drive_acceleration: [0.0; 3],
             timers: Timers::default(),
             timing: None,
@@ -246,6 +305,8 @@ impl Bridge {
     /// Hand the bridge this rank's cells as polyhedra, for locating the particles.
     pub fn set_polymesh(&mut self, mesh: &PolyMesh) -> Result<()> {
         self.locator = Some(CellLocator::new(mesh)?);
+        self.mesh_bounds = bounds_of(&mesh.points);
+        self.rank_boxes = None;
         self.last_cell.clear();
         Ok(())
     }
@@ -327,6 +388,13 @@ impl Bridge {
                 "defines no 'fix ID group fluid/drag': the particles would feel no fluid force".into(),
             ));
         }
+        let rho_f = self.fluid.expect("checked above").rho;
+        if let Some(rho) = run.table().carrier_density().filter(|r| (r - rho_f).abs() > 1e-9 * rho_f) {
+            return Err(script_error(format!(
+                "fix fluid/drag gives 'rhof {rho}' but the fluid's density is {rho_f} kg/m^3 \
+                 (constant/transportProperties rhob)"
+            )));
+        }
         run.substeps = substeps(dt_cfd, lammps.timestep()?).map_err(script_error)?;
         if self.config.trajectory_write_interval > 0 && self.comm.rank() == 0 {
             run.trajectory = Some(TrajectoryWriter::create(&self.case_dir, start_time)?);
@@ -340,117 +408,157 @@ impl Bridge {
         Ok(self.running()?.substeps)
     }
 
-    /// Gather the particles' current state from LAMMPS onto every rank (sorted by tag).
-    fn gather(&mut self) -> Result<()> {
+    /// Route LAMMPS's particles to the ranks whose cells hold them (collective). Each rank sends each of its
+    /// LAMMPS atoms to the fluid ranks whose mesh box contains it (usually one; two or more on a border); those
+    /// ranks look for its cell and answer; the owner picks the lowest rank that found it and tells them. Every
+    /// message is sized by counts. A particle that no rank's cells hold is an error that names it; the global
+    /// counts are checked at every step. Returns this rank's particles, sorted by tag.
+    fn route(&mut self, time: f64) -> Result<Particles> {
         let start = Instant::now();
-        let local = match self.running()?.lammps.as_ref() {
-            Some(lammps) => lammps.local_atoms()?,
-            None => LocalAtoms::default(), // a prescribed bed: no discrete particles
-        };
-        let send = pack(&local);
         let size = self.comm.size() as usize;
-        let mut counts = vec![0i32; size];
-        self.comm.all_gather_into(&(send.len() as i32), &mut counts[..]);
-        let displs: Vec<i32> = counts.iter().scan(0, |acc, c| Some(std::mem::replace(acc, *acc + c))).collect();
-        let total = counts.iter().map(|&c| c as usize).sum();
-        let mut recv = vec![0.0f64; total];
-        {
-            let mut partition = PartitionMut::new(&mut recv[..], &counts[..], &displs[..]);
-            self.comm.all_gather_varcount_into(&send[..], &mut partition);
+        let step = self.running()?.step;
+        let (local, sim_box, natoms) = match self.running()?.lammps.as_ref() {
+            Some(lammps) => (lammps.local_atoms()?, Some(lammps.simulation_box()?), lammps.natoms() as u64),
+            None => (LocalAtoms::default(), None, 0), // a prescribed bed: no discrete particles
+        };
+        check_atoms(&local)?;
+        if self.rank_boxes.is_none() {
+            self.rank_boxes = Some(RankBoxes::gather(&self.comm, self.mesh_bounds));
         }
-        let particles = unpack(&recv)?;
-        self.timers.add(SediTimer::Routing, start.elapsed().as_secs_f64());
-        self.running_mut()?.particles = particles;
-        Ok(())
-    }
+        let boxes = self.rank_boxes.as_ref().expect("gathered above");
+        let outside = |tag: i32, x: [f64; 3]| BridgeError::Particle {
+            tag: tag.into(),
+            message: format!("at {x:?} m, outside the fluid mesh at CFD step {step} (t = {time} s)"),
+        };
 
-    /// One coupling step at simulated time `time` (s), given the fluid velocity `u` of this rank's cells (m/s):
-    /// gather the particles, find their cells (from each particle's last cell), take the fluid velocity of its
-    /// cell, and couple them ([`couple_located`](Self::couple_located)), filling `force_density`.
-    pub fn couple(&mut self, time: f64, u: &[[f64; 3]], force_density: &mut [[f64; 3]]) -> Result<()> {
-        self.gather()?;
+        // 1. Each atom to its candidate ranks; `routes` remembers (atom, rank, slot) in ascending rank order.
+        let mut send = vec![Vec::new(); size];
+        let mut routes: Vec<(u32, u32, u32)> = Vec::with_capacity(local.tag.len());
+        let mut candidates = Vec::new();
+        for i in 0..local.tag.len() {
+            let x = sim_box.map_or(local.x[i], |b| b.wrap(local.x[i]));
+            boxes.candidates(x, &mut candidates);
+            if candidates.is_empty() {
+                return Err(outside(local.tag[i], x));
+            }
+            for &r in &candidates {
+                routes.push((i as u32, r as u32, (send[r].len() / RECORD) as u32));
+                pack(&local, i, x, &mut send[r]);
+            }
+        }
+        let received = all_to_all(&self.comm, &send);
+        self.timers.add(SediTimer::Routing, start.elapsed().as_secs_f64());
+
+        // 2. Look for each received particle's cell, from its cell at the last step when this rank had it.
         let clock = Instant::now();
         let locator = self.locator.as_ref().ok_or_else(|| BridgeError::usage("the cells were not handed to the bridge"))?;
-        if u.len() != locator.n_cells() {
-            return Err(BridgeError::usage(format!("couple: {} velocities for {} cells", u.len(), locator.n_cells())));
+        let found: Vec<Vec<i32>> = received
+            .iter()
+            .map(|records| {
+                records
+                    .chunks_exact(RECORD)
+                    .map(|r| {
+                        let hint = self.last_cell.get(&(r[0] as i32)).copied();
+                        locator.locate([r[1], r[2], r[3]], hint).map_or(-1, |c| c as i32)
+                    })
+                    .collect()
+            })
+            .collect();
+        self.timers.add(SediTimer::Location, clock.elapsed().as_secs_f64());
+
+        // 3. The answers back to the owners, who pick the lowest rank that found each atom.
+        let clock = Instant::now();
+        let answers = all_to_all(&self.comm, &found);
+        let mut accept: Vec<Vec<u8>> = answers.iter().map(|a| vec![0u8; a.len()]).collect();
+        for atom in routes.chunk_by(|a, b| a.0 == b.0) {
+            let (i, _, _) = atom[0];
+            let chosen = atom.iter().find(|&&(_, r, slot)| answers[r as usize][slot as usize] >= 0);
+            let &(_, r, slot) = chosen.ok_or_else(|| {
+                let i = i as usize;
+                outside(local.tag[i], sim_box.map_or(local.x[i], |b| b.wrap(local.x[i])))
+            })?;
+            accept[r as usize][slot as usize] = 1;
         }
-        let particles = &self.run.as_ref().ok_or_else(|| BridgeError::usage("the coupled run has not been started"))?.particles;
-        let mut cells = Vec::with_capacity(particles.len());
-        let mut fluid_velocity = Vec::with_capacity(particles.len());
-        for (tag, x) in particles.tag.iter().zip(&particles.x) {
-            let cell = locator.locate(*x, self.last_cell.get(tag).copied());
-            match cell {
-                Some(c) => {
-                    self.last_cell.insert(*tag, c);
-                    cells.push(c as i32);
-                    fluid_velocity.push(u[c as usize]);
-                }
-                None => {
-                    self.last_cell.remove(tag);
-                    cells.push(-1);
-                    fluid_velocity.push([0.0; 3]);
+        let accepted = all_to_all(&self.comm, &accept);
+
+        // 4. Keep the accepted ones, and check that each of LAMMPS's atoms is coupled exactly once.
+        let mut particles = Particles::default();
+        for (source, records) in received.iter().enumerate() {
+            for (k, r) in records.chunks_exact(RECORD).enumerate() {
+                if accepted[source][k] == 1 {
+                    unpack_into(r, found[source][k] as u32, source as i32, &mut particles);
                 }
             }
         }
-        self.timers.add(SediTimer::Location, clock.elapsed().as_secs_f64());
-        self.couple_located(time, &cells, &fluid_velocity, force_density)
+        let counts = [local.tag.len() as u64, particles.len() as u64];
+        let mut totals = [0u64; 2];
+        self.comm.all_reduce_into(&counts[..], &mut totals[..], SystemOperation::sum());
+        if sim_box.is_some() {
+            check_count(step, natoms, totals[0], totals[1])?;
+        }
+        self.last_cell = particles.tag.iter().copied().zip(particles.cell.iter().copied()).collect();
+        self.timers.add(SediTimer::Routing, clock.elapsed().as_secs_f64());
+        Ok(particles.sorted_by_tag())
     }
 
-    /// Couple the gathered particles, located, to the fluid at simulated time `time` (s).
+    /// One coupling step at simulated time `time` (s), given this rank's cell fields: route the particles to the
+    /// ranks whose cells hold them ([`route`](Self::route)), average them onto the mesh, compute their forces,
+    /// and send the forces back to LAMMPS's owner ranks, where `fix fluid/drag` takes them.
     ///
-    /// `cells[i]` is the local cell holding particle i on this rank, or −1 if this rank's mesh does not hold it;
-    /// `fluid_velocity[i]` is the fluid velocity there (m/s, read only where `cells[i] >= 0`). The particle
-    /// phase is averaged onto the mesh (deposition and diffusion smoothing): the solid fraction eps_s (capped at
-    /// maxPossibleAlpha), the solid velocity U_s and the drag coefficient Kd, for `cell_fields`; each particle's
-    /// drag uses eps_f = 1 − eps_s of its cell. On return, `force_density` (three per local cell) holds the
-    /// smoothed reaction of the particles' drag on the fluid (N/m^3), whose integral is minus the sum of the drag
-    /// forces to 1e-10 (checked), and `fix fluid/drag` has the new forces.
-    fn couple_located(
+    /// The particle phase is averaged onto the mesh (deposition and diffusion smoothing): the solid fraction eps_s
+    /// (capped at maxPossibleAlpha), the solid velocity U_s and the drag coefficient Kd, for `cell_fields`; each
+    /// particle's drag uses eps_f = 1 − eps_s of its cell. On return, `force_density` (three per local cell) holds
+    /// the smoothed reaction of the particles' drag and lift on the fluid (N/m^3), whose integral is minus the
+    /// sum of those forces to 1e-10 (checked).
+    pub fn couple(&mut self, time: f64, flow: &CellFlow, force_density: &mut [[f64; 3]]) -> Result<()> {
+        let n_cells = self.mesh()?.n_cells();
+        flow.check(n_cells)?;
+        if force_density.len() != n_cells {
+            return Err(BridgeError::usage(format!("couple: {n_cells} cells but {} force densities", force_density.len())));
+        }
+        let particles = self.route(time)?;
+        let (held, exchanged) = self.couple_routed(time, &particles, flow, force_density)?;
+
+        // The forces back to the LAMMPS ranks that own the particles.
+        let clock = Instant::now();
+        let mut send = vec![Vec::new(); self.comm.size() as usize];
+        for (i, h) in held.iter().enumerate() {
+            let out = &mut send[particles.lammps_rank[i] as usize];
+            out.push(f64::from(particles.tag[i]));
+            h.to_doubles(out);
+        }
+        let received = all_to_all(&self.comm, &send);
+        let run = self.run.as_mut().expect("routed above");
+        run.table().publish(
+            received
+                .iter()
+                .flat_map(|r| r.chunks_exact(1 + SEDI_HELD_DOUBLES))
+                .map(|r| (r[0] as i32, SediHeldForce::from_doubles(&r[1..]))),
+        );
+        run.particles = particles;
+        self.timers.add(SediTimer::Routing, clock.elapsed().as_secs_f64());
+        self.write_trajectory(time, &held, &exchanged)?;
+        self.running_mut()?.step += 1;
+        Ok(())
+    }
+
+    /// Average this rank's routed particles onto its cells and compute their forces (see `couple`).
+    fn couple_routed(
         &mut self,
         time: f64,
-        cells: &[i32],
-        fluid_velocity: &[[f64; 3]],
+        p: &Particles,
+        flow: &CellFlow,
         force_density: &mut [[f64; 3]],
-    ) -> Result<()> {
-        let rank = self.comm.rank();
-        let size = self.comm.size();
+    ) -> Result<(Vec<SediHeldForce>, Vec<[f64; 3]>)> {
         let fluid = self.fluid.expect("checked at start");
         let config = &self.config;
         let mesh = self.mesh.as_ref().ok_or_else(|| BridgeError::usage("the mesh was not handed to the bridge"))?;
         let n_cells = mesh.n_cells();
         let comm = &self.comm;
-        let run = self.run.as_mut().ok_or_else(|| BridgeError::usage("the coupled run has not been started"))?;
-        let n = run.particles.len();
-        if cells.len() != n || fluid_velocity.len() != n || force_density.len() != n_cells {
-            return Err(BridgeError::usage(format!(
-                "couple: {n} particles and {n_cells} cells, but {} cells, {} velocities and {} force densities given",
-                cells.len(),
-                fluid_velocity.len(),
-                force_density.len()
-            )));
-        }
-        if let Some(i) = cells.iter().position(|&c| c >= n_cells as i32) {
-            return Err(BridgeError::usage(format!("couple: cell {} of particle {} is not a cell of this rank", cells[i], run.particles.tag[i])));
-        }
-
-        // The owner of each particle is the lowest rank that holds it; only the owner deposits it.
+        let step = self.running()?.step;
+        let n = p.len();
         let clock = Instant::now();
-        let claim: Vec<i32> = cells.iter().map(|&c| if c >= 0 { rank } else { size }).collect();
-        run.owner.resize(n, 0);
-        comm.all_reduce_into(&claim[..], &mut run.owner[..], SystemOperation::min());
-        if let Some(i) = run.owner.iter().position(|&o| o == size) {
-            return Err(BridgeError::Particle {
-                tag: run.particles.tag[i].into(),
-                message: format!(
-                    "at {:?} m, outside the fluid mesh at CFD step {} (t = {time} s)",
-                    run.particles.x[i], run.step
-                ),
-            });
-        }
-        self.timers.add(SediTimer::Routing, clock.elapsed().as_secs_f64());
-        let clock = Instant::now();
-        let p = &run.particles;
-        let owned: Vec<i32> = (0..n).map(|i| if run.owner[i] == rank { cells[i] } else { -1 }).collect();
+        let cells: Vec<i32> = p.cell.iter().map(|&c| c as i32).collect();
 
         // The averaging's bandwidth defaults to 4 times the largest diameter (the paper's b = 4 d).
         if self.smoother.is_none() {
@@ -477,7 +585,7 @@ impl Bridge {
         // Deposit an extensive quantity per particle, turn it into a density and smooth it.
         let mut average = |amount: &[f64]| -> Result<Vec<f64>> {
             let mut field = vec![0.0; n_cells];
-            deposit(&owned, amount, &mut field);
+            deposit(&cells, amount, &mut field);
             for (f, v) in field.iter_mut().zip(volumes) {
                 *f /= v;
             }
@@ -490,102 +598,90 @@ impl Bridge {
         let solid = average(&particle_volume)?;
         let mut eps_f_cells = vec![0.0; n_cells];
         fluid_fraction(&solid, config.max_possible_alpha, &mut eps_f_cells)?;
-
         self.timers.add(SediTimer::Averaging, clock.elapsed().as_secs_f64());
-        let clock = Instant::now();
-        // Fluid velocity and fraction at each particle, from its owner.
-        let mine: Vec<f64> = (0..n)
-            .flat_map(|i| {
-                if run.owner[i] == rank {
-                    let u = fluid_velocity[i];
-                    [u[0], u[1], u[2], eps_f_cells[cells[i] as usize]]
-                } else {
-                    [0.0; 4]
-                }
-            })
-            .collect();
-        let mut summed = vec![0.0; 4 * n];
-        comm.all_reduce_into(&mine[..], &mut summed[..], SystemOperation::sum());
-        run.fluid_velocity = summed.chunks_exact(4).map(|c| [c[0], c[1], c[2]]).collect();
-        let eps_f: Vec<f64> = summed.chunks_exact(4).map(|c| c[3]).collect();
-        if let Some(i) = run.fluid_velocity.iter().position(|u| u.iter().any(|c| !c.is_finite())) {
-            return Err(BridgeError::Particle {
-                tag: p.tag[i].into(),
-                message: format!("the fluid velocity at the particle is {:?}", run.fluid_velocity[i]),
-            });
-        }
 
-        self.timers.add(SediTimer::Routing, clock.elapsed().as_secs_f64());
+        // Forces on the particles: drag (implicit coefficient K), lift, buoyancy, the pressure gradient.
         let clock = Instant::now();
-        // Forces on the particles: drag (implicit coefficient K and force), buoyancy, the drive's gradient.
-        run.particle_force.clear();
+        let centres = mesh.centres();
         let drive_grad_p = self.drive_acceleration.map(|a| -fluid.rho * a);
-        let mut k = vec![0.0; n];
-        let mut drag = vec![[0.0; 3]; n];
+        let mut held = vec![SediHeldForce::default(); n];
+        let mut exchange = vec![[0.0; 3]; n]; // the forces whose reaction the fluid gets: drag and lift
         for i in 0..n {
+            let c = p.cell[i] as usize;
+            let g = &flow.grad_u[c];
+            let u_f = vector_at(config.interpolation, flow.u[c], g, centres[c], p.x[i]);
+            let slip: [f64; 3] = std::array::from_fn(|k| u_f[k] - p.v[i][k]);
             let mut f = [0.0; 3];
+            let mut k = 0.0;
             if config.particle_drag {
-                let slip: [f64; 3] = std::array::from_fn(|c| run.fluid_velocity[i][c] - p.v[i][c]);
-                let speed = norm(slip);
-                k[i] = config.drag_model.coefficient(&fluid, p.d[i], eps_f[i], speed);
-                drag[i] = slip.map(|c| k[i] * c);
-                f = drag[i];
+                k = config.drag_model.coefficient(&fluid, p.d[i], eps_f_cells[c], norm(slip));
+                f = slip.map(|s| k * s);
             }
+            if config.particle_lift {
+                let l = lift(&fluid, config.lift_coefficient, p.d[i], slip, vorticity(g));
+                (0..3).for_each(|k| f[k] += l[k]);
+            }
+            exchange[i] = f;
             if config.particle_buoyancy {
                 let b = buoyancy(&fluid, p.d[i], config.g);
-                for c in 0..3 {
-                    f[c] += b[c];
-                }
+                (0..3).for_each(|k| f[k] += b[k]);
             }
             if config.particle_pressure_grad {
-                let fp = pressure_gradient_force(p.d[i], drive_grad_p);
-                for c in 0..3 {
-                    f[c] += fp[c];
-                }
+                let grad_p: [f64; 3] = std::array::from_fn(|k| flow.grad_p[c][k] + drive_grad_p[k]);
+                let fp = pressure_gradient_force(p.d[i], grad_p);
+                (0..3).for_each(|k| f[k] += fp[k]);
             }
-            run.particle_force.push(f);
+            held[i] = SediHeldForce {
+                force: f,
+                drag_coefficient: k,
+                position: p.x[i],
+                velocity: p.v[i],
+                velocity_gradient: std::array::from_fn(|k| g[k / 3][k % 3]),
+                fluid_acceleration: flow.ddt_u[c],
+            };
+            if let Some(bad) = f.iter().chain(&u_f).find(|x| !x.is_finite()) {
+                return Err(BridgeError::Particle {
+                    tag: p.tag[i].into(),
+                    message: format!("at CFD step {step} (t = {time} s): non-finite force or fluid velocity ({bad})"),
+                });
+            }
         }
-        run.table().publish(&p.tag, &run.particle_force);
-
         self.timers.add(SediTimer::Closures, clock.elapsed().as_secs_f64());
-        let clock = Instant::now();
+
         // The particle phase on the mesh: eps_s, U_s = (V_p u_p averaged) / eps_s, Kd = (K averaged) / rho_f,
-        // and the drag's reaction, minus the averaged drag forces.
-        let k_d = average(&k)?;
+        // and the reaction, minus the averaged drag and lift.
+        let clock = Instant::now();
+        let k_d = average(&held.iter().map(|h| h.drag_coefficient).collect::<Vec<f64>>())?;
         let mut reaction = vec![[0.0; 3]; n_cells];
         let mut momentum = vec![[0.0; 3]; n_cells];
         for c in 0..3 {
-            let r = average(&drag.iter().map(|f| -f[c]).collect::<Vec<f64>>())?;
+            let r = average(&exchange.iter().map(|f| -f[c]).collect::<Vec<f64>>())?;
             let m = average(&(0..n).map(|i| particle_volume[i] * p.v[i][c]).collect::<Vec<f64>>())?;
             for j in 0..n_cells {
                 reaction[j][c] = r[j];
                 momentum[j][c] = m[j];
             }
         }
-        // The reaction conserves momentum: its integral is minus the sum of the drag forces.
-        let mut check = [0.0; 3];
+        // The reaction conserves momentum: its integral is minus the sum of the forces, over all ranks.
+        let mut sums = [0.0; 7];
         for j in 0..n_cells {
             for c in 0..3 {
-                check[c] += reaction[j][c] * volumes[j];
+                sums[c] += reaction[j][c] * volumes[j];
             }
         }
-        let (mut integral, mut magnitude) = ([0.0; 3], 0.0);
-        for c in 0..3 {
-            integral[c] = halo.sum(check[c]);
-        }
-        let mut sum_drag = [0.0; 3];
-        for f in &drag {
+        for f in &exchange {
             for c in 0..3 {
-                sum_drag[c] += f[c];
+                sums[3 + c] += f[c];
             }
-            magnitude += norm(*f);
+            sums[6] += norm(*f);
         }
-        let imbalance = (0..3).map(|c| (integral[c] + sum_drag[c]).abs()).fold(0.0, f64::max);
+        let sums = sums.map(|s| halo.sum(s));
+        let (integral, sum_forces, magnitude) = ([sums[0], sums[1], sums[2]], [sums[3], sums[4], sums[5]], sums[6]);
+        let imbalance = (0..3).map(|c| (integral[c] + sum_forces[c]).abs()).fold(0.0, f64::max);
         if imbalance > 1e-10 * magnitude {
             return Err(BridgeError::usage(format!(
-                "CFD step {}: the averaged reaction integrates to {integral:?} N but the particles' drag sums to \
-                 {sum_drag:?} N (imbalance {imbalance:e} N, more than 1e-10 of {magnitude:e} N)",
-                run.step
+                "CFD step {step}: the averaged reaction integrates to {integral:?} N but the particles' drag and \
+                 lift sum to {sum_forces:?} N (imbalance {imbalance:e} N, more than 1e-10 of {magnitude:e} N)"
             )));
         }
         self.timers.add(SediTimer::Averaging, clock.elapsed().as_secs_f64());
@@ -595,26 +691,51 @@ impl Bridge {
             self.k_d[j] = k_d[j] / fluid.rho;
             self.u_s[j] = if solid[j] > 0.0 { momentum[j].map(|m| m / solid[j]) } else { [0.0; 3] };
         }
+        self.eps_f_at.clear();
+        self.eps_f_at.extend(p.cell.iter().map(|&c| eps_f_cells[c as usize]));
+        self.fluid_velocity_at.clear();
+        self.fluid_velocity_at.extend((0..n).map(|i| {
+            let c = p.cell[i] as usize;
+            vector_at(config.interpolation, flow.u[c], &flow.grad_u[c], centres[c], p.x[i])
+        }));
+        Ok((held, exchange))
+    }
 
-        let interval = config.trajectory_write_interval;
-        if let Some(out) = run.trajectory.as_mut().filter(|_| interval > 0 && run.step % interval == 0) {
-            for i in 0..n {
-                out.write(&TrajectoryRow {
-                    time,
-                    tag: p.tag[i],
-                    d: p.d[i],
-                    rho: p.rho[i],
-                    x: &p.x[i],
-                    v: &p.v[i],
-                    fluid_velocity: &run.fluid_velocity[i],
-                    eps_f: eps_f[i],
-                    force: &run.particle_force[i],
-                })?;
-            }
-            out.flush()?;
+    /// Write the particle table at its interval: each rank's rows go to rank 0 in turn, so that no rank holds
+    /// more than one rank's particles.
+    fn write_trajectory(&mut self, time: f64, held: &[SediHeldForce], exchanged: &[[f64; 3]]) -> Result<()> {
+        let interval = self.config.trajectory_write_interval;
+        let run = self.run.as_mut().expect("coupling");
+        // A prescribed bed has no particles to write.
+        if interval == 0 || run.step % interval != 0 || run.lammps.is_none() {
+            return Ok(());
         }
-        run.step += 1;
-        Ok(())
+        let p = &run.particles;
+        let mut rows = Vec::with_capacity(p.len() * TRAJECTORY_NUMBERS);
+        for i in 0..p.len() {
+            rows.push(time);
+            rows.push(f64::from(p.tag[i]));
+            rows.push(p.d[i]);
+            rows.push(p.rho[i]);
+            rows.extend_from_slice(&p.x[i]);
+            rows.extend_from_slice(&p.v[i]);
+            rows.extend_from_slice(&self.fluid_velocity_at[i]);
+            rows.push(self.eps_f_at[i]);
+            rows.extend_from_slice(&held[i].force);
+            rows.extend_from_slice(&exchanged[i]);
+        }
+        let root = self.comm.process_at_rank(0);
+        if self.comm.rank() != 0 {
+            root.send(&rows[..]);
+            return Ok(());
+        }
+        let out = run.trajectory.as_mut().expect("rank 0 writes the particle table");
+        out.write_rows(&rows)?;
+        for r in 1..self.comm.size() {
+            let (other, _) = self.comm.process_at_rank(r).receive_vec::<f64>();
+            out.write_rows(&other)?;
+        }
+        out.flush()
     }
 
     /// Advance LAMMPS by the M sub-steps of one CFD step, with the forces of the last `couple` held.
@@ -713,7 +834,7 @@ mod tests {
     }
 
     #[test]
-    fn unpack_sorts_by_tag_and_derives_diameter_and_density() {
+    fn routed_records_give_diameter_and_density_and_sort_by_tag() {
         let local = LocalAtoms {
             tag: vec![5, 2],
             x: vec![[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]],
@@ -721,9 +842,18 @@ mod tests {
             radius: vec![1e-4, 2e-4],
             mass: vec![2650.0 * sphere_volume(2e-4), 1000.0 * sphere_volume(4e-4)],
         };
-        let p = unpack(&pack(&local)).unwrap();
+        let mut p = Particles::default();
+        for i in 0..2 {
+            let mut buf = Vec::new();
+            pack(&local, i, local.x[i], &mut buf);
+            assert_eq!(buf.len(), RECORD);
+            unpack_into(&buf, 10 + i as u32, 3, &mut p);
+        }
+        let p = p.sorted_by_tag();
         assert_eq!(p.tag, vec![2, 5]);
         assert_eq!(p.x[0], [4.0, 5.0, 6.0]);
+        assert_eq!(p.cell, vec![11, 10]);
+        assert_eq!(p.lammps_rank, vec![3, 3]);
         assert_eq!(p.d, vec![4e-4, 2e-4]);
         assert!((p.rho[0] - 1000.0).abs() < 1e-9 && (p.rho[1] - 2650.0).abs() < 1e-9);
     }
@@ -737,7 +867,15 @@ mod tests {
             radius: vec![1e-4],
             mass: vec![1e-8],
         };
-        let msg = unpack(&pack(&local)).unwrap_err().to_string();
+        let msg = check_atoms(&local).unwrap_err().to_string();
         assert!(msg.starts_with("particle 42: non-finite"), "{msg}");
+    }
+
+    #[test]
+    fn vorticity_of_a_shear_flow() {
+        // U = (s y, 0, 0): grad[1][0] = s, curl U = (0, 0, −s).
+        let mut g = [[0.0; 3]; 3];
+        g[1][0] = 2.0;
+        assert_eq!(vorticity(&g), [0.0, 0.0, -2.0]);
     }
 }

@@ -5,9 +5,9 @@
 //! `SEDI_STATUS_INTERNAL_ERROR` with its message.
 
 use crate::config::FluidProperties;
-use crate::coupling::Bridge;
+use crate::coupling::{Bridge, CellFlow};
 use crate::error::{BridgeError, Result};
-use crate::fix_link::ForceTable;
+use crate::fix_link::{ForceTable, SediHeldForce};
 use crate::locate::PolyMesh;
 use crate::mesh::{Face, MeshGraph, ProcessorFace, ProcessorPatch};
 use crate::timing::SediTimer;
@@ -241,23 +241,33 @@ pub unsafe extern "C" fn sedi_bridge_substeps(b: *mut SediBridge, out: *mut u64)
     })
 }
 
-/// One coupling step at time `time` (s): gather the particles, find their cells on this rank, take the fluid
-/// velocity `u` of their cells (3 n_cells, m/s), average them onto the mesh and compute their forces; on return
-/// `force_density` (3 n_cells) holds their drag's reaction on the fluid (N/m^3) and `fix fluid/drag` has the new
-/// forces. Collective.
+/// One coupling step at time `time` (s), given this rank's cell fields (n_cells each): the fluid velocity `u`
+/// (3 per cell, m/s), its gradient `grad_u` (9 per cell, OpenFOAM's order: d U_j / d x_i at 3 i + j, 1/s), the
+/// gradient of the solved pressure `grad_p` (3 per cell, Pa/m) and the fluid's material acceleration `ddt_u`
+/// (3 per cell, m/s^2). The bridge routes the particles to the ranks holding their cells, averages them onto the
+/// mesh and computes their forces; on return `force_density` (3 n_cells) holds their drag's reaction on the fluid
+/// (N/m^3) and `fix fluid/drag` has the new forces. Collective.
 #[no_mangle]
 pub unsafe extern "C" fn sedi_bridge_couple(
     b: *mut SediBridge,
     time: f64,
     n_cells: i32,
     u: *const f64,
+    grad_u: *const f64,
+    grad_p: *const f64,
+    ddt_u: *const f64,
     force_density: *mut f64,
 ) -> SediStatus {
     guard(|| {
         let nc = count(n_cells, "n_cells")?;
-        let u = slice(u as *const [f64; 3], nc, "u")?;
+        let flow = CellFlow {
+            u: slice(u as *const [f64; 3], nc, "u")?,
+            grad_u: slice(grad_u as *const [[f64; 3]; 3], nc, "grad_u")?,
+            grad_p: slice(grad_p as *const [f64; 3], nc, "grad_p")?,
+            ddt_u: slice(ddt_u as *const [f64; 3], nc, "ddt_u")?,
+        };
         let f = slice_mut(force_density as *mut [f64; 3], nc, "force_density")?;
-        bridge(b)?.couple(time, u, f)
+        bridge(b)?.couple(time, &flow, f)
     })
 }
 
@@ -394,14 +404,23 @@ pub unsafe extern "C" fn sedi_fix_generation(ctx: *const ForceTable, out: *mut u
     })
 }
 
-/// The fluid forces (N) on the atoms `tags` (n of them), written to `forces` (3 n).
+/// What the fix holds for the atoms `tags` (n of them) over this CFD step, written to `held` (n records).
 #[no_mangle]
-pub unsafe extern "C" fn sedi_fix_forces(ctx: *const ForceTable, n: i32, tags: *const i32, forces: *mut f64) -> SediStatus {
+pub unsafe extern "C" fn sedi_fix_forces(ctx: *const ForceTable, n: i32, tags: *const i32, held: *mut SediHeldForce) -> SediStatus {
     guard(|| {
         let n = count(n, "n")?;
         let tags = slice(tags, n, "tags")?;
-        let out = slice_mut(forces, 3 * n, "forces")?;
+        let out = slice_mut(held, n, "held")?;
         table(ctx)?.lookup(tags, out)
+    })
+}
+
+/// A fix gives the carrier density `rho` (kg/m^3) for the added mass; the bridge checks it against the fluid's.
+#[no_mangle]
+pub unsafe extern "C" fn sedi_fix_set_carrier_density(ctx: *const ForceTable, rho: f64) -> SediStatus {
+    guard(|| {
+        table(ctx)?.set_carrier_density(rho);
+        Ok(())
     })
 }
 

@@ -9,21 +9,72 @@ use crate::error::{BridgeError, Result};
 use std::cell::{Cell, RefCell};
 use std::collections::HashMap;
 
+/// What `fix fluid/drag` holds for one atom over the sub-steps of a CFD step (the layout of `sedi_fix_forces`'s
+/// output, in doubles). With the fix's default, it applies `force` at every sub-step. With `substep yes` it
+/// updates the drag with the atom's sub-step position x and velocity v:
+///   f = force + K ((x − x_n)·grad U_f − (v − v_n)),
+/// that is the drag K (U_f(x) − v) with U_f carried linearly from the coupling position x_n. With `rhof` the fix
+/// adds the added mass, implicitly, from `fluid_acceleration`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SediHeldForce {
+    /// the fluid force on the atom at the coupling step (N)
+    pub force: [f64; 3],
+    /// the drag's coefficient K (kg/s), drag = K (U_f − v)
+    pub drag_coefficient: f64,
+    /// the atom's position x_n (m) and velocity v_n (m/s) at the coupling step
+    pub position: [f64; 3],
+    pub velocity: [f64; 3],
+    /// grad U_f at the atom (1/s), row-major, grad[i][j] = dU_j/dx_i
+    pub velocity_gradient: [f64; 9],
+    /// the fluid's material acceleration DU_f/Dt at the atom (m/s^2)
+    pub fluid_acceleration: [f64; 3],
+}
+
+/// Doubles per atom in `sedi_fix_forces`'s output.
+pub const SEDI_HELD_DOUBLES: usize = std::mem::size_of::<SediHeldForce>() / std::mem::size_of::<f64>();
+
+impl SediHeldForce {
+    pub fn to_doubles(&self, out: &mut Vec<f64>) {
+        out.extend_from_slice(&self.force);
+        out.push(self.drag_coefficient);
+        out.extend_from_slice(&self.position);
+        out.extend_from_slice(&self.velocity);
+        out.extend_from_slice(&self.velocity_gradient);
+        out.extend_from_slice(&self.fluid_acceleration);
+    }
+
+    pub fn from_doubles(r: &[f64]) -> Self {
+        let three = |k: usize| [r[k], r[k + 1], r[k + 2]];
+        SediHeldForce {
+            force: three(0),
+            drag_coefficient: r[3],
+            position: three(4),
+            velocity: three(7),
+            velocity_gradient: std::array::from_fn(|k| r[10 + k]),
+            fluid_acceleration: three(19),
+        }
+    }
+}
+
+/// The forces of the atoms that LAMMPS owns on this rank, by tag.
 #[derive(Default)]
 pub struct ForceTable {
     generation: Cell<u64>,
-    forces: RefCell<HashMap<i32, [f64; 3]>>,
+    forces: RefCell<HashMap<i32, SediHeldForce>>,
     fix_instances: Cell<u32>,
+    /// the carrier density (kg/m^3) a fix was given for the added mass, checked against the fluid's
+    carrier_density: Cell<Option<f64>>,
     /// wall seconds the fix spent fetching forces
     lookup_seconds: Cell<f64>,
 }
 
 impl ForceTable {
-    /// Replace the published forces (N) by those of `tags`.
-    pub fn publish(&self, tags: &[i32], forces: &[[f64; 3]]) {
+    /// Replace the published forces by `forces` (tag, record).
+    pub fn publish(&self, forces: impl IntoIterator<Item = (i32, SediHeldForce)>) {
         let mut map = self.forces.borrow_mut();
         map.clear();
-        map.extend(tags.iter().copied().zip(forces.iter().copied()));
+        map.extend(forces);
         self.generation.set(self.generation.get() + 1);
     }
 
@@ -36,15 +87,15 @@ impl ForceTable {
         self.lookup_seconds.get()
     }
 
-    /// Write the forces of `tags` into `out` (three per tag).
-    pub fn lookup(&self, tags: &[i32], out: &mut [f64]) -> Result<()> {
+    /// Write the records of `tags` into `out` (SEDI_HELD_DOUBLES per tag).
+    pub fn lookup(&self, tags: &[i32], out: &mut [SediHeldForce]) -> Result<()> {
         let start = std::time::Instant::now();
         let result = self.lookup_into(tags, out);
         self.lookup_seconds.set(self.lookup_seconds.get() + start.elapsed().as_secs_f64());
         result
     }
 
-    fn lookup_into(&self, tags: &[i32], out: &mut [f64]) -> Result<()> {
+    fn lookup_into(&self, tags: &[i32], out: &mut [SediHeldForce]) -> Result<()> {
         if self.generation.get() == 0 {
             return Err(BridgeError::usage(
                 "fix fluid/drag asked for forces before the first coupling step (a 'run' in the LAMMPS input script \
@@ -52,12 +103,11 @@ impl ForceTable {
             ));
         }
         let map = self.forces.borrow();
-        for (tag, o) in tags.iter().zip(out.chunks_exact_mut(3)) {
-            let f = map.get(tag).ok_or_else(|| BridgeError::Particle {
+        for (tag, o) in tags.iter().zip(out.iter_mut()) {
+            *o = *map.get(tag).ok_or_else(|| BridgeError::Particle {
                 tag: i64::from(*tag),
                 message: "LAMMPS owns this atom but the bridge did not couple it in this CFD step".into(),
             })?;
-            o.copy_from_slice(f);
         }
         Ok(())
     }
@@ -71,6 +121,12 @@ impl ForceTable {
     pub fn fix_instances(&self) -> u32 {
         self.fix_instances.get()
     }
+    pub fn set_carrier_density(&self, rho: f64) {
+        self.carrier_density.set(Some(rho));
+    }
+    pub fn carrier_density(&self) -> Option<f64> {
+        self.carrier_density.get()
+    }
 }
 
 #[cfg(test)]
@@ -80,12 +136,30 @@ mod tests {
     #[test]
     fn lookup_by_tag_and_unknown_tag_is_named() {
         let t = ForceTable::default();
-        t.publish(&[7, 3], &[[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]]);
-        let mut out = [0.0; 6];
+        let held = |f: [f64; 3]| SediHeldForce { force: f, ..Default::default() };
+        t.publish([(7, held([1.0, 2.0, 3.0])), (3, held([4.0, 5.0, 6.0]))]);
+        let mut out = [SediHeldForce::default(); 2];
         t.lookup(&[3, 7], &mut out).unwrap();
-        assert_eq!(out, [4.0, 5.0, 6.0, 1.0, 2.0, 3.0]);
-        let msg = t.lookup(&[9], &mut out[..3]).unwrap_err().to_string();
+        assert_eq!(out, [held([4.0, 5.0, 6.0]), held([1.0, 2.0, 3.0])]);
+        let msg = t.lookup(&[9], &mut out[..1]).unwrap_err().to_string();
         assert!(msg.starts_with("particle 9:"), "{msg}");
+    }
+
+    #[test]
+    fn held_force_round_trips_through_doubles() {
+        let h = SediHeldForce {
+            force: [1.0, 2.0, 3.0],
+            drag_coefficient: 4.0,
+            position: [5.0, 6.0, 7.0],
+            velocity: [8.0, 9.0, 10.0],
+            velocity_gradient: std::array::from_fn(|k| 11.0 + k as f64),
+            fluid_acceleration: [20.0, 21.0, 22.0],
+        };
+        let mut d = Vec::new();
+        h.to_doubles(&mut d);
+        assert_eq!(d.len(), SEDI_HELD_DOUBLES);
+        assert_eq!(d, (1..=22).map(f64::from).collect::<Vec<_>>());
+        assert_eq!(SediHeldForce::from_doubles(&d), h);
     }
 }
 

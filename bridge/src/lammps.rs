@@ -10,6 +10,7 @@ mod sys {
 }
 
 use crate::error::{BridgeError, Result};
+use crate::exchange::SimulationBox;
 use mpi::raw::AsRaw;
 use mpi::topology::SimpleCommunicator;
 use std::ffi::{c_void, CString};
@@ -99,6 +100,29 @@ impl Lammps {
     pub fn units(&self) -> Result<String> {
         let p = self.global_ptr("units")? as *const std::ffi::c_char;
         Ok(unsafe { std::ffi::CStr::from_ptr(p) }.to_string_lossy().into_owned())
+    }
+
+    /// The simulation box: corners (m) and periodic directions (orthogonal boxes; a tilted one is refused).
+    pub fn simulation_box(&self) -> Result<SimulationBox> {
+        let (mut lo, mut hi) = ([0.0f64; 3], [0.0f64; 3]);
+        let (mut xy, mut yz, mut xz) = (0.0f64, 0.0f64, 0.0f64);
+        let (mut periodic, mut changes) = ([0i32; 3], 0i32);
+        unsafe {
+            self.lib.lammps_extract_box(
+                self.handle,
+                lo.as_mut_ptr(),
+                hi.as_mut_ptr(),
+                &mut xy,
+                &mut yz,
+                &mut xz,
+                periodic.as_mut_ptr(),
+                &mut changes,
+            )
+        };
+        if xy != 0.0 || yz != 0.0 || xz != 0.0 {
+            return Err(BridgeError::Lammps("the simulation box is triclinic; the coupling needs an orthogonal box".into()));
+        }
+        Ok(SimulationBox { lo, hi, periodic: periodic.map(|p| p != 0) })
     }
 
     /// Total number of atoms in the system.

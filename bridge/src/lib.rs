@@ -5,6 +5,7 @@
 //! - [`mesh`], [`halo`], [`averaging`]: the mesh graph, processor exchange, deposition and diffusion smoothing;
 //! - [`locate`], [`interpolate`]: the cell of a point on a polyhedral mesh, and cell fields at particles;
 //! - [`lammps`]: LAMMPS hosted through its C library interface;
+//! - [`exchange`]: routing particle records between LAMMPS's and OpenFOAM's decompositions;
 //! - [`fix_link`]: the force table shared with `fix fluid/drag`;
 //! - [`coupling`]: one coupled run, step by step;
 //! - [`output`], [`timing`]: the particle table and the timing breakdown written during a run;
@@ -15,6 +16,7 @@ pub mod closures;
 pub mod config;
 pub mod coupling;
 pub mod error;
+pub mod exchange;
 pub mod ffi;
 pub mod fix_link;
 pub mod halo;

@@ -7,26 +7,15 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-pub const TRAJECTORY_COLUMNS: &str = "time tag d rho x y z vx vy vz Ufx Ufy Ufz epsf Fx Fy Fz";
+pub const TRAJECTORY_COLUMNS: &str = "time tag d rho x y z vx vy vz Ufx Ufy Ufz epsf Fx Fy Fz Fdx Fdy Fdz";
 
 pub struct TrajectoryWriter {
     path: PathBuf,
     out: BufWriter<File>,
 }
 
-/// One particle's row: time (s), tag, diameter (m), density (kg/m^3), position (m), velocity (m/s), fluid velocity
-/// and fluid fraction at the particle (m/s, −) and the fluid force on it (N).
-pub struct TrajectoryRow<'a> {
-    pub time: f64,
-    pub tag: i32,
-    pub d: f64,
-    pub rho: f64,
-    pub x: &'a [f64; 3],
-    pub v: &'a [f64; 3],
-    pub fluid_velocity: &'a [f64; 3],
-    pub eps_f: f64,
-    pub force: &'a [f64; 3],
-}
+/// Numbers per row of the table, in the order of [`TRAJECTORY_COLUMNS`].
+pub const TRAJECTORY_NUMBERS: usize = 20;
 
 /// Create `postProcessing/<folder>/<startTime>/<file>` in the case, as OpenFOAM's function objects lay out their
 /// output, and write its header lines.
@@ -47,14 +36,19 @@ impl TrajectoryWriter {
         Ok(TrajectoryWriter { path, out })
     }
 
-    pub fn write(&mut self, r: &TrajectoryRow) -> Result<()> {
-        let [x, v, u, f] = [r.x, r.v, r.fluid_velocity, r.force];
-        writeln!(
-            self.out,
-            "{:e} {} {:e} {:e} {:e} {:e} {:e} {:e} {:e} {:e} {:e} {:e} {:e} {:e} {:e} {:e} {:e}",
-            r.time, r.tag, r.d, r.rho, x[0], x[1], x[2], v[0], v[1], v[2], u[0], u[1], u[2], r.eps_f, f[0], f[1], f[2]
-        )
-        .map_err(BridgeError::io(format!("write {}", self.path.display())))
+    /// Write rows of [`TRAJECTORY_NUMBERS`] numbers each: time (s), tag, diameter (m), density (kg/m^3), position
+    /// (m), velocity (m/s), fluid velocity and fluid fraction at the particle (m/s, −), the fluid force on it (N),
+    /// and the part of that force whose reaction the fluid gets, drag and lift (N).
+    pub fn write_rows(&mut self, rows: &[f64]) -> Result<()> {
+        let error = || BridgeError::io(format!("write {}", self.path.display()));
+        for r in rows.chunks_exact(TRAJECTORY_NUMBERS) {
+            write!(self.out, "{:e} {}", r[0], r[1] as i64).map_err(error())?;
+            for x in &r[2..] {
+                write!(self.out, " {x:e}").map_err(error())?;
+            }
+            writeln!(self.out).map_err(error())?;
+        }
+        Ok(())
     }
 
     /// Flush to disk, so that what was written survives an abort later in the run.

@@ -7,6 +7,7 @@
 #include "OStringStream.H"
 #include "Time.H"
 #include "surfaceFields.H"
+#include "fvcGrad.H"
 #include "cyclicFvPatch.H"
 #include "processorFvPatch.H"
 
@@ -230,7 +231,8 @@ Foam::sediBridge::sediBridge
 )
 :
     mesh_(mesh),
-    handle_(nullptr)
+    handle_(nullptr),
+    rhoFluid_(rhoFluid)
 {
     const fileName caseDir(mesh.time().globalPath());
     check(sedi_bridge_create(caseDir.c_str(), &handle_), "create");
@@ -305,9 +307,23 @@ void Foam::sediBridge::couple
 (
     const scalar t,
     const volVectorField& U,
+    const volScalarField& p,
     volVectorField& fParticle
 )
 {
+    const volTensorField gradU(fvc::grad(U));
+    const volVectorField gradP(rhoFluid_*fvc::grad(p));
+    if (!ULast_.valid())
+    {
+        ULast_.reset(new volVectorField("ULast", U));
+    }
+    const vectorField DUDt
+    (
+        (U.primitiveField() - ULast_().primitiveField())/mesh_.time().deltaT0Value()
+      + (U.primitiveField() & gradU.primitiveField())
+    );
+    ULast_() = U;
+
     vectorField& f = fParticle.primitiveFieldRef();
     check
     (
@@ -317,6 +333,9 @@ void Foam::sediBridge::couple
             t,
             int32_t(f.size()),
             reinterpret_cast<const double*>(U.primitiveField().cdata()),
+            reinterpret_cast<const double*>(gradU.primitiveField().cdata()),
+            reinterpret_cast<const double*>(gradP.primitiveField().cdata()),
+            reinterpret_cast<const double*>(DUDt.cdata()),
             reinterpret_cast<double*>(f.data())
         ),
         "couple"

@@ -32,6 +32,14 @@ class sediBridge
     const fvMesh& mesh_;
     SediBridge* handle_;
 
+    //- The fluid density (kg/m^3): the bridge gets the pressure gradient in
+    //  Pa/m from the solver's kinematic p
+    const scalar rhoFluid_;
+
+    //- The fluid velocity at the last coupling step, for the fluid's
+    //  acceleration DU/Dt (added mass)
+    autoPtr<volVectorField> ULast_;
+
     //- Turn a failed status into a FatalError with the bridge's message
     void check(SediStatus status, const char* what);
 
@@ -68,10 +76,18 @@ public:
     //  coupling step: the particles' pressure-gradient force
     void setDriveAcceleration(const vector& a);
 
-    //- Couple the particles at time t (s) to the fluid velocity U: the
-    //  bridge finds their cells and averages them; set fParticle to their
-    //  reaction on the fluid (N/m^3)
-    void couple(const scalar t, const volVectorField& U, volVectorField& fParticle);
+    //- Couple the particles at time t (s) to the fluid velocity U and the
+    //  kinematic pressure p: the bridge routes the particles to the ranks
+    //  holding their cells, averages them and computes their forces from U,
+    //  grad(U), rho_f grad(p) and DU/Dt = (U - U_last)/dt + (U & grad(U));
+    //  set fParticle to their reaction on the fluid (N/m^3)
+    void couple
+    (
+        const scalar t,
+        const volVectorField& U,
+        const volScalarField& p,
+        volVectorField& fParticle
+    );
 
     //- The particle phase as cell fields, from the fluid velocity U: solid
     //  fraction epss, solid velocity Us, drag coefficient Kd (1/s) and drag

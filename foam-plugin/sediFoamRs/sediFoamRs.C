@@ -95,6 +95,7 @@ int main(int argc, char *argv[])
             (
                 runTime.value() - runTime.deltaTValue(),
                 U,
+                p,
                 fParticle
             );
             #include "updateParticleFields.H"
