@@ -74,3 +74,14 @@ def settling_parallel(tmp_path_factory):
     run(["decomposePar"], case)
     _, out = run([*mpirun(2), "sediFoamRs", "-parallel"], case)
     return case, out
+
+
+def reference_drag(law="syamlal_obrien"):
+    """A drag law of the independent reference script (bridge/src/closures/reference/drag_reference.py): the
+    force magnitude (N) on a sphere of diameter d at fluid fraction ef and slip speed u, water."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location(
+        "drag_reference", TOP / "bridge" / "src" / "closures" / "reference" / "drag_reference.py")
+    module = {}
+    exec(spec.loader.get_source("drag_reference").split("LAWS = ")[0], module)
+    return module[law]

@@ -1,11 +1,9 @@
 """SediFoam's single-particle benchmark (its test "xiaocase3"), run for real: a sphere (d = 83 um, 2000 kg/m^3)
 at rest in a 0.05 m/s water stream, Syamlal-O'Brien drag, no gravity, CFD step 2e-5 s, 100 DEM steps of 2e-7 s."""
-import importlib.util
-
 import numpy as np
 import pytest
 
-from conftest import TOP, copy_case, particle_table, run
+from conftest import copy_case, particle_table, reference_drag, run
 
 U_STREAM, DT_CFD = 0.05, 2e-5
 
@@ -15,14 +13,6 @@ def sphere(tmp_path_factory):
     case = copy_case("single-particle", tmp_path_factory.mktemp("single") / "single-particle")
     run(["sediFoamRs"], case)
     return case, particle_table(case)
-
-
-def reference_drag():
-    spec = importlib.util.spec_from_file_location(
-        "drag_reference", TOP / "bridge" / "src" / "closures" / "reference" / "drag_reference.py")
-    module = {}
-    exec(spec.loader.get_source("drag_reference").split("LAWS = ")[0], module)
-    return module["syamlal_obrien"]
 
 
 def test_against_the_equation_of_motion_with_the_solvers_own_fluid(sphere):

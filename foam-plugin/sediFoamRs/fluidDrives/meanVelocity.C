@@ -22,20 +22,47 @@ Foam::fluidDrives::meanVelocity::meanVelocity
     const dictionary& coeffs
 )
 :
-    fluidDrive(mesh, coeffs, {"Ubar", "relaxation"}),
+    fluidDrive(mesh, coeffs, {"Ubar", "direction", "flux", "relaxation"}),
     Ubar_(coeffs.get<vector>("Ubar")),
-    flowDir_(Ubar_/max(mag(Ubar_), VSMALL)),
+    flowDir_(normalised(coeffs.getOrDefault<vector>("direction", Ubar_))),
+    UbarDir_(Ubar_ & flowDir_),
+    mixture_(readFlux(coeffs)),
     relaxation_(coeffs.getOrDefault<scalar>("relaxation", 1)),
     gradP0_(0),
     dGradP_(0),
     rA_(mesh.nCells(), 0)
 {
-    if (mag(Ubar_) < VSMALL || relaxation_ <= 0 || relaxation_ > 1)
+    if (mag(flowDir_) < 0.5)
     {
         FatalIOErrorInFunction(coeffs)
-            << "Ubar must be non-zero and relaxation in (0, 1]; got Ubar "
-            << Ubar_ << ", relaxation " << relaxation_ << exit(FatalIOError);
+            << "Ubar is zero: give the flow direction with 'direction'"
+            << exit(FatalIOError);
     }
+    if (mag(Ubar_ - UbarDir_*flowDir_) > 1e-12*mag(Ubar_))
+    {
+        FatalIOErrorInFunction(coeffs)
+            << "Ubar " << Ubar_ << " is not along direction " << flowDir_
+            << exit(FatalIOError);
+    }
+    if (relaxation_ <= 0 || relaxation_ > 1)
+    {
+        FatalIOErrorInFunction(coeffs)
+            << "relaxation must be in (0, 1]; got " << relaxation_
+            << exit(FatalIOError);
+    }
+}
+
+
+bool Foam::fluidDrives::meanVelocity::readFlux(const dictionary& coeffs)
+{
+    const word flux(coeffs.getOrDefault<word>("flux", "fluid"));
+    if (flux != "fluid" && flux != "mixture")
+    {
+        FatalIOErrorInFunction(coeffs)
+            << "flux must be fluid or mixture, not " << flux
+            << exit(FatalIOError);
+    }
+    return flux == "mixture";
 }
 
 
@@ -57,12 +84,22 @@ void Foam::fluidDrives::meanVelocity::correct
     const scalarField& e = epsf.primitiveField();
     const scalar volume = gSum(V);
     const scalar rAave = gSum(rA_*V)/volume;
-    const scalar Umean = gSum(e*(U.primitiveField() & flowDir_)*V)/volume;
+    scalar Umean = gSum(e*(U.primitiveField() & flowDir_)*V)/volume;
+    if (mixture_)
+    {
+        // The solid flux is fixed over the fluid's step: the particles' last
+        // coupling
+        const volScalarField& epss = mesh_.lookupObject<volScalarField>("epss");
+        const volVectorField& Us = mesh_.lookupObject<volVectorField>("Us");
+        Umean +=
+            gSum(epss.primitiveField()*(Us.primitiveField() & flowDir_)*V)
+           /volume;
+    }
 
-    // The increment that brings the mean to |Ubar| (the correction of U
-    // below changes the superficial mean by eps_f rA dGradP)
+    // The increment that brings the mean to Ubar (the correction of U below
+    // changes the superficial mean by eps_f rA dGradP)
     const scalar eRAave = gSum(e*rA_*V)/volume;
-    dGradP_ = relaxation_*(mag(Ubar_) - Umean)/max(eRAave, rAave*SMALL);
+    dGradP_ = relaxation_*(UbarDir_ - Umean)/max(eRAave, rAave*SMALL);
 
     U.primitiveFieldRef() += flowDir_*rA_*dGradP_;
     U.correctBoundaryConditions();

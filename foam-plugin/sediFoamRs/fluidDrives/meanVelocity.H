@@ -8,14 +8,19 @@ Class
 Description
     A constant mean flow rate, as OpenFOAM's meanVelocityForce: a uniform
     driving pressure gradient adjusted at every pressure correction so that
-    the mean superficial velocity eps_f U along Ubar's direction equals |Ubar|.
-    The gradient is printed each step; the acceleration it gives the fluid is
-    flowDir*gradP (m/s^2).
+    the mean volume flux along a direction equals Ubar's component there.
+    The flux is the fluid's, eps_f U (a channel), or the mixture's,
+    eps_f U + eps_s U_s (batch settling in a periodic box: flux mixture and
+    Ubar zero hold the mixture at rest, and the drive then carries the
+    suspension's buoyant weight). The gradient is printed each step; the
+    acceleration it gives the fluid is direction*gradP (m/s^2).
 
     \verbatim
     meanVelocityCoeffs
     {
         Ubar        (0.1 0 0);  // m/s, mean superficial velocity
+        direction   (1 0 0);    // optional, default Ubar's; needed if Ubar is 0
+        flux        fluid;      // optional: fluid (default) or mixture
         relaxation  1;          // optional, default 1
     }
     \endverbatim
@@ -36,6 +41,8 @@ class meanVelocity : public fluidDrive
 {
     const vector Ubar_;
     const vector flowDir_;
+    const scalar UbarDir_;
+    const bool mixture_;
     const scalar relaxation_;
 
     //- Gradient (m/s^2) before and the increment of the current step
@@ -44,6 +51,9 @@ class meanVelocity : public fluidDrive
 
     //- 1/A of the momentum equation, kept for the corrections
     scalarField rA_;
+
+    //- Whether the flux held is the mixture's (from the 'flux' entry)
+    static bool readFlux(const dictionary& coeffs);
 
 public:
 
