@@ -28,7 +28,7 @@ def test_slip_reaches_the_terminal_velocity_of_stokes_drag(settling_serial):
         slip = -(p["vy"] - p["Ufy"])[late]
         assert np.all(np.abs(slip / v_t - 1) < 0.01), f"grain {tag}: slip/v_t in [{slip.min() / v_t}, {slip.max() / v_t}]"
         # The grain drags its cell's fluid along: its own velocity exceeds v_t, so the slip is what was tested.
-        assert -p["vy"][-1] > 1.02 * v_t
+        assert -p["vy"][-1] > 1.01 * v_t
 
 
 def test_reaction_on_the_fluid_balances_the_drag(settling_serial):

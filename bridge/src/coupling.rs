@@ -583,7 +583,7 @@ impl Bridge {
         let halo = self.halo.as_ref();
         let volumes = mesh.volumes();
         // Deposit an extensive quantity per particle, turn it into a density and smooth it.
-        let mut average = |amount: &[f64]| -> Result<Vec<f64>> {
+        let average = |smoother: &mut Smoother, amount: &[f64]| -> Result<Vec<f64>> {
             let mut field = vec![0.0; n_cells];
             deposit(&cells, amount, &mut field);
             for (f, v) in field.iter_mut().zip(volumes) {
@@ -595,9 +595,25 @@ impl Bridge {
 
         // Solid fraction first: the drag of each particle depends on eps_f at it.
         let particle_volume: Vec<f64> = p.d.iter().map(|d| sphere_volume(*d)).collect();
-        let solid = average(&particle_volume)?;
+        let solid = average(smoother, &particle_volume)?;
         let mut eps_f_cells = vec![0.0; n_cells];
         fluid_fraction(&solid, config.max_possible_alpha, &mut eps_f_cells)?;
+        // The pressure gradient the particles feel, sampled through the same kernel: the smoothing is
+        // self-adjoint (volume-weighted), so sum_i V_p (S grad p)(cell_i) = integral of eps_s grad p, and the
+        // particles' pressure force is exactly the complement of the fluid's −eps_f grad p: the mixture carries
+        // the whole gradient (a fluidised bed's pressure drop is its weight). Cells beyond the particles' reach
+        // (where the smoothed solid fraction is exactly zero) do not contribute.
+        let mut grad_p_seen = vec![[0.0; 3]; n_cells];
+        if config.particle_pressure_grad {
+            for k in 0..3 {
+                let mut g: Vec<f64> =
+                    (0..n_cells).map(|c| if solid[c] != 0.0 { flow.grad_p[c][k] } else { 0.0 }).collect();
+                smoother.smooth(mesh, halo, &mut g)?;
+                for c in 0..n_cells {
+                    grad_p_seen[c][k] = g[c];
+                }
+            }
+        }
         self.timers.add(SediTimer::Averaging, clock.elapsed().as_secs_f64());
 
         // Forces on the particles: drag (implicit coefficient K), lift, buoyancy, the pressure gradient.
@@ -627,7 +643,7 @@ impl Bridge {
                 (0..3).for_each(|k| f[k] += b[k]);
             }
             if config.particle_pressure_grad {
-                let grad_p: [f64; 3] = std::array::from_fn(|k| flow.grad_p[c][k] + drive_grad_p[k]);
+                let grad_p: [f64; 3] = std::array::from_fn(|k| grad_p_seen[c][k] + drive_grad_p[k]);
                 let fp = pressure_gradient_force(p.d[i], grad_p);
                 (0..3).for_each(|k| f[k] += fp[k]);
             }
@@ -651,12 +667,12 @@ impl Bridge {
         // The particle phase on the mesh: eps_s, U_s = (V_p u_p averaged) / eps_s, Kd = (K averaged) / rho_f,
         // and the reaction, minus the averaged drag and lift.
         let clock = Instant::now();
-        let k_d = average(&held.iter().map(|h| h.drag_coefficient).collect::<Vec<f64>>())?;
+        let k_d = average(smoother, &held.iter().map(|h| h.drag_coefficient).collect::<Vec<f64>>())?;
         let mut reaction = vec![[0.0; 3]; n_cells];
         let mut momentum = vec![[0.0; 3]; n_cells];
         for c in 0..3 {
-            let r = average(&exchange.iter().map(|f| -f[c]).collect::<Vec<f64>>())?;
-            let m = average(&(0..n).map(|i| particle_volume[i] * p.v[i][c]).collect::<Vec<f64>>())?;
+            let r = average(smoother, &exchange.iter().map(|f| -f[c]).collect::<Vec<f64>>())?;
+            let m = average(smoother, &(0..n).map(|i| particle_volume[i] * p.v[i][c]).collect::<Vec<f64>>())?;
             for j in 0..n_cells {
                 reaction[j][c] = r[j];
                 momentum[j][c] = m[j];

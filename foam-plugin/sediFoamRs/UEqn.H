@@ -6,6 +6,11 @@
 // The U (...) term makes the transport advective, so that it vanishes with
 // the mixture's continuity; with eps_f = 1 the equation is pisoFoam's.
 
+// The explicit forces go to the faces, as DPMFoam's phicForces: the pressure
+// equation then balances them at the boundaries too (fixedFluxPressure sets
+// the boundary gradient that carries them), so that next to an inlet the
+// cell velocity keeps to the face flux even under strong drag.
+
 MRF.correctBoundaryVelocity(U);
 
 const surfaceScalarField epsfPhi("epsfPhi", epsff*phi);
@@ -16,11 +21,9 @@ fvVectorMatrix UEqn
   - fvm::Sp(fvc::ddt(epsf) + fvc::div(epsfPhi), U)
   + MRF.DDt(epsf, U)
   + epsf()*turbulence->divDevReff(U)
+  + fvm::Sp(Kd, U)
  ==
-    epsf*dimensionedVector("aDrive", dimAcceleration, drive->acceleration())
-  - fvm::Sp(Kd, U) + Kd*Ud
-  + fParticle/rhob
-  + fvOptions(U)
+    fvOptions(U)
 );
 
 UEqn.relax();
@@ -28,9 +31,28 @@ UEqn.relax();
 fvOptions.constrain(UEqn);
 drive->constrain(UEqn);
 
+// The explicit forces per unit fluid density (m/s^2): the drive, the drag's
+// explicit part and the particles' reaction
+const volVectorField forces
+(
+    "forces",
+    epsf*dimensionedVector("aDrive", dimAcceleration, drive->acceleration())
+  + Kd*Ud
+  + fParticle/rhob
+);
+
+volScalarField rAU(1.0/UEqn.A());
+surfaceScalarField rAUf("rAUf", fvc::interpolate(rAU));
+surfaceScalarField phiForces("phiForces", fvc::flux(rAU*forces));
+
 if (piso.momentumPredictor())
 {
-    solve(UEqn == -epsf*fvc::grad(p));
+    solve
+    (
+        UEqn
+     ==
+        fvc::reconstruct(phiForces/rAUf - epsff*fvc::snGrad(p)*mesh.magSf())
+    );
 
     fvOptions.correct(U);
 }

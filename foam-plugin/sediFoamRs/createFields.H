@@ -150,7 +150,9 @@ volVectorField Ud
 autoPtr<fluidDrive> drive(fluidDrive::New(mesh));
 drive->checkInitial(U, epsf);
 
-// The particles' reaction on the fluid (N/m^3), from the bridge
+// The particles' reaction on the fluid (N/m^3), from the bridge. Its
+// boundary values are the cells' (zero gradient), as those of Kd and Ud: the
+// forces' face flux at a boundary (UEqn.H) then balances, as inside.
 volVectorField fParticle
 (
     IOobject
@@ -162,7 +164,8 @@ volVectorField fParticle
         IOobject::AUTO_WRITE
     ),
     mesh,
-    dimensionedVector(dimForce/dimVolume, Zero)
+    dimensionedVector(dimForce/dimVolume, Zero),
+    zeroGradientFvPatchVectorField::typeName
 );
 
 #include "createMRF.H"

@@ -1,13 +1,15 @@
 // Pressure correction for the mixture's continuity,
 //   div(eps_f phi + eps_s phiS) = 0,
-// with the fluid flux phi = phiHbyA - eps_f rAU snGrad(p) |Sf|:
+// with the fluid flux phi = phiHbyA - eps_f rAU snGrad(p) |Sf|, phiHbyA
+// carrying the explicit forces' flux phiForces (UEqn.H):
 //   laplacian(eps_f^2 rAU, p) = div(eps_f phiHbyA + eps_s phiS).
 // The flux's time-derivative correction carries eps_f, as the time derivative
 // of the momentum equation does (as in DPMFoam): without it, steady flows
 // with strong drag keep the cell velocity apart from the face flux.
 
-volScalarField rAU(1.0/UEqn.A());
-surfaceScalarField rAUf("rAUf", fvc::interpolate(rAU));
+rAU = 1.0/UEqn.A();
+rAUf = fvc::interpolate(rAU);
+phiForces = fvc::flux(rAU*forces);
 volVectorField HbyA(constrainHbyA(rAU*UEqn.H(), U, p));
 surfaceScalarField phiHbyA
 (
@@ -19,6 +21,8 @@ surfaceScalarField phiHbyA
 MRF.makeRelative(phiHbyA);
 
 adjustPhi(phiHbyA, U, p);
+
+phiHbyA += phiForces;
 
 // fixedFluxPressure patches: the gradient that gives the boundary flux of U,
 // phi = phiHbyA - eps_f rAU snGrad(p) |Sf|
@@ -40,12 +44,15 @@ while (piso.correctNonOrthogonal())
     if (piso.finalNonOrthogonalIter())
     {
         phi = phiHbyA - pEqn.flux()/epsff;
+
+        // The cell velocity from the face fluxes of the forces and the
+        // pressure, as DPMFoam does
+        U = HbyA + rAU*fvc::reconstruct((phiForces - pEqn.flux()/epsff)/rAUf);
+        U.correctBoundaryConditions();
     }
 }
 
 #include "mixtureContinuityErrs.H"
 
-U = HbyA - rAU*epsf*fvc::grad(p);
-U.correctBoundaryConditions();
 drive->correct(U, epsf);
 fvOptions.correct(U);

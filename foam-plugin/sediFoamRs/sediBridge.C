@@ -8,6 +8,8 @@
 #include "Time.H"
 #include "surfaceFields.H"
 #include "fvcGrad.H"
+#include "fvcReconstruct.H"
+#include "surfaceInterpolate.H"
 #include "cyclicFvPatch.H"
 #include "processorFvPatch.H"
 
@@ -307,10 +309,18 @@ void Foam::sediBridge::couple
 (
     const scalar t,
     const volVectorField& U,
+    const surfaceScalarField& phi,
+    const volScalarField& epsf,
     const volScalarField& p,
     volVectorField& fParticle
 )
 {
+    // The fluid velocity at the particles: from the superficial face fluxes,
+    // which hold the mixture's continuity exactly
+    const volVectorField Uflux
+    (
+        fvc::reconstruct(fvc::interpolate(epsf)*phi)/epsf
+    );
     const volTensorField gradU(fvc::grad(U));
     const volVectorField gradP(rhoFluid_*fvc::grad(p));
     if (!ULast_.valid())
@@ -332,7 +342,7 @@ void Foam::sediBridge::couple
             handle_,
             t,
             int32_t(f.size()),
-            reinterpret_cast<const double*>(U.primitiveField().cdata()),
+            reinterpret_cast<const double*>(Uflux.primitiveField().cdata()),
             reinterpret_cast<const double*>(gradU.primitiveField().cdata()),
             reinterpret_cast<const double*>(gradP.primitiveField().cdata()),
             reinterpret_cast<const double*>(DUDt.cdata()),

@@ -76,15 +76,21 @@ public:
     //  coupling step: the particles' pressure-gradient force
     void setDriveAcceleration(const vector& a);
 
-    //- Couple the particles at time t (s) to the fluid velocity U and the
-    //  kinematic pressure p: the bridge routes the particles to the ranks
-    //  holding their cells, averages them and computes their forces from U,
-    //  grad(U), rho_f grad(p) and DU/Dt = (U - U_last)/dt + (U & grad(U));
-    //  set fParticle to their reaction on the fluid (N/m^3)
+    //- Couple the particles at time t (s) to the fluid and the kinematic
+    //  pressure p: the bridge routes the particles to the ranks holding their
+    //  cells, averages them and computes their forces from the cell velocity
+    //  reconstructed from the superficial fluxes, reconstruct(eps_f phi)/eps_f
+    //  (next to inlets and bed surfaces, where the drag coefficient jumps,
+    //  the momentum solution's cell value U departs from the fluxes; the
+    //  fluxes hold the mixture's continuity), grad(U), rho_f grad(p) and
+    //  DU/Dt = (U - U_last)/dt + (U & grad(U)); set fParticle to their
+    //  reaction on the fluid (N/m^3)
     void couple
     (
         const scalar t,
         const volVectorField& U,
+        const surfaceScalarField& phi,
+        const volScalarField& epsf,
         const volScalarField& p,
         volVectorField& fParticle
     );

@@ -95,6 +95,8 @@ int main(int argc, char *argv[])
             (
                 runTime.value() - runTime.deltaTValue(),
                 U,
+                phi,
+                epsf,
                 p,
                 fParticle
             );
