@@ -48,6 +48,11 @@ pub struct CouplingConfig {
     pub diffusion_bandwidth: Option<f64>,
     /// `diffusionSteps`: backward-Euler steps of the averaging. Default 6, as SediFoam's example cases.
     pub diffusion_steps: u32,
+    /// `diffusionTolerance`: convergence of each implicit step of the averaging, OpenFOAM's normalised residual
+    /// (as `tolerance` in fvSolution). Default 1e-6. The averaging conserves each field to round-off whatever
+    /// the tolerance (its update is in flux form); the tolerance sets how closely the kernel is the exact
+    /// backward-Euler one.
+    pub diffusion_tolerance: f64,
     /// `smoothDirection`: the averaging's diffusion tensor, row-major. Default the unit tensor (isotropic).
     pub smooth_direction: [[f64; 3]; 3],
     /// `maxPossibleAlpha`: cap of the solid fraction, so that eps_f >= 1 − maxPossibleAlpha. Default 0.64, the
@@ -76,6 +81,7 @@ impl Default for CouplingConfig {
             trajectory_write_interval: 1,
             diffusion_bandwidth: None,
             diffusion_steps: 6,
+            diffusion_tolerance: 1e-6,
             smooth_direction: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
             max_possible_alpha: 0.64,
             prescribed_solid_fraction: 0.0,
@@ -208,6 +214,18 @@ pub const KEYWORDS: &[Keyword] = &[
         },
     },
     Keyword {
+        name: "diffusionTolerance",
+        doc: "normalised residual of each implicit step of the averaging, in (0, 0.1] (default 1e-6)",
+        set: |c, v| {
+            let x = parse_scalar(v)?;
+            if !(x > 0.0 && x <= 0.1) {
+                return Err(format!("{x} is not in (0, 0.1]"));
+            }
+            c.diffusion_tolerance = x;
+            Ok(())
+        },
+    },
+    Keyword {
         name: "smoothDirection",
         doc: "the averaging's diffusion tensor (xx xy xz yx yy yz zx zy zz) (default the unit tensor)",
         set: |c, v| {
@@ -255,6 +273,17 @@ pub const KEYWORDS: &[Keyword] = &[
 ];
 
 impl CouplingConfig {
+    /// The averaging's settings, for bandwidth `bandwidth` (m).
+    pub fn smoothing(&self, bandwidth: f64) -> crate::averaging::Smoothing {
+        crate::averaging::Smoothing {
+            bandwidth,
+            steps: self.diffusion_steps,
+            tensor: self.smooth_direction,
+            tolerance: self.diffusion_tolerance,
+            ..Default::default()
+        }
+    }
+
     /// Whether the particles are a prescribed fixed bed rather than LAMMPS's.
     pub fn prescribed(&self) -> bool {
         self.prescribed_solid_fraction > 0.0

@@ -9,7 +9,7 @@
 //! 4. the solver advances the fluid to t_{n+1} with that source;
 //! 5. `evolve`: LAMMPS runs the M = dt_CFD / dt_DEM sub-steps, the fix holding the forces of step 3.
 
-use crate::averaging::{deposit, fluid_fraction, Smoother, Smoothing};
+use crate::averaging::{deposit, fluid_fraction, Smoother};
 use crate::closures::{buoyancy, lift, pressure_gradient_force, sphere_volume};
 use crate::config::{CouplingConfig, FluidProperties, CLOUD_PROPERTIES};
 use crate::error::{BridgeError, Result};
@@ -346,12 +346,7 @@ impl Bridge {
         }
         // The averaging's settings are checked now, before LAMMPS starts (its bandwidth may wait for the
         // particles' diameters).
-        let smoothing = Smoothing {
-            bandwidth: self.config.diffusion_bandwidth.unwrap_or(0.0),
-            steps: self.config.diffusion_steps,
-            tensor: self.config.smooth_direction,
-            ..Smoothing::default()
-        };
+        let smoothing = self.config.smoothing(self.config.diffusion_bandwidth.unwrap_or(0.0));
         Smoother::new(self.mesh()?, &smoothing)?;
         if self.comm.rank() == 0 {
             self.timing = Some(TimingWriter::create(&self.case_dir, start_time)?);
@@ -571,12 +566,7 @@ impl Bridge {
                     4.0 * largest
                 }
             };
-            let smoothing = Smoothing {
-                bandwidth,
-                steps: config.diffusion_steps,
-                tensor: config.smooth_direction,
-                ..Smoothing::default()
-            };
+            let smoothing = config.smoothing(bandwidth);
             self.smoother = Some(Smoother::new(mesh, &smoothing)?);
         }
         let smoother = self.smoother.as_mut().expect("built above");
