@@ -1,5 +1,6 @@
 """A dense case: 490 grains (d = 0.2 mm) poured in water onto the floor of a 2 x 4 x 2 mm box, with contacts and
-walls, Syamlal-O'Brien drag at the averaged eps_f, run for real on 1 rank and on 2 ranks (OpenFOAM split along x,
+walls, Syamlal-O'Brien drag at the averaged eps_f, 0.4 s (the hindered settling is over by then), run for real on
+1 rank and on 2 ranks (OpenFOAM split along x,
 LAMMPS along y). The two runs keep the same grains at every step, and the beds they build agree."""
 import glob
 

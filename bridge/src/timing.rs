@@ -18,7 +18,7 @@ pub enum SediTimer {
     Dem = 1,
     /// moving particle data between the ranks of the two codes
     Routing = 2,
-    /// finding each particle's cell (measured by the solver)
+    /// finding each particle's cell
     Location = 3,
     /// deposition and smoothing
     Averaging = 4,
