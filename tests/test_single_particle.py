@@ -48,3 +48,56 @@ def test_against_sediFoams_reference_curve(sphere):
     print(f"largest difference from the curve: {diff.max():.2%}; after 2.5 ms: {diff[ref[:, 0] > 2.5e-3].max():.2%}")
     assert diff.max() < 0.05
     assert diff[ref[:, 0] > 2.5e-3].max() < 0.02
+
+
+def run_with_fix(tmp_path, keywords):
+    case = copy_case("single-particle", tmp_path / "single-particle")
+    script = case / "in.lammps"
+    script.write_text(script.read_text().replace("fix             fluid all fluid/drag",
+                                                 f"fix             fluid all fluid/drag {keywords}"))
+    run(["sediFoamRs"], case)
+    return particle_table(case)
+
+
+def test_added_mass_slows_the_sphere_by_its_inertia(tmp_path):
+    """With `rhof 1000 cvm 2` (an unphysically large C_vm, to make the effect large) the sphere's inertia is
+    m + C_vm rho_f V_p = 2 m (its density is 2000 kg/m^3): it follows v_n+1 = v_n + (F_n + m_a A_n) dt / (m + m_a),
+    F_n the held fluid force and A_n the fluid's acceleration DU_f/Dt at the sphere, both from the table. The
+    sphere without added mass runs far from it: a wrong inertia cannot pass."""
+    t = run_with_fix(tmp_path, "rhof 1000 cvm 2.0")
+    d, rho = t["d"][0], t["rho"][0]
+    mass = rho * np.pi * d ** 3 / 6
+    added = 2.0 * 1000.0 * np.pi * d ** 3 / 6
+    v_am, v_plain, worst, apart = 0.0, 0.0, 0.0, 0.0
+    for n in range(len(t["time"]) - 1):
+        v_am += (t["Fy"][n] + added * t["Ay"][n]) / (mass + added) * DT_CFD
+        v_plain += t["Fy"][n] / mass * DT_CFD
+        worst = max(worst, abs(v_am - t["vy"][n + 1]) / U_STREAM)
+        apart = max(apart, abs(v_plain - t["vy"][n + 1]) / U_STREAM)
+    print(f"added mass: largest difference from the equation of motion {worst:.2e} of the stream speed "
+          f"(without added mass: {apart:.2e})")
+    assert worst < 1e-9
+    assert apart > 0.05
+
+
+def test_substep_drag_follows_the_sphere_within_each_step(tmp_path):
+    """With `substep yes` the drag is updated at every DEM step, K (U_f - v): over a CFD step of length dt the
+    slip decays as exp(-K dt / m), not linearly as with the held force. The table's K = Fd / slip and U_f give
+    the exact per-step solution v_n+1 = U_f - (U_f - v_n) exp(-K dt / m) (the fluid velocity's change along the
+    sphere's path within a step is small here); the held form's Euler step differs from it by dt / (2 tau) of
+    each increment."""
+    t = run_with_fix(tmp_path, "substep yes")
+    d, rho = t["d"][0], t["rho"][0]
+    mass = rho * np.pi * d ** 3 / 6
+    worst, apart = 0.0, 0.0
+    for n in range(len(t["time"]) - 1):
+        u, v = t["Ufy"][n], t["vy"][n]
+        k = t["Fdy"][n] / (u - v)
+        other = t["Fy"][n] - t["Fdy"][n]    # the pressure-gradient force, held
+        exact = u + other / k - (u + other / k - v) * np.exp(-k * DT_CFD / mass)
+        held = v + t["Fy"][n] / mass * DT_CFD
+        worst = max(worst, abs(exact - t["vy"][n + 1]) / U_STREAM)
+        apart = max(apart, abs(held - t["vy"][n + 1]) / U_STREAM)
+    print(f"substep: largest step difference from the exponential solution {worst:.2e} of the stream speed "
+          f"(from the held force's step: {apart:.2e})")
+    assert worst < 0.1 * apart

@@ -729,6 +729,7 @@ impl Bridge {
             rows.push(self.eps_f_at[i]);
             rows.extend_from_slice(&held[i].force);
             rows.extend_from_slice(&exchanged[i]);
+            rows.extend_from_slice(&held[i].fluid_acceleration);
         }
         let root = self.comm.process_at_rank(0);
         if self.comm.rank() != 0 {

@@ -7,7 +7,7 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-pub const TRAJECTORY_COLUMNS: &str = "time tag d rho x y z vx vy vz Ufx Ufy Ufz epsf Fx Fy Fz Fdx Fdy Fdz";
+pub const TRAJECTORY_COLUMNS: &str = "time tag d rho x y z vx vy vz Ufx Ufy Ufz epsf Fx Fy Fz Fdx Fdy Fdz Ax Ay Az";
 
 pub struct TrajectoryWriter {
     path: PathBuf,
@@ -15,7 +15,7 @@ pub struct TrajectoryWriter {
 }
 
 /// Numbers per row of the table, in the order of [`TRAJECTORY_COLUMNS`].
-pub const TRAJECTORY_NUMBERS: usize = 20;
+pub const TRAJECTORY_NUMBERS: usize = 23;
 
 /// Create `postProcessing/<folder>/<startTime>/<file>` in the case, as OpenFOAM's function objects lay out their
 /// output, and write its header lines.
@@ -38,7 +38,8 @@ impl TrajectoryWriter {
 
     /// Write rows of [`TRAJECTORY_NUMBERS`] numbers each: time (s), tag, diameter (m), density (kg/m^3), position
     /// (m), velocity (m/s), fluid velocity and fluid fraction at the particle (m/s, −), the fluid force on it (N),
-    /// and the part of that force whose reaction the fluid gets, drag and lift (N).
+    /// the part of that force whose reaction the fluid gets, drag and lift (N), and the fluid's material
+    /// acceleration DU_f/Dt at the particle (m/s^2, what the added mass of `fix fluid/drag rhof` uses).
     pub fn write_rows(&mut self, rows: &[f64]) -> Result<()> {
         let error = || BridgeError::io(format!("write {}", self.path.display()));
         for r in rows.chunks_exact(TRAJECTORY_NUMBERS) {
