@@ -17,8 +17,9 @@
    velocity carried from the coupling position by the held velocity gradient, U_f(x) = U_f(x_n) + (x - x_n).grad U_f;
    stiffer drag (small grains, M large) is then integrated stably, but the fluid's reaction stays the one computed
    at the coupling step. With 'rhof', the atom's inertia becomes m + C_vm rho_f V_p and it is pushed by
-   C_vm rho_f V_p DU_f/Dt: the fix rescales the total force, so it must come after every other fix that adds
-   forces (fix gravity, wall/gran, freeze...), which init() checks. The fix's own change of the force is a
+   C_vm rho_f V_p DU_f/Dt: the fix rescales the total force. Either way the fix must come after every other fix
+   that adds or sets forces (fix gravity, wall/gran, freeze...), which init() checks; leave grains held by fix
+   freeze out of its group (the bridge still gives their drag's reaction to the fluid). The fix's own change of the force is a
    per-atom array (N, three columns, f_ID[1..3] in dumps); the held records migrate with the atoms.
 
    The style exists only in a LAMMPS instance opened by sedibridge: the bridge registers it through
@@ -136,17 +137,18 @@ void FixFluidDrag::init()
 {
   if (update->whichflag == 2)
     error->all(FLERR, "Fix fluid/drag cannot be used with minimization: the fluid forces belong to a dynamic run");
-  if (rhof > 0.0) {
-    bool after = false;
-    for (int i = 0; i < modify->nfix; i++) {
-      if (modify->fix[i] == this) {
-        after = true;
-      } else if (after && (modify->fmask[i] & POST_FORCE))
-        error->all(FLERR,
-                   "Fix fluid/drag with added mass (rhof) rescales the total force, so it must be defined after "
-                   "every fix that adds forces; fix {} (style {}) comes after it",
-                   modify->fix[i]->id, modify->fix[i]->style);
-    }
+  // Between CFD steps the fix swaps the fluid force in atom->f (refresh(), for 'run N pre no'), and with added
+  // mass it rescales the total force: both need every other force already in atom->f, so no fix that adds or
+  // sets forces may come after it.
+  bool after = false;
+  for (int i = 0; i < modify->nfix; i++) {
+    if (modify->fix[i] == this) {
+      after = true;
+    } else if (after && (modify->fmask[i] & POST_FORCE))
+      error->all(FLERR,
+                 "Fix fluid/drag must be defined after every fix that adds or sets forces; fix {} (style {}) comes "
+                 "after it (leave grains held by fix freeze out of fix fluid/drag's group)",
+                 modify->fix[i]->id, modify->fix[i]->style);
   }
 }
 

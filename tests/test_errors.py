@@ -123,12 +123,11 @@ def test_added_mass_density_must_be_the_fluids(case):
     assert "fix fluid/drag gives 'rhof 1025' but the fluid's density is 1000 kg/m^3" in solve(case)
 
 
-def test_added_mass_fix_must_come_after_the_forces(case):
+def test_fix_fluid_drag_must_come_after_the_forces(case):
     script = case / "in.lammps"
-    text = script.read_text().replace("fix             fluid all fluid/drag", "fix fluid all fluid/drag rhof 1000")
-    script.write_text(text + "\nfix late all addforce 0 0 0\n")
-    assert "so it must be defined after every fix that adds forces; fix late (style addforce) comes after it" \
-        in solve(case)
+    script.write_text(script.read_text() + "\nfix late all addforce 0 0 0\n")
+    assert "Fix fluid/drag must be defined after every fix that adds or sets forces; fix late (style addforce) " \
+        "comes after it" in solve(case)
 
 
 def test_fix_fluid_drag_needs_spheres(case):

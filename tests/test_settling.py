@@ -84,6 +84,27 @@ def test_grains_feel_the_drives_pressure_gradient(tmp_path):
     assert np.all(np.abs(table["Fx"][first] / expected - 1) < 1e-12)
 
 
+def test_frozen_grain_stays_put_while_the_others_settle(tmp_path):
+    """fix fluid/drag beside fix freeze (the paper's fixed bottom layers, held by freeze and left out of the fix's
+    group): grain 1 keeps its position to the bit while the fluid moves past it (the bridge computes its drag,
+    whose reaction goes to the fluid), and the other grains settle."""
+    from conftest import copy_case, run
+
+    case = copy_case("settling", tmp_path / "frozen")
+    script = case / "in.lammps"
+    script.write_text(script.read_text().replace(
+        "fix             fluid all fluid/drag",
+        "group           held id 1\ngroup           free subtract all held\nfix             hold held freeze\n"
+        "fix             fluid free fluid/drag"))
+    run(["sediFoamRs"], case)
+    grains = by_tag(particle_table(case))
+    held = grains[1]
+    assert np.all(held["x"] == held["x"][0]) and np.all(held["y"] == held["y"][0]) and np.all(held["vy"] == 0)
+    assert np.abs(held["Fdy"]).max() > 0, "the fluid moves past the frozen grain and drags on it"
+    for tag in (2, 3, 4):
+        assert grains[tag]["y"][-1] < grains[tag]["y"][0] - 1e-4, f"grain {tag} settles"
+
+
 def test_solid_fraction_holds_the_grains_volume(settling_serial):
     """The averaged solid fraction written by the solver integrates to the grains' volume (the averaging conserves
     it), and is spread beyond the grains' cells (b = 4 d by default)."""
