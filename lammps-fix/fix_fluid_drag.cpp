@@ -231,16 +231,7 @@ void FixFluidDrag::refresh()
   if (current == generation) return;
   fetch_forces();
   generation = current;
-
-  double **f = atom->f;
-  const int *mask = atom->mask;
-  for (int i = 0; i < atom->nlocal; i++)
-    if (mask[i] & groupbit) {
-      const double before[3] = {f[i][0] - fluid_force[i][0], f[i][1] - fluid_force[i][1],
-                                f[i][2] - fluid_force[i][2]};
-      apply(i, before, f[i]);
-      for (int d = 0; d < 3; d++) fluid_force[i][d] = f[i][d] - before[d];
-    }
+  add_fluid_force(true);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -254,11 +245,22 @@ void FixFluidDrag::post_force(int /*vflag*/)
     generation = current;
   }
 
+  add_fluid_force(false);
+}
+
+/* ----------------------------------------------------------------------
+   apply the fluid force to the group's atoms, replacing the change this
+   fix made last time (refresh) or on top of the forces of this step
+------------------------------------------------------------------------- */
+
+void FixFluidDrag::add_fluid_force(bool replace_previous)
+{
   double **f = atom->f;
   const int *mask = atom->mask;
   for (int i = 0; i < atom->nlocal; i++)
     if (mask[i] & groupbit) {
-      const double before[3] = {f[i][0], f[i][1], f[i][2]};
+      double before[3];
+      for (int d = 0; d < 3; d++) before[d] = f[i][d] - (replace_previous ? fluid_force[i][d] : 0.0);
       apply(i, before, f[i]);
       for (int d = 0; d < 3; d++) fluid_force[i][d] = f[i][d] - before[d];
     }

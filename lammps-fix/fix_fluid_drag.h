@@ -48,6 +48,7 @@ class FixFluidDrag : public Fix {
 
   void fetch_forces();
   void apply(int i, const double *before, double *after);
+  void add_fluid_force(bool replace_previous);
   void check(int status, const char *what);
 };
 
