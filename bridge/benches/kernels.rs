@@ -154,6 +154,23 @@ fn smoothing(c: &mut Criterion) {
                 smoother.smooth(&mesh, &SerialHalo, &mut phi).unwrap()
             })
         });
+        // Four fields (a coupling step's eps_s and U_s): one after the other (the baseline), and together.
+        let four: Vec<Vec<f64>> = (0..4).map(|k| phi0.iter().map(|v| v * (1.0 + k as f64)).collect()).collect();
+        g.bench_function("576k cells, b = 4d, 4 fields one by one", |b| {
+            b.iter(|| {
+                let mut fields = four.clone();
+                for f in fields.iter_mut() {
+                    smoother.smooth(&mesh, &SerialHalo, f).unwrap();
+                }
+            })
+        });
+        g.bench_function("576k cells, b = 4d, 4 fields together", |b| {
+            b.iter(|| {
+                let mut fields = four.clone();
+                let mut views: Vec<&mut [f64]> = fields.iter_mut().map(|f| f.as_mut_slice()).collect();
+                smoother.smooth_many(&mesh, &SerialHalo, &mut views).unwrap();
+            })
+        });
     }
     g.finish();
 }

@@ -138,6 +138,7 @@ impl Operator {
 
 #[derive(Default)]
 struct Work {
+    // The vectors interleave the fields solved together: value j of cell i at k i + j.
     x: Vec<f64>,
     r: Vec<f64>,
     z: Vec<f64>,
@@ -288,57 +289,93 @@ impl Smoother {
     /// Smooth a cell field in place (an intensive quantity: per unit volume). Returns the iterations, residuals
     /// and the number of cells solved on.
     pub fn smooth(&mut self, mesh: &MeshGraph, halo: &dyn Halo, phi: &mut [f64]) -> Result<SmoothingReport> {
+        self.smooth_many(mesh, halo, &mut [phi])
+    }
+
+    /// Smooth several cell fields at once, each as [`smooth`](Self::smooth) would: one conjugate-gradient solve
+    /// per step for all of them, so that the operator is read once per iteration for every field (the solve is
+    /// bound by memory traffic). The region is the one around all fields' non-zero values. The report gives, per
+    /// step, the iterations of the slowest field and the largest final residual.
+    pub fn smooth_many(&mut self, mesh: &MeshGraph, halo: &dyn Halo, fields: &mut [&mut [f64]]) -> Result<SmoothingReport> {
         let n = mesh.n_cells();
-        if phi.len() != n || self.full.n() != n {
-            return Err(BridgeError::usage(format!("smooth: {} values for {n} cells", phi.len())));
+        let k = fields.len();
+        for phi in fields.iter() {
+            if phi.len() != n || self.full.n() != n {
+                return Err(BridgeError::usage(format!("smooth: {} values for {n} cells", phi.len())));
+            }
+            if let Some(i) = phi.iter().position(|v| !v.is_finite()) {
+                return Err(BridgeError::usage(format!("smooth: cell {i} holds {}", phi[i])));
+            }
         }
-        if let Some(i) = phi.iter().position(|v| !v.is_finite()) {
-            return Err(BridgeError::usage(format!("smooth: cell {i} holds {}", phi[i])));
-        }
-        if self.steps == 0 {
+        if self.steps == 0 || k == 0 {
             return Ok(SmoothingReport::default());
+        }
+        if k > MAX_FIELDS_TOGETHER {
+            let (first, rest) = fields.split_at_mut(MAX_FIELDS_TOGETHER);
+            let mut report = self.smooth_many(mesh, halo, first)?;
+            let other = self.smooth_many(mesh, halo, rest)?;
+            for (s, (i, r)) in other.iterations.iter().zip(&other.residuals).enumerate() {
+                report.iterations[s] = report.iterations[s].max(*i);
+                report.residuals[s] = report.residuals[s].max(*r);
+            }
+            report.cells_solved = report.cells_solved.max(other.cells_solved);
+            return Ok(report);
         }
         // OpenFOAM's residual normalisation refers to the mean over the whole mesh, however many cells are solved.
         let n_total = halo.sum(n as f64);
         let mut layers = self.layers;
         loop {
             // On small meshes the region costs more to find than it saves.
-            let use_region = n >= REGION_MIN_CELLS && self.build_region(phi, layers);
+            let use_region =
+                n >= REGION_MIN_CELLS && self.build_region(n, |c| fields.iter().any(|phi| phi[c] != 0.0), layers);
             let mut report = SmoothingReport::default();
             let op = if use_region { &self.region } else { &self.full };
             let w = &mut self.work;
-            if use_region {
-                w.region_phi.clear();
-                w.region_phi.extend(w.local.iter().map(|&c| phi[c as usize]));
-            } else {
-                w.region_phi.clear();
-                w.region_phi.extend_from_slice(phi);
-            }
-            report.cells_solved = op.n();
-            for _ in 0..self.steps {
-                let mean = halo.sum(w.region_phi.iter().sum()) / n_total;
-                let (it, res) = solve_step(op, w, mesh, halo, mean, self.tolerance, self.max_iterations)?;
-                report.iterations.push(it);
-                report.residuals.push(res);
-                flux_update(op, w, mesh, halo);
-            }
-            // How much reached the region's outermost layer (zero for a whole-mesh solve).
-            let (mut edge, mut total) = (0.0, 0.0);
-            for (k, v) in w.region_phi.iter().enumerate() {
-                let m = (v * op.volume[k]).abs();
-                total += m;
-                if use_region && w.layer[w.local[k] as usize] == layers {
-                    edge += m;
+            let m = op.n();
+            // The fields on the solved cells, interleaved: value j of cell i at k i + j.
+            w.region_phi.clear();
+            w.region_phi.resize(m * k, 0.0);
+            for (j, phi) in fields.iter().enumerate() {
+                for i in 0..m {
+                    w.region_phi[k * i + j] = phi[if use_region { w.local[i] as usize } else { i }];
                 }
             }
-            let (edge, total) = (halo.sum(edge), halo.sum(total));
-            if edge <= REGION_TAIL * total {
-                if use_region {
-                    for (k, &c) in w.local.iter().enumerate() {
-                        phi[c as usize] = w.region_phi[k];
+            report.cells_solved = m;
+            for _ in 0..self.steps {
+                let (it, res) = match k {
+                    1 => implicit_step::<1>(op, w, mesh, halo, n_total, self.tolerance, self.max_iterations),
+                    2 => implicit_step::<2>(op, w, mesh, halo, n_total, self.tolerance, self.max_iterations),
+                    3 => implicit_step::<3>(op, w, mesh, halo, n_total, self.tolerance, self.max_iterations),
+                    _ => implicit_step::<4>(op, w, mesh, halo, n_total, self.tolerance, self.max_iterations),
+                }?;
+                report.iterations.push(it);
+                report.residuals.push(res);
+            }
+            // How much of each field reached the region's outermost layer (zero for a whole-mesh solve).
+            let (mut edge, mut total) = (vec![0.0; k], vec![0.0; k]);
+            for i in 0..m {
+                let outermost = use_region && w.layer[w.local[i] as usize] == layers;
+                for j in 0..k {
+                    let mass = (w.region_phi[k * i + j] * op.volume[i]).abs();
+                    total[j] += mass;
+                    if outermost {
+                        edge[j] += mass;
                     }
-                } else {
-                    phi.copy_from_slice(&w.region_phi);
+                }
+            }
+            halo.sum_many(&mut edge);
+            halo.sum_many(&mut total);
+            if (0..k).all(|j| edge[j] <= REGION_TAIL * total[j]) {
+                for (j, phi) in fields.iter_mut().enumerate() {
+                    if use_region {
+                        for (i, &c) in w.local.iter().enumerate() {
+                            phi[c as usize] = w.region_phi[k * i + j];
+                        }
+                    } else {
+                        for i in 0..m {
+                            phi[i] = w.region_phi[k * i + j];
+                        }
+                    }
                 }
                 return Ok(report);
             }
@@ -346,31 +383,26 @@ impl Smoother {
         }
     }
 
-    /// Smooth a vector field component by component.
+    /// Smooth a vector field's three components at once.
     pub fn smooth_vector(&mut self, mesh: &MeshGraph, halo: &dyn Halo, field: &mut [[f64; 3]]) -> Result<()> {
-        let mut component = vec![0.0; field.len()];
-        for k in 0..3 {
-            for (c, v) in component.iter_mut().zip(field.iter()) {
-                *c = v[k];
-            }
-            self.smooth(mesh, halo, &mut component)?;
-            for (v, c) in field.iter_mut().zip(&component) {
-                v[k] = *c;
-            }
+        let mut components: [Vec<f64>; 3] = std::array::from_fn(|c| field.iter().map(|v| v[c]).collect());
+        let [a, b, c] = &mut components;
+        self.smooth_many(mesh, halo, &mut [a, b, c])?;
+        for (i, v) in field.iter_mut().enumerate() {
+            *v = [components[0][i], components[1][i], components[2][i]];
         }
         Ok(())
     }
 
-    /// Mark the cells within `layers` face layers of a non-zero value or a processor face, and build the region's
+    /// Mark the cells within `layers` face layers of a cell where `nonzero` holds, or of a processor face, and build the region's
     /// operator from them; false if the region would cover more than 3/4 of the mesh (then the whole is solved).
-    fn build_region(&mut self, phi: &[f64], layers: u32) -> bool {
-        let n = phi.len();
+    fn build_region(&mut self, n: usize, nonzero: impl Fn(usize) -> bool, layers: u32) -> bool {
         let w = &mut self.work;
         w.layer.clear();
         w.layer.resize(n, u32::MAX);
         w.frontier.clear();
-        for (c, v) in phi.iter().enumerate() {
-            if *v != 0.0 {
+        for c in 0..n {
+            if nonzero(c) {
                 w.layer[c] = 0;
                 w.frontier.push(c as u32);
             }
@@ -432,129 +464,207 @@ impl Smoother {
     }
 }
 
-/// q = M p for M = V + dtau L, given q = diag p already and its sum pdp = sum diag p^2; returns this rank's p·q.
-/// Each face subtracts dtau a_f p_j from q_i, and 2 dtau a_f p_i p_j from p·q.
-fn add_faces(op: &Operator, w: &mut Work, mesh: &MeshGraph, halo: &dyn Halo, pdp: f64) -> f64 {
-    exchange(op, mesh, halo, &w.p, &mut w.send, &mut w.recv);
+/// q = M p for M = V + dtau L, for the k interleaved fields of `w.p`, given q = diag p already and each field's
+/// sum pdp = sum diag p^2 in `pq`; leaves each field's p·q on this rank in `pq`. Each face subtracts
+/// dtau a_f p_j from q_i, and 2 dtau a_f p_i p_j from p·q.
+fn add_faces<const K: usize>(op: &Operator, w: &mut Work, mesh: &MeshGraph, halo: &dyn Halo, pq: &mut [f64; K]) {
+    let k = K;
+    exchange(op, mesh, halo, &w.p, k, &mut w.send, &mut w.recv);
     let (p, q) = (&w.p, &mut w.q);
-    let mut off = 0.0;
+    let mut off = [0.0; K];
     for ([o, n], d) in op.faces.iter().zip(&op.da) {
-        let (o, n) = (*o as usize, *n as usize);
-        let (po, pn) = (p[o], p[n]);
-        q[o] -= d * pn;
-        q[n] -= d * po;
-        off += d * po * pn;
+        let (o, n) = (k * *o as usize, k * *n as usize);
+        for j in 0..k {
+            let (po, pn) = (p[o + j], p[n + j]);
+            q[o + j] -= d * pn;
+            q[n + j] -= d * po;
+            off[j] += 2.0 * d * po * pn;
+        }
     }
-    let mut off_proc = 0.0;
-    for ((c, d), remote) in op.proc_cell.iter().zip(&op.da_proc).zip(&w.recv) {
-        let c = *c as usize;
-        q[c] -= d * remote;
-        off_proc += d * p[c] * remote;
+    for (f, (c, d)) in op.proc_cell.iter().zip(&op.da_proc).enumerate() {
+        let c = k * *c as usize;
+        for j in 0..k {
+            let remote = w.recv[k * f + j];
+            q[c + j] -= d * remote;
+            off[j] += d * p[c + j] * remote;
+        }
     }
-    pdp - 2.0 * off - off_proc
+    for j in 0..k {
+        pq[j] -= off[j];
+    }
 }
 
-/// Solve M x = V phi (phi in `w.region_phi`) by Jacobi-preconditioned conjugate gradients from x = phi, with the
-/// vector updates fused into few passes over memory. `mean` is the mesh-wide mean of phi, for OpenFOAM's
-/// residual normalisation: sum |Ax − A xRef| + |b − A xRef|, with A xRef = V xRef as L annihilates a uniform field;
-/// cells outside the region (x = b = 0) add 2 V |xRef| each, which the sum over the mesh's volume accounts for.
-fn solve_step(
+/// Fields solved together at most: the kernels are compiled for 1 to 4 interleaved fields.
+const MAX_FIELDS_TOGETHER: usize = 4;
+
+/// One backward-Euler step of K interleaved fields: solve, then the conservative update.
+fn implicit_step<const K: usize>(
     op: &Operator,
     w: &mut Work,
     mesh: &MeshGraph,
     halo: &dyn Halo,
-    mean: f64,
+    n_total: f64,
     tolerance: f64,
     max_iterations: u32,
 ) -> Result<(u32, f64)> {
-    let n = op.n();
+    let mut mean = [0.0; K];
+    for cell in w.region_phi.chunks_exact(K) {
+        for j in 0..K {
+            mean[j] += cell[j];
+        }
+    }
+    halo.sum_many(&mut mean);
+    mean.iter_mut().for_each(|s| *s /= n_total);
+    let result = solve_step::<K>(op, w, mesh, halo, &mean, tolerance, max_iterations)?;
+    flux_update::<K>(op, w, mesh, halo);
+    Ok(result)
+}
+
+/// Solve M x_j = V phi_j for each of the k interleaved fields of `w.region_phi` by Jacobi-preconditioned
+/// conjugate gradients from x = phi, the fields in lockstep (one pass over the operator per iteration for all)
+/// and the vector updates fused into few passes over memory; a field stops where it has converged. `mean[j]` is
+/// the mesh-wide mean of field j, for OpenFOAM's residual normalisation: sum |Ax − A xRef| + |b − A xRef|, with
+/// A xRef = V xRef as L annihilates a uniform field; cells outside the region (x = b = 0) add 2 V |xRef| each,
+/// which the sum over the mesh's volume accounts for. Returns the iterations of the slowest field and the
+/// largest final residual.
+fn solve_step<const K: usize>(
+    op: &Operator,
+    w: &mut Work,
+    mesh: &MeshGraph,
+    halo: &dyn Halo,
+    mean: &[f64; K],
+    tolerance: f64,
+    max_iterations: u32,
+) -> Result<(u32, f64)> {
+    let (n, k) = (op.n(), K);
     for buf in [&mut w.x, &mut w.r, &mut w.z, &mut w.p, &mut w.q] {
-        buf.resize(n, 0.0);
+        buf.resize(n * k, 0.0);
     }
     w.x.copy_from_slice(&w.region_phi);
     w.p.copy_from_slice(&w.region_phi);
     for i in 0..n {
-        w.q[i] = op.diag[i] * w.region_phi[i];
+        for j in 0..k {
+            w.q[k * i + j] = op.diag[i] * w.region_phi[k * i + j];
+        }
     }
-    add_faces(op, w, mesh, halo, 0.0);
-    let (mut norm_local, mut res_local, mut rz_local) = (0.0, 0.0, 0.0);
+    let mut scratch = [0.0; K];
+    add_faces::<K>(op, w, mesh, halo, &mut scratch);
+    // per field: normalisation, residual, r·z
+    let (mut norm, mut res, mut rz) = ([0.0; K], [0.0; K], [0.0; K]);
     let region_volume: f64 = op.volume.iter().sum();
     let outside_volume = halo.sum(mesh.volumes().iter().sum::<f64>() - region_volume);
     for i in 0..n {
-        let a_ref = op.volume[i] * mean;
-        let b = op.volume[i] * w.region_phi[i];
-        norm_local += (w.q[i] - a_ref).abs() + (b - a_ref).abs();
-        let r = b - w.q[i];
-        w.r[i] = r;
-        w.z[i] = r * op.inv_diag[i];
-        res_local += r.abs();
-        rz_local += r * w.z[i];
+        for j in 0..k {
+            let a = k * i + j;
+            let a_ref = op.volume[i] * mean[j];
+            let b = op.volume[i] * w.region_phi[a];
+            norm[j] += (w.q[a] - a_ref).abs() + (b - a_ref).abs();
+            let r = b - w.q[a];
+            w.r[a] = r;
+            w.z[a] = r * op.inv_diag[i];
+            res[j] += r.abs();
+            rz[j] += r * w.z[a];
+        }
     }
-    let norm = halo.sum(norm_local) + 2.0 * outside_volume * mean.abs() + 1e-300;
-    let mut res = halo.sum(res_local) / norm;
-    let mut rz = halo.sum(rz_local);
-    let mut beta = 0.0;
+    halo.sum_many(&mut norm);
+    halo.sum_many(&mut res);
+    halo.sum_many(&mut rz);
+    for j in 0..k {
+        norm[j] += 2.0 * outside_volume * mean[j].abs() + 1e-300;
+        res[j] /= norm[j];
+    }
+    let mut active: [bool; K] = std::array::from_fn(|j| res[j] > tolerance);
+    let mut beta = [0.0; K];
     let mut it = 0;
-    while res > tolerance && it < max_iterations {
-        let mut pdp = 0.0;
+    while active.iter().any(|a| *a) && it < max_iterations {
+        let mut pq = [0.0; K];
         for i in 0..n {
-            let p = w.z[i] + beta * w.p[i];
-            w.p[i] = p;
-            w.q[i] = op.diag[i] * p;
-            pdp += op.diag[i] * p * p;
+            for j in 0..k {
+                let a = k * i + j;
+                let p = if active[j] { w.z[a] + beta[j] * w.p[a] } else { 0.0 };
+                w.p[a] = p;
+                w.q[a] = op.diag[i] * p;
+                pq[j] += op.diag[i] * p * p;
+            }
         }
-        let pq = halo.sum(add_faces(op, w, mesh, halo, pdp));
-        let alpha = rz / pq;
-        let (mut res_local, mut rz_local) = (0.0, 0.0);
+        add_faces::<K>(op, w, mesh, halo, &mut pq);
+        halo.sum_many(&mut pq);
+        let alpha: [f64; K] = std::array::from_fn(|j| if active[j] { rz[j] / pq[j] } else { 0.0 });
+        let (mut res_local, mut rz_local) = ([0.0; K], [0.0; K]);
         for i in 0..n {
-            w.x[i] += alpha * w.p[i];
-            let r = w.r[i] - alpha * w.q[i];
-            w.r[i] = r;
-            let z = r * op.inv_diag[i];
-            w.z[i] = z;
-            res_local += r.abs();
-            rz_local += r * z;
+            for j in 0..k {
+                let a = k * i + j;
+                w.x[a] += alpha[j] * w.p[a];
+                let r = w.r[a] - alpha[j] * w.q[a];
+                w.r[a] = r;
+                let z = r * op.inv_diag[i];
+                w.z[a] = z;
+                res_local[j] += r.abs();
+                rz_local[j] += r * z;
+            }
         }
-        let rz_new = halo.sum(rz_local);
-        res = halo.sum(res_local) / norm;
-        beta = rz_new / rz;
-        rz = rz_new;
+        halo.sum_many(&mut rz_local);
+        halo.sum_many(&mut res_local);
+        for j in 0..k {
+            if active[j] {
+                res[j] = res_local[j] / norm[j];
+                beta[j] = rz_local[j] / rz[j];
+                rz[j] = rz_local[j];
+                active[j] = res[j] > tolerance;
+            }
+        }
         it += 1;
     }
-    if res > tolerance {
+    let worst = res.iter().cloned().fold(0.0, f64::max);
+    if worst > tolerance {
         return Err(BridgeError::usage(format!(
-            "smoothing did not converge: residual {res:e} after {it} iterations (tolerance {tolerance:e})"
+            "smoothing did not converge: residual {worst:e} after {it} iterations (tolerance {tolerance:e})"
         )));
     }
-    Ok((it, res))
+    Ok((it, worst))
 }
 
-/// phi_i += 1 / V_i sum_f dtau a_f (x_j − x_i): the step in conservative flux form.
-fn flux_update(op: &Operator, w: &mut Work, mesh: &MeshGraph, halo: &dyn Halo) {
-    exchange(op, mesh, halo, &w.x, &mut w.send, &mut w.recv);
+/// phi_i += 1 / V_i sum_f dtau a_f (x_j − x_i) for each interleaved field: the step in conservative flux form.
+fn flux_update<const K: usize>(op: &Operator, w: &mut Work, mesh: &MeshGraph, halo: &dyn Halo) {
+    let k = K;
+    exchange(op, mesh, halo, &w.x, k, &mut w.send, &mut w.recv);
     w.q.iter_mut().for_each(|v| *v = 0.0);
     for ([o, n], d) in op.faces.iter().zip(&op.da) {
-        let (o, n) = (*o as usize, *n as usize);
-        let flux = d * (w.x[n] - w.x[o]);
-        w.q[o] += flux;
-        w.q[n] -= flux;
+        let (o, n) = (k * *o as usize, k * *n as usize);
+        for j in 0..k {
+            let flux = d * (w.x[n + j] - w.x[o + j]);
+            w.q[o + j] += flux;
+            w.q[n + j] -= flux;
+        }
     }
-    for ((c, d), remote) in op.proc_cell.iter().zip(&op.da_proc).zip(&w.recv) {
-        let c = *c as usize;
-        w.q[c] += d * (remote - w.x[c]);
+    for (f, (c, d)) in op.proc_cell.iter().zip(&op.da_proc).enumerate() {
+        let c = k * *c as usize;
+        for j in 0..k {
+            w.q[c + j] += d * (w.recv[k * f + j] - w.x[c + j]);
+        }
     }
-    for ((p, q), v) in w.region_phi.iter_mut().zip(&w.q).zip(&op.volume) {
-        *p += q / v;
+    for i in 0..op.n() {
+        for j in 0..k {
+            w.region_phi[k * i + j] += w.q[k * i + j] / op.volume[i];
+        }
     }
 }
 
-/// Fill `send` with `field` at the processor-face cells and receive the neighbours' values.
+/// Fill `send` with the k interleaved fields of `field` at the processor-face cells and receive the
+/// neighbours' values (interleaved the same way), one exchange per field.
 /// Every rank calls it, with or without processor faces, so that halos that synchronise all ranks (threads) work.
-fn exchange(op: &Operator, mesh: &MeshGraph, halo: &dyn Halo, field: &[f64], send: &mut Vec<f64>, recv: &mut Vec<f64>) {
-    send.clear();
-    send.extend(op.proc_cell.iter().map(|&c| field[c as usize]));
-    recv.resize(op.proc_cell.len(), 0.0);
-    halo.exchange(mesh, send, recv);
+fn exchange(op: &Operator, mesh: &MeshGraph, halo: &dyn Halo, field: &[f64], k: usize, send: &mut Vec<f64>, recv: &mut Vec<f64>) {
+    let faces = op.proc_cell.len();
+    recv.resize(faces * k, 0.0);
+    let mut one_recv = vec![0.0; faces];
+    for j in 0..k {
+        send.clear();
+        send.extend(op.proc_cell.iter().map(|&c| field[k * c as usize + j]));
+        halo.exchange(mesh, send, &mut one_recv);
+        for f in 0..faces {
+            recv[k * f + j] = one_recv[f];
+        }
+    }
 }
 
 #[cfg(test)]

@@ -572,20 +572,38 @@ impl Bridge {
         let smoother = self.smoother.as_mut().expect("built above");
         let halo = self.halo.as_ref();
         let volumes = mesh.volumes();
-        // Deposit an extensive quantity per particle, turn it into a density and smooth it.
-        let average = |smoother: &mut Smoother, amount: &[f64]| -> Result<Vec<f64>> {
-            let mut field = vec![0.0; n_cells];
-            deposit(&cells, amount, &mut field);
-            for (f, v) in field.iter_mut().zip(volumes) {
-                *f /= v;
-            }
-            smoother.smooth(mesh, halo, &mut field)?;
-            Ok(field)
+        // Deposit extensive quantities per particle, turn them into densities and smooth them together.
+        let average = |smoother: &mut Smoother, amounts: &[Vec<f64>]| -> Result<Vec<Vec<f64>>> {
+            let mut fields: Vec<Vec<f64>> = amounts
+                .iter()
+                .map(|amount| {
+                    let mut field = vec![0.0; n_cells];
+                    deposit(&cells, amount, &mut field);
+                    for (f, v) in field.iter_mut().zip(volumes) {
+                        *f /= v;
+                    }
+                    field
+                })
+                .collect();
+            let mut views: Vec<&mut [f64]> = fields.iter_mut().map(|f| f.as_mut_slice()).collect();
+            smoother.smooth_many(mesh, halo, &mut views)?;
+            Ok(fields)
         };
 
-        // Solid fraction first: the drag of each particle depends on eps_f at it.
+        // Solid fraction first, with the solid momentum: the drag of each particle depends on eps_f at it.
         let particle_volume: Vec<f64> = p.d.iter().map(|d| sphere_volume(*d)).collect();
-        let solid = average(smoother, &particle_volume)?;
+        let mut phase = average(
+            smoother,
+            &[
+                particle_volume.clone(),
+                (0..n).map(|i| particle_volume[i] * p.v[i][0]).collect(),
+                (0..n).map(|i| particle_volume[i] * p.v[i][1]).collect(),
+                (0..n).map(|i| particle_volume[i] * p.v[i][2]).collect(),
+            ],
+        )?
+        .into_iter();
+        let solid = phase.next().expect("four fields");
+        let momentum: Vec<Vec<f64>> = phase.collect();
         let mut eps_f_cells = vec![0.0; n_cells];
         fluid_fraction(&solid, config.max_possible_alpha, &mut eps_f_cells)?;
         // The pressure gradient the particles feel, sampled through the same kernel: the smoothing is
@@ -595,13 +613,13 @@ impl Bridge {
         // (where the smoothed solid fraction is exactly zero) do not contribute.
         let mut grad_p_seen = vec![[0.0; 3]; n_cells];
         if config.particle_pressure_grad {
-            for k in 0..3 {
-                let mut g: Vec<f64> =
-                    (0..n_cells).map(|c| if solid[c] != 0.0 { flow.grad_p[c][k] } else { 0.0 }).collect();
-                smoother.smooth(mesh, halo, &mut g)?;
-                for c in 0..n_cells {
-                    grad_p_seen[c][k] = g[c];
-                }
+            let mut g: [Vec<f64>; 3] = std::array::from_fn(|k| {
+                (0..n_cells).map(|c| if solid[c] != 0.0 { flow.grad_p[c][k] } else { 0.0 }).collect()
+            });
+            let [gx, gy, gz] = &mut g;
+            smoother.smooth_many(mesh, halo, &mut [gx, gy, gz])?;
+            for c in 0..n_cells {
+                grad_p_seen[c] = [g[0][c], g[1][c], g[2][c]];
             }
         }
         self.timers.add(SediTimer::Averaging, clock.elapsed().as_secs_f64());
@@ -657,17 +675,19 @@ impl Bridge {
         // The particle phase on the mesh: eps_s, U_s = (V_p u_p averaged) / eps_s, Kd = (K averaged) / rho_f,
         // and the reaction, minus the averaged drag and lift.
         let clock = Instant::now();
-        let k_d = average(smoother, &held.iter().map(|h| h.drag_coefficient).collect::<Vec<f64>>())?;
-        let mut reaction = vec![[0.0; 3]; n_cells];
-        let mut momentum = vec![[0.0; 3]; n_cells];
-        for c in 0..3 {
-            let r = average(smoother, &exchange.iter().map(|f| -f[c]).collect::<Vec<f64>>())?;
-            let m = average(smoother, &(0..n).map(|i| particle_volume[i] * p.v[i][c]).collect::<Vec<f64>>())?;
-            for j in 0..n_cells {
-                reaction[j][c] = r[j];
-                momentum[j][c] = m[j];
-            }
-        }
+        let mut exchanged = average(
+            smoother,
+            &[
+                held.iter().map(|h| h.drag_coefficient).collect(),
+                exchange.iter().map(|f| -f[0]).collect(),
+                exchange.iter().map(|f| -f[1]).collect(),
+                exchange.iter().map(|f| -f[2]).collect(),
+            ],
+        )?
+        .into_iter();
+        let k_d = exchanged.next().expect("four fields");
+        let r: Vec<Vec<f64>> = exchanged.collect();
+        let reaction: Vec<[f64; 3]> = (0..n_cells).map(|j| [r[0][j], r[1][j], r[2][j]]).collect();
         // The reaction conserves momentum: its integral is minus the sum of the forces, over all ranks.
         let mut sums = [0.0; 7];
         for j in 0..n_cells {
@@ -695,7 +715,8 @@ impl Bridge {
         for j in 0..n_cells {
             self.eps_s[j] = (1.0 - eps_f_cells[j]).max(0.0);
             self.k_d[j] = k_d[j] / fluid.rho;
-            self.u_s[j] = if solid[j] > 0.0 { momentum[j].map(|m| m / solid[j]) } else { [0.0; 3] };
+            self.u_s[j] =
+                if solid[j] > 0.0 { std::array::from_fn(|c| momentum[c][j] / solid[j]) } else { [0.0; 3] };
         }
         self.eps_f_at.clear();
         self.eps_f_at.extend(p.cell.iter().map(|&c| eps_f_cells[c as usize]));

@@ -15,6 +15,12 @@ pub trait Halo {
     fn exchange(&self, mesh: &MeshGraph, send: &[f64], recv: &mut [f64]);
     /// Sum of `local` over all ranks.
     fn sum(&self, local: f64) -> f64;
+    /// Sum each entry over all ranks, in place.
+    fn sum_many(&self, local: &mut [f64]) {
+        for v in local.iter_mut() {
+            *v = self.sum(*v);
+        }
+    }
 }
 
 /// Tags the patches towards the same neighbour by their order (both sides list them in the same order).
@@ -139,5 +145,10 @@ impl Halo for MpiHalo {
         let mut total = 0.0;
         self.comm.all_reduce_into(&local, &mut total, mpi::collective::SystemOperation::sum());
         total
+    }
+
+    fn sum_many(&self, local: &mut [f64]) {
+        let mine = local.to_vec();
+        self.comm.all_reduce_into(&mine[..], local, mpi::collective::SystemOperation::sum());
     }
 }

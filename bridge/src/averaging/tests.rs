@@ -71,6 +71,32 @@ fn smoothing_conserves_across_walls_cyclics_and_processor_faces() {
     assert!(worst < 1e-9 * peak, "decomposed differs from serial by {worst} (peak {peak})");
 }
 
+/// Fields smoothed together (one solve for all, in lockstep) give what each gives alone, to the solver's
+/// tolerance, and each keeps its integral to round-off; more fields than the kernels take at once are split.
+#[test]
+fn fields_smoothed_together_match_each_alone() {
+    let h = 1e-3;
+    let mesh = structured_box([12, 10, 8], h, [0.0; 3], [true, false, true]);
+    let s = smoothing(3.0 * h, 6);
+    let mut smoother = Smoother::new(&mesh, &s).unwrap();
+    // Different deposits, one of them all zero (it must stay zero, not turn into NaN), six of them in all.
+    let fields0: Vec<Vec<f64>> =
+        (0..6).map(|k| if k == 2 { vec![0.0; mesh.n_cells()] } else { deposits(mesh.n_cells(), 10 + k) }).collect();
+    let mut together = fields0.clone();
+    let mut views: Vec<&mut [f64]> = together.iter_mut().map(|f| f.as_mut_slice()).collect();
+    smoother.smooth_many(&mesh, &SerialHalo, &mut views).unwrap();
+    for (k, phi0) in fields0.iter().enumerate() {
+        let mut alone = phi0.clone();
+        smoother.smooth(&mesh, &SerialHalo, &mut alone).unwrap();
+        let peak = alone.iter().cloned().fold(0.0, f64::max);
+        let worst = alone.iter().zip(&together[k]).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        assert!(worst <= 1e-9 * peak, "field {k}: together differs from alone by {worst} (peak {peak})");
+        let before = total(&mesh, phi0);
+        assert!((total(&mesh, &together[k]) - before).abs() <= 1e-12 * before.max(1e-300), "field {k}");
+    }
+    assert!(together[2].iter().all(|v| *v == 0.0));
+}
+
 struct KernelFit {
     l2: f64,
     peak_ratio: f64,
