@@ -108,9 +108,12 @@ struct Operator {
     /// (owner, neighbour) of the faces between cells of the set, and their dtau a_f
     faces: Vec<[u32; 2]>,
     da: Vec<f64>,
-    /// the cell of each processor face (all of them, in the mesh's order), and its dtau a_f
+    /// the processor faces the operator couples: each one's cell, its dtau a_f, and its place among the mesh's
+    /// processor faces (the order of the halo exchange); the whole mesh couples all of them, a region those whose
+    /// cells on both sides are in the regions
     proc_cell: Vec<u32>,
     da_proc: Vec<f64>,
+    proc_slot: Vec<u32>,
     /// V_i + dtau sum_f a_f, and its inverse (the Jacobi preconditioner)
     diag: Vec<f64>,
     inv_diag: Vec<f64>,
@@ -150,7 +153,6 @@ struct Work {
     region_phi: Vec<f64>,
     layer: Vec<u32>,
     local: Vec<u32>,
-    frontier: Vec<u32>,
 }
 
 /// Meshes (this rank's part) below this many cells are always solved whole.
@@ -252,6 +254,7 @@ impl Smoother {
             da: a.iter().map(|a| dtau * a).collect(),
             proc_cell: mesh.processor_patches().iter().flat_map(|p| p.faces.iter().map(|f| f.cell)).collect(),
             da_proc: a_proc.iter().map(|a| dtau * a).collect(),
+            proc_slot: (0..a_proc.len() as u32).collect(),
             ..Operator::default()
         };
         full.assemble();
@@ -326,8 +329,7 @@ impl Smoother {
         let mut layers = self.layers;
         loop {
             // On small meshes the region costs more to find than it saves.
-            let use_region =
-                n >= REGION_MIN_CELLS && self.build_region(n, |c| fields.iter().any(|phi| phi[c] != 0.0), layers);
+            let use_region = self.build_region(mesh, halo, |c| fields.iter().any(|phi| phi[c] != 0.0), layers);
             let mut report = SmoothingReport::default();
             let op = if use_region { &self.region } else { &self.full };
             let w = &mut self.work;
@@ -394,45 +396,48 @@ impl Smoother {
         Ok(())
     }
 
-    /// Mark the cells within `layers` face layers of a cell where `nonzero` holds, or of a processor face, and build the region's
-    /// operator from them; false if the region would cover more than 3/4 of the mesh (then the whole is solved).
-    fn build_region(&mut self, n: usize, nonzero: impl Fn(usize) -> bool, layers: u32) -> bool {
+    /// Mark the cells within `layers` face layers of a cell where `nonzero` holds, on any rank (the layers grow
+    /// across processor faces, in rounds of one exchange, until no rank's change), and build the region's
+    /// operator from them. A processor face is coupled when the cells on both of its sides are in their regions;
+    /// otherwise it is a zero-flux border on both sides, so the integral stays exact. False (the whole mesh is
+    /// solved, on every rank) if the mesh has fewer than REGION_MIN_CELLS cells or the region would cover more
+    /// than 3/4 of it, on any rank. Collective.
+    fn build_region(&mut self, mesh: &MeshGraph, halo: &dyn Halo, nonzero: impl Fn(usize) -> bool, layers: u32) -> bool {
+        let n = mesh.n_cells();
+        let small = halo.sum(if n < REGION_MIN_CELLS { 1.0 } else { 0.0 });
+        if small > 0.0 {
+            return false;
+        }
         let w = &mut self.work;
         w.layer.clear();
         w.layer.resize(n, u32::MAX);
-        w.frontier.clear();
-        for c in 0..n {
-            if nonzero(c) {
-                w.layer[c] = 0;
-                w.frontier.push(c as u32);
-            }
+        let mut seeds: Vec<u32> = (0..n as u32).filter(|&c| nonzero(c as usize)).collect();
+        for &c in &seeds {
+            w.layer[c as usize] = 0;
         }
-        for &c in &self.full.proc_cell {
-            if w.layer[c as usize] != 0 {
-                w.layer[c as usize] = 0;
-                w.frontier.push(c);
-            }
-        }
-        let mut reached = w.frontier.len();
-        let mut next = Vec::new();
-        for l in 1..=layers {
-            next.clear();
-            for &c in &w.frontier {
-                let c = c as usize;
-                for &f in &self.cell_faces[self.cell_face_start[c] as usize..self.cell_face_start[c + 1] as usize] {
-                    let [o, nb] = self.full.faces[f as usize];
-                    let other = if o as usize == c { nb } else { o };
-                    if w.layer[other as usize] == u32::MAX {
-                        w.layer[other as usize] = l;
-                        next.push(other);
-                    }
+        let n_proc = self.full.proc_cell.len();
+        loop {
+            grow(&mut w.layer, &seeds, layers, &self.full.faces, &self.cell_face_start, &self.cell_faces);
+            // The neighbours' layers across the processor faces seed ours one further.
+            w.send.clear();
+            w.send.extend(self.full.proc_cell.iter().map(|&c| f64::from(w.layer[c as usize])));
+            w.recv.resize(n_proc, 0.0);
+            halo.exchange(mesh, &w.send, &mut w.recv);
+            seeds.clear();
+            for (&c, &remote) in self.full.proc_cell.iter().zip(&w.recv) {
+                let across = remote + 1.0;
+                if across <= f64::from(layers) && across < f64::from(w.layer[c as usize]) {
+                    w.layer[c as usize] = across as u32;
+                    seeds.push(c);
                 }
             }
-            reached += next.len();
-            std::mem::swap(&mut w.frontier, &mut next);
-            if 4 * reached > 3 * n {
-                return false;
+            if halo.sum(seeds.len() as f64) == 0.0 {
+                break;
             }
+        }
+        let reached = w.layer.iter().filter(|&&l| l != u32::MAX).count();
+        if halo.sum(if 4 * reached > 3 * n { 1.0 } else { 0.0 }) > 0.0 {
+            return false;
         }
         // Local numbering in mesh order, for locality.
         w.local.clear();
@@ -455,12 +460,48 @@ impl Smoother {
                 r.da.push(*d);
             }
         }
+        // Which processor faces have their other side in the neighbour's region.
+        w.send.clear();
+        w.send.extend(self.full.proc_cell.iter().map(|&c| if index[c as usize] != u32::MAX { 1.0 } else { 0.0 }));
+        halo.exchange(mesh, &w.send, &mut w.recv);
         r.proc_cell.clear();
-        r.proc_cell.extend(self.full.proc_cell.iter().map(|&c| index[c as usize]));
         r.da_proc.clear();
-        r.da_proc.extend_from_slice(&self.full.da_proc);
+        r.proc_slot.clear();
+        for (f, &c) in self.full.proc_cell.iter().enumerate() {
+            if index[c as usize] != u32::MAX && w.recv[f] == 1.0 {
+                r.proc_cell.push(index[c as usize]);
+                r.da_proc.push(self.full.da_proc[f]);
+                r.proc_slot.push(f as u32);
+            }
+        }
         r.assemble();
         true
+    }
+}
+
+/// Breadth-first growth of face-layer distances: from `seeds` (whose `layer` is set), every cell within `layers`
+/// gets its distance in face layers to the nearest seed, or keeps a smaller one it had.
+fn grow(layer: &mut [u32], seeds: &[u32], layers: u32, faces: &[[u32; 2]], cell_face_start: &[u32], cell_faces: &[u32]) {
+    // Buckets by layer: seeds may start at different layers (those seeded across processor faces).
+    let mut buckets: Vec<Vec<u32>> = vec![Vec::new(); layers as usize + 1];
+    for &c in seeds {
+        buckets[layer[c as usize] as usize].push(c);
+    }
+    for l in 0..layers as usize {
+        let current = std::mem::take(&mut buckets[l]);
+        for c in current {
+            if layer[c as usize] as usize != l {
+                continue; // reached at a smaller layer since
+            }
+            for &f in &cell_faces[cell_face_start[c as usize] as usize..cell_face_start[c as usize + 1] as usize] {
+                let [o, nb] = faces[f as usize];
+                let other = if o == c { nb } else { o };
+                if layer[other as usize] > l as u32 + 1 {
+                    layer[other as usize] = l as u32 + 1;
+                    buckets[l + 1].push(other);
+                }
+            }
+        }
     }
 }
 
@@ -650,19 +691,23 @@ fn flux_update<const K: usize>(op: &Operator, w: &mut Work, mesh: &MeshGraph, ha
     }
 }
 
-/// Fill `send` with the k interleaved fields of `field` at the processor-face cells and receive the
-/// neighbours' values (interleaved the same way), one exchange per field.
-/// Every rank calls it, with or without processor faces, so that halos that synchronise all ranks (threads) work.
+/// Send the k interleaved fields of `field` at the operator's processor-face cells (zero at the mesh's other
+/// processor faces) and receive the neighbours' values for those faces, interleaved the same way, one exchange
+/// per field. Every rank calls it, with or without processor faces, so that halos that synchronise all ranks
+/// (threads) work.
 fn exchange(op: &Operator, mesh: &MeshGraph, halo: &dyn Halo, field: &[f64], k: usize, send: &mut Vec<f64>, recv: &mut Vec<f64>) {
-    let faces = op.proc_cell.len();
-    recv.resize(faces * k, 0.0);
-    let mut one_recv = vec![0.0; faces];
+    let all = mesh.n_processor_faces();
+    recv.resize(op.proc_cell.len() * k, 0.0);
+    let mut received = vec![0.0; all];
     for j in 0..k {
         send.clear();
-        send.extend(op.proc_cell.iter().map(|&c| field[k * c as usize + j]));
-        halo.exchange(mesh, send, &mut one_recv);
-        for f in 0..faces {
-            recv[k * f + j] = one_recv[f];
+        send.resize(all, 0.0);
+        for (&c, &slot) in op.proc_cell.iter().zip(&op.proc_slot) {
+            send[slot as usize] = field[k * c as usize + j];
+        }
+        halo.exchange(mesh, send, &mut received);
+        for (f, &slot) in op.proc_slot.iter().enumerate() {
+            recv[k * f + j] = received[slot as usize];
         }
     }
 }

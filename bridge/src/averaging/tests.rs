@@ -71,6 +71,56 @@ fn smoothing_conserves_across_walls_cyclics_and_processor_faces() {
     assert!(worst < 1e-9 * peak, "decomposed differs from serial by {worst} (peak {peak})");
 }
 
+/// The region around the particles grows across processor faces: deposits on one rank (a thread here) next to
+/// its border spread into the neighbour, which has none of its own; each rank solves only its part of the
+/// region, and the result is the undecomposed mesh's, with the integral kept to round-off.
+#[test]
+fn region_grows_across_processor_faces() {
+    let h = 1e-3;
+    let n = [80, 40, 14];
+    let mesh = structured_box(n, h, [0.0; 3], [false, false, true]);
+    let mut rnd = uniform(5);
+    let phi0: Vec<f64> = mesh
+        .centres()
+        .iter()
+        .map(|c| if c[1] < 2.0 * h && (36.0 * h..40.0 * h).contains(&c[0]) { rnd() } else { 0.0 })
+        .collect();
+    let s = smoothing(1.5 * h, 6);
+    let mut serial = phi0.clone();
+    let report = Smoother::new(&mesh, &s).unwrap().smooth(&mesh, &SerialHalo, &mut serial).unwrap();
+    assert!(report.cells_solved < mesh.n_cells() / 2, "the serial run solves a region ({} cells)", report.cells_solved);
+    let rank_of: Vec<i32> = mesh.centres().iter().map(|c| (c[0] > 40.0 * h) as i32).collect();
+    let parts = decompose(&mesh, &rank_of, 2);
+    let halos = ThreadHalo::group(2);
+    let results: Vec<(Vec<usize>, Vec<f64>, usize)> = std::thread::scope(|scope| {
+        let handles: Vec<_> = parts
+            .iter()
+            .zip(halos)
+            .map(|((m, ids), halo)| {
+                let mut phi: Vec<f64> = ids.iter().map(|&c| phi0[c]).collect();
+                let s = &s;
+                scope.spawn(move || {
+                    let report = Smoother::new(m, s).unwrap().smooth(m, &halo, &mut phi).unwrap();
+                    (ids.clone(), phi, report.cells_solved)
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    let mut decomposed = vec![0.0; mesh.n_cells()];
+    for (ids, phi, solved) in &results {
+        assert!(*solved > 0 && *solved < ids.len(), "each rank solves a region ({solved} of {} cells)", ids.len());
+        for (&c, &v) in ids.iter().zip(phi) {
+            decomposed[c] = v;
+        }
+    }
+    let before = total(&mesh, &phi0);
+    assert!((total(&mesh, &decomposed) - before).abs() <= 1e-12 * before);
+    let peak = serial.iter().cloned().fold(0.0, f64::max);
+    let worst = serial.iter().zip(&decomposed).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    assert!(worst < 1e-9 * peak, "decomposed differs from serial by {worst} (peak {peak})");
+}
+
 /// Fields smoothed together (one solve for all, in lockstep) give what each gives alone, to the solver's
 /// tolerance, and each keeps its integral to round-off; more fields than the kernels take at once are split.
 #[test]
