@@ -45,17 +45,13 @@ pub fn deposit_vector(cells: &[i32], amount: &[[f64; 3]], out: &mut [[f64; 3]]) 
     }
 }
 
-/// The largest negative solid fraction taken for round-off of the smoothing's solution (its tolerance is 1e-10
-/// of the mean).
-pub const ROUND_OFF_SOLID_FRACTION: f64 = 1e-9;
-
 /// The fluid fraction eps_f = 1 − min(eps_s, max_alpha) of each cell. The solid fraction is capped at
 /// `max_alpha` (SediFoam's `maxPossibleAlpha`), so that eps_f never falls below 1 − max_alpha where smoothing
 /// or a coarse mesh packs more particle volume into a cell than a packing can hold; eps_f stays in (0, 1].
-/// The smoothing's iterative solution leaves round-off of either sign where the field is nearly zero: values
-/// down to −[`ROUND_OFF_SOLID_FRACTION`] count as zero; a more negative or non-finite eps_s is an error naming
-/// the cell.
-pub fn fluid_fraction(eps_s: &[f64], max_alpha: f64, eps_f: &mut [f64]) -> Result<()> {
+/// The smoothing's iterative solution leaves errors of either sign, of the order of its tolerance times the
+/// field's size, where the field is nearly zero: values down to −`noise` count as zero; a more negative or
+/// non-finite eps_s is an error naming the cell.
+pub fn fluid_fraction(eps_s: &[f64], max_alpha: f64, noise: f64, eps_f: &mut [f64]) -> Result<()> {
     if !(max_alpha > 0.0 && max_alpha < 1.0) {
         return Err(BridgeError::Dictionary {
             file: crate::config::CLOUD_PROPERTIES.into(),
@@ -64,7 +60,7 @@ pub fn fluid_fraction(eps_s: &[f64], max_alpha: f64, eps_f: &mut [f64]) -> Resul
         });
     }
     for (i, (e, f)) in eps_s.iter().zip(eps_f.iter_mut()).enumerate() {
-        if !(e.is_finite() && *e >= -ROUND_OFF_SOLID_FRACTION) {
+        if !(e.is_finite() && *e >= -noise) {
             return Err(BridgeError::usage(format!("cell {i}: solid fraction {e} is not a non-negative number")));
         }
         *f = 1.0 - e.clamp(0.0, max_alpha);

@@ -49,9 +49,10 @@ pub struct CouplingConfig {
     /// `diffusionSteps`: backward-Euler steps of the averaging. Default 6, as SediFoam's example cases.
     pub diffusion_steps: u32,
     /// `diffusionTolerance`: convergence of each implicit step of the averaging, OpenFOAM's normalised residual
-    /// (as `tolerance` in fvSolution). Default 1e-6. The averaging conserves each field to round-off whatever
+    /// (as `tolerance` in fvSolution). Default 1e-4. The averaging conserves each field to round-off whatever
     /// the tolerance (its update is in flux form); the tolerance sets how closely the kernel is the exact
-    /// backward-Euler one.
+    /// backward-Euler one, which itself departs from a Gaussian by 18% (L2, 6 steps): 1e-4 is far below that,
+    /// and costs a third less than 1e-6 on Case 1's mesh.
     pub diffusion_tolerance: f64,
     /// `smoothDirection`: the averaging's diffusion tensor, row-major. Default the unit tensor (isotropic).
     pub smooth_direction: [[f64; 3]; 3],
@@ -81,7 +82,7 @@ impl Default for CouplingConfig {
             trajectory_write_interval: 1,
             diffusion_bandwidth: None,
             diffusion_steps: 6,
-            diffusion_tolerance: 1e-6,
+            diffusion_tolerance: 1e-4,
             smooth_direction: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
             max_possible_alpha: 0.64,
             prescribed_solid_fraction: 0.0,
@@ -215,7 +216,7 @@ pub const KEYWORDS: &[Keyword] = &[
     },
     Keyword {
         name: "diffusionTolerance",
-        doc: "normalised residual of each implicit step of the averaging, in (0, 0.1] (default 1e-6)",
+        doc: "normalised residual of each implicit step of the averaging, in (0, 0.1] (default 1e-4)",
         set: |c, v| {
             let x = parse_scalar(v)?;
             if !(x > 0.0 && x <= 0.1) {

@@ -605,7 +605,9 @@ impl Bridge {
         let solid = phase.next().expect("four fields");
         let momentum: Vec<Vec<f64>> = phase.collect();
         let mut eps_f_cells = vec![0.0; n_cells];
-        fluid_fraction(&solid, config.max_possible_alpha, &mut eps_f_cells)?;
+        // The smoothing's solution is exact to its tolerance, relative to the field: 100 times that is noise.
+        let largest = solid.iter().cloned().fold(0.0, f64::max);
+        fluid_fraction(&solid, config.max_possible_alpha, 100.0 * config.diffusion_tolerance * largest, &mut eps_f_cells)?;
         // The pressure gradient the particles feel, sampled through the same kernel: the smoothing is
         // self-adjoint (volume-weighted), so sum_i V_p (S grad p)(cell_i) = integral of eps_s grad p, and the
         // particles' pressure force is exactly the complement of the fluid's −eps_f grad p: the mixture carries

@@ -335,14 +335,14 @@ fn vectors_deposit_and_smooth_by_component() {
 #[test]
 fn fluid_fraction_caps_the_solid_fraction() {
     let mut eps_f = vec![0.0; 3];
-    fluid_fraction(&[0.0, 0.3, 0.9], 0.64, &mut eps_f).unwrap();
+    fluid_fraction(&[0.0, 0.3, 0.9], 0.64, 0.0, &mut eps_f).unwrap();
     assert_eq!(eps_f[0], 1.0);
     assert!((eps_f[1] - 0.7).abs() < 1e-15 && (eps_f[2] - 0.36).abs() < 1e-15);
-    // Round-off of the smoothing's solution near zero counts as zero.
-    fluid_fraction(&[-3.4e-48, -1e-12, 0.5], 0.64, &mut eps_f).unwrap();
+    // The smoothing's solution error near zero counts as zero.
+    fluid_fraction(&[-3.4e-48, -1e-7, 0.5], 0.64, 1e-6, &mut eps_f).unwrap();
     assert_eq!(&eps_f[..2], &[1.0, 1.0]);
-    let e = fluid_fraction(&[0.1, -0.2, 0.0], 0.64, &mut eps_f).unwrap_err().to_string();
+    let e = fluid_fraction(&[0.1, -0.2, 0.0], 0.64, 1e-6, &mut eps_f).unwrap_err().to_string();
     assert!(e.contains("cell 1: solid fraction -0.2"), "{e}");
-    let e = fluid_fraction(&[0.1], 1.0, &mut eps_f).unwrap_err().to_string();
+    let e = fluid_fraction(&[0.1], 1.0, 0.0, &mut eps_f).unwrap_err().to_string();
     assert!(e.contains("entry 'maxPossibleAlpha'"), "{e}");
 }
