@@ -67,6 +67,28 @@ def test_two_ranks_follow_the_serial_paths(settling_serial, settling_parallel):
     assert np.any((serial["y"][first] > 4e-3) & (serial["y"][last] < 4e-3))
 
 
+def test_other_decomposition_follows_the_serial_paths(settling_serial, tmp_path):
+    """The other way round: OpenFOAM split along y (the grains cross its border at y = 4 mm as they settle, so
+    they move from one fluid rank to the other) and LAMMPS along x: the trajectories agree with the serial run
+    to 1e-6 particle diameters."""
+    from conftest import copy_case, mpirun, run
+
+    case = copy_case("settling", tmp_path / "settling")
+    decompose = case / "system" / "decomposeParDict"
+    decompose.write_text(decompose.read_text().replace("n           (2 1 1);", "n           (1 2 1);"))
+    script = case / "in.lammps"
+    script.write_text(script.read_text().replace("comm_modify     vel yes", "comm_modify     vel yes\nprocessors      2 1 1"))
+    run(["decomposePar"], case)
+    run([*mpirun(2), "sediFoamRs", "-parallel"], case)
+    assert "2 by 1 by 1 MPI processor grid" in (case / "log.lammps").read_text()
+    serial, parallel = particle_table(settling_serial), particle_table(case)
+    assert len(serial["tag"]) == len(parallel["tag"]) == 4 * 300
+    d = serial["d"][0]
+    worst = max(np.max(np.abs(serial[k] - parallel[k])) for k in ("x", "y", "z"))
+    print(f"largest position difference from the serial run: {worst / d:.1e} d")
+    assert worst < 1e-6 * d
+
+
 def test_grains_feel_the_drives_pressure_gradient(tmp_path):
     """With a driving pressure gradient gradP = (-20 0 0) Pa/m (a = 0.02 m/s^2 along x), a grain at rest in water at
     rest feels, at the first coupling step, exactly the drive's pressure-gradient force V_p rho_f a (no drag yet)."""
