@@ -736,7 +736,7 @@ impl Bridge {
         let interval = self.config.trajectory_write_interval;
         let run = self.run.as_mut().expect("coupling");
         // A prescribed bed has no particles to write.
-        if interval == 0 || run.step % interval != 0 || run.lammps.is_none() {
+        if interval == 0 || !run.step.is_multiple_of(interval) || run.lammps.is_none() {
             return Ok(());
         }
         let p = &run.particles;

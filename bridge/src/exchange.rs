@@ -85,10 +85,8 @@ impl RankBoxes {
         let size = (0..3).map(|d| whole[1][d] - whole[0][d]).fold(0.0, f64::max);
         let pad = if size.is_finite() { 1e-9 * size } else { 0.0 };
         for b in boxes.iter_mut() {
-            for d in 0..3 {
-                b[0][d] -= pad;
-                b[1][d] += pad;
-            }
+            b[0] = b[0].map(|x| x - pad);
+            b[1] = b[1].map(|x| x + pad);
         }
         RankBoxes { boxes }
     }
