@@ -1,13 +1,13 @@
 //! One coupled run: LAMMPS hosted on the bridge's communicator, and the per-CFD-step exchange with the solver.
 //!
 //! A coupling step (after SediFoam's algorithm), driven by the solver:
-//! 1. `gather`: the particles' state at t_n, from every LAMMPS rank onto every rank (a documented all-gather,
-//!    fit for small beds; the count-sized all-to-all routing replaces it for large ones);
-//! 2. the solver locates each particle in its own part of the mesh and samples the fluid velocity there;
-//! 3. `couple`: forces on the particles from the closures, their reaction deposited into the cells (PCM), and the
-//!    forces published to `fix fluid/drag`;
-//! 4. the solver advances the fluid to t_{n+1} with that source;
-//! 5. `evolve`: LAMMPS runs the M = dt_CFD / dt_DEM sub-steps, the fix holding the forces of step 3.
+//! 1. `couple` → `route`: the particles' state at t_n goes from LAMMPS's owner ranks to the ranks whose part of
+//!    the mesh holds them (count-sized all-to-all exchanges), which find their cells;
+//! 2. `couple_routed`: the particle phase averaged onto the mesh, the forces from the closures with the fluid the
+//!    solver handed over, and the reaction for the fluid; the forces go back to the owner ranks, where
+//!    `fix fluid/drag` takes them;
+//! 3. the solver advances the fluid to t_{n+1} with that source;
+//! 4. `evolve`: LAMMPS runs the M = dt_CFD / dt_DEM sub-steps, the fix holding the forces of step 2.
 
 use crate::averaging::{deposit, fluid_fraction, Smoother};
 use crate::closures::{buoyancy, lift, pressure_gradient_force, sphere_volume};

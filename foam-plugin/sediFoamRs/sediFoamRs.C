@@ -15,10 +15,12 @@ Description
     drag as an explicit force with an implicit stabilisation.
 
     One CFD step:
-      1. the bridge gathers the particles at t_n; the solver locates them and
-         samples the fluid; the bridge averages them onto the mesh, returns
-         the particle phase and its reaction on the fluid, and gives fix
-         fluid/drag their forces;
+      1. the bridge routes the particles at t_n from their LAMMPS ranks to
+         the ranks whose cells hold them, finds their cells, averages them
+         onto the mesh, computes their forces from the fluid the solver hands
+         over (U from the fluxes, grad(U), grad(p), DU/Dt), returns the
+         particle phase and its reaction on the fluid, and sends the forces
+         back to fix fluid/drag;
       2. PISO advances the fluid to t_n+1 with that source;
       3. LAMMPS runs the DEM sub-steps to t_n+1 with the forces held.
 
