@@ -191,6 +191,21 @@ void FixFluidDrag::fetch_forces()
 }
 
 /* ----------------------------------------------------------------------
+   fetch the records of a new CFD step, if the bridge has published one;
+   true if it had
+------------------------------------------------------------------------- */
+
+bool FixFluidDrag::fetch_new_forces()
+{
+  uint64_t current = 0;
+  check(sedi_fix_generation(bridge, &current), "generation");
+  if (current == generation) return false;
+  fetch_forces();
+  generation = current;
+  return true;
+}
+
+/* ----------------------------------------------------------------------
    the force on atom i after this fix, given the force before it
 ------------------------------------------------------------------------- */
 
@@ -226,25 +241,14 @@ void FixFluidDrag::apply(int i, const double *before, double *after)
 
 void FixFluidDrag::refresh()
 {
-  uint64_t current = 0;
-  check(sedi_fix_generation(bridge, &current), "generation");
-  if (current == generation) return;
-  fetch_forces();
-  generation = current;
-  add_fluid_force(true);
+  if (fetch_new_forces()) add_fluid_force(true);
 }
 
 /* ---------------------------------------------------------------------- */
 
 void FixFluidDrag::post_force(int /*vflag*/)
 {
-  uint64_t current = 0;
-  check(sedi_fix_generation(bridge, &current), "generation");
-  if (current != generation) {
-    fetch_forces();
-    generation = current;
-  }
-
+  fetch_new_forces();
   add_fluid_force(false);
 }
 

@@ -47,6 +47,7 @@ class FixFluidDrag : public Fix {
   double **fluid_force;            // per-atom change of the force made by this fix at the last sub-step (N)
 
   void fetch_forces();
+  bool fetch_new_forces();
   void apply(int i, const double *before, double *after);
   void add_fluid_force(bool replace_previous);
   void check(int status, const char *what);

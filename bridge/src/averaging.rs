@@ -145,6 +145,8 @@ struct Work {
     q: Vec<f64>,
     send: Vec<f64>,
     recv: Vec<f64>,
+    /// what the halo exchange receives at all of the mesh's processor faces
+    received: Vec<f64>,
     /// the field on the region, and its cells' distance (in face layers) from the particles
     region_phi: Vec<f64>,
     layer: Vec<u32>,
@@ -339,12 +341,19 @@ impl Smoother {
                 }
             }
             report.cells_solved = m;
+            let region_volume: f64 = op.volume.iter().sum();
+            let solve = Solve {
+                n_total,
+                outside_volume: halo.sum(mesh.volumes().iter().sum::<f64>() - region_volume),
+                tolerance: self.tolerance,
+                max_iterations: self.max_iterations,
+            };
             for _ in 0..self.steps {
                 let (it, res) = match k {
-                    1 => implicit_step::<1>(op, w, mesh, halo, n_total, self.tolerance, self.max_iterations),
-                    2 => implicit_step::<2>(op, w, mesh, halo, n_total, self.tolerance, self.max_iterations),
-                    3 => implicit_step::<3>(op, w, mesh, halo, n_total, self.tolerance, self.max_iterations),
-                    _ => implicit_step::<4>(op, w, mesh, halo, n_total, self.tolerance, self.max_iterations),
+                    1 => implicit_step::<1>(op, w, mesh, halo, &solve),
+                    2 => implicit_step::<2>(op, w, mesh, halo, &solve),
+                    3 => implicit_step::<3>(op, w, mesh, halo, &solve),
+                    _ => implicit_step::<4>(op, w, mesh, halo, &solve),
                 }?;
                 report.iterations.push(it);
                 report.residuals.push(res);
@@ -506,7 +515,7 @@ fn grow(layer: &mut [u32], seeds: &[u32], layers: u32, faces: &[[u32; 2]], cell_
 /// dtau a_f p_j from q_i, and 2 dtau a_f p_i p_j from p·q.
 fn add_faces<const K: usize>(op: &Operator, w: &mut Work, mesh: &MeshGraph, halo: &dyn Halo, pq: &mut [f64; K]) {
     let k = K;
-    exchange(op, mesh, halo, &w.p, k, &mut w.send, &mut w.recv);
+    exchange(op, mesh, halo, &w.p, k, &mut w.send, &mut w.recv, &mut w.received);
     let (p, q) = (&w.p, &mut w.q);
     let mut off = [0.0; K];
     for ([o, n], d) in op.faces.iter().zip(&op.da) {
@@ -534,16 +543,17 @@ fn add_faces<const K: usize>(op: &Operator, w: &mut Work, mesh: &MeshGraph, halo
 /// Fields solved together at most: the kernels are compiled for 1 to 4 interleaved fields.
 const MAX_FIELDS_TOGETHER: usize = 4;
 
-/// One backward-Euler step of K interleaved fields: solve, then the conservative update.
-fn implicit_step<const K: usize>(
-    op: &Operator,
-    w: &mut Work,
-    mesh: &MeshGraph,
-    halo: &dyn Halo,
+/// What every implicit step of a smoothing shares: the mesh-wide cell count and the volume outside the solved
+/// cells (for the residual's normalisation), and the solver's limits.
+struct Solve {
     n_total: f64,
+    outside_volume: f64,
     tolerance: f64,
     max_iterations: u32,
-) -> Result<(u32, f64)> {
+}
+
+/// One backward-Euler step of K interleaved fields: solve, then the conservative update.
+fn implicit_step<const K: usize>(op: &Operator, w: &mut Work, mesh: &MeshGraph, halo: &dyn Halo, solve: &Solve) -> Result<(u32, f64)> {
     let mut mean = [0.0; K];
     for cell in w.region_phi.chunks_exact(K) {
         for j in 0..K {
@@ -551,8 +561,8 @@ fn implicit_step<const K: usize>(
         }
     }
     halo.sum_many(&mut mean);
-    mean.iter_mut().for_each(|s| *s /= n_total);
-    let result = solve_step::<K>(op, w, mesh, halo, &mean, tolerance, max_iterations)?;
+    mean.iter_mut().for_each(|s| *s /= solve.n_total);
+    let result = solve_step::<K>(op, w, mesh, halo, &mean, solve)?;
     flux_update::<K>(op, w, mesh, halo);
     Ok(result)
 }
@@ -570,10 +580,10 @@ fn solve_step<const K: usize>(
     mesh: &MeshGraph,
     halo: &dyn Halo,
     mean: &[f64; K],
-    tolerance: f64,
-    max_iterations: u32,
+    solve: &Solve,
 ) -> Result<(u32, f64)> {
     let (n, k) = (op.n(), K);
+    let (tolerance, max_iterations) = (solve.tolerance, solve.max_iterations);
     for buf in [&mut w.x, &mut w.r, &mut w.z, &mut w.p, &mut w.q] {
         buf.resize(n * k, 0.0);
     }
@@ -588,8 +598,6 @@ fn solve_step<const K: usize>(
     add_faces::<K>(op, w, mesh, halo, &mut scratch);
     // per field: normalisation, residual, r·z
     let (mut norm, mut res, mut rz) = ([0.0; K], [0.0; K], [0.0; K]);
-    let region_volume: f64 = op.volume.iter().sum();
-    let outside_volume = halo.sum(mesh.volumes().iter().sum::<f64>() - region_volume);
     for i in 0..n {
         for j in 0..k {
             let a = k * i + j;
@@ -607,7 +615,7 @@ fn solve_step<const K: usize>(
     halo.sum_many(&mut res);
     halo.sum_many(&mut rz);
     for j in 0..k {
-        norm[j] += 2.0 * outside_volume * mean[j].abs() + 1e-300;
+        norm[j] += 2.0 * solve.outside_volume * mean[j].abs() + 1e-300;
         res[j] /= norm[j];
     }
     let mut active: [bool; K] = std::array::from_fn(|j| res[j] > tolerance);
@@ -664,7 +672,7 @@ fn solve_step<const K: usize>(
 /// phi_i += 1 / V_i sum_f dtau a_f (x_j − x_i) for each interleaved field: the step in conservative flux form.
 fn flux_update<const K: usize>(op: &Operator, w: &mut Work, mesh: &MeshGraph, halo: &dyn Halo) {
     let k = K;
-    exchange(op, mesh, halo, &w.x, k, &mut w.send, &mut w.recv);
+    exchange(op, mesh, halo, &w.x, k, &mut w.send, &mut w.recv, &mut w.received);
     w.q.iter_mut().for_each(|v| *v = 0.0);
     for ([o, n], d) in op.faces.iter().zip(&op.da) {
         let (o, n) = (k * *o as usize, k * *n as usize);
@@ -691,17 +699,27 @@ fn flux_update<const K: usize>(op: &Operator, w: &mut Work, mesh: &MeshGraph, ha
 /// processor faces) and receive the neighbours' values for those faces, interleaved the same way, one exchange
 /// per field. Every rank calls it, with or without processor faces, so that halos that synchronise all ranks
 /// (threads) work.
-fn exchange(op: &Operator, mesh: &MeshGraph, halo: &dyn Halo, field: &[f64], k: usize, send: &mut Vec<f64>, recv: &mut Vec<f64>) {
+#[allow(clippy::too_many_arguments)]
+fn exchange(
+    op: &Operator,
+    mesh: &MeshGraph,
+    halo: &dyn Halo,
+    field: &[f64],
+    k: usize,
+    send: &mut Vec<f64>,
+    recv: &mut Vec<f64>,
+    received: &mut Vec<f64>,
+) {
     let all = mesh.n_processor_faces();
     recv.resize(op.proc_cell.len() * k, 0.0);
-    let mut received = vec![0.0; all];
+    received.resize(all, 0.0);
     for j in 0..k {
         send.clear();
         send.resize(all, 0.0);
         for (&c, &slot) in op.proc_cell.iter().zip(&op.proc_slot) {
             send[slot as usize] = field[k * c as usize + j];
         }
-        halo.exchange(mesh, send, &mut received);
+        halo.exchange(mesh, send, received);
         for (f, &slot) in op.proc_slot.iter().enumerate() {
             recv[k * f + j] = received[slot as usize];
         }

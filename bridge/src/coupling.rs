@@ -147,6 +147,17 @@ impl CellFlow<'_> {
     }
 }
 
+/// What a coupling step computed for each particle of this rank.
+struct Coupled {
+    /// the records `fix fluid/drag` holds
+    held: Vec<SediHeldForce>,
+    /// the part of the force whose reaction the fluid gets, drag and lift (N)
+    exchanged: Vec<[f64; 3]>,
+    /// the fluid velocity (m/s) and fraction at the particle
+    fluid_velocity: Vec<[f64; 3]>,
+    eps_f: Vec<f64>,
+}
+
 /// The vorticity curl U (1/s) of a velocity gradient grad[i][j] = dU_j/dx_i.
 fn vorticity(g: &[[f64; 3]; 3]) -> [f64; 3] {
     [g[1][2] - g[2][1], g[2][0] - g[0][2], g[0][1] - g[1][0]]
@@ -174,8 +185,6 @@ struct CoupledRun {
     substeps: u64,
     dem_runs: u64,
     step: u64,
-    /// the particles coupled on this rank in the current CFD step
-    particles: Particles,
     trajectory: Option<TrajectoryWriter>,
 }
 
@@ -197,7 +206,6 @@ impl CoupledRun {
             substeps: 0,
             dem_runs: 0,
             step: 0,
-            particles: Particles::default(),
             trajectory: None,
         }
     }
@@ -229,9 +237,6 @@ pub struct Bridge {
     eps_s: Vec<f64>,
     u_s: Vec<[f64; 3]>,
     k_d: Vec<f64>,
-    /// eps_f and the fluid velocity (m/s) at each particle coupled on this rank, for the particle table
-    eps_f_at: Vec<f64>,
-    fluid_velocity_at: Vec<[f64; 3]>,
     /// the drive's acceleration −grad(p_drive)/rho_f (m/s^2) of the current CFD step
     drive_acceleration: [f64; 3],
     timers: Timers,
@@ -261,8 +266,6 @@ impl Bridge {
             eps_s: Vec::new(),
             u_s: Vec::new(),
             k_d: Vec::new(),
-            eps_f_at: Vec::new(),
-            fluid_velocity_at: Vec::new(),
             drive_acceleration: [0.0; 3],
             timers: Timers::default(),
             timing: None,
@@ -512,12 +515,12 @@ impl Bridge {
             return Err(BridgeError::usage(format!("couple: {n_cells} cells but {} force densities", force_density.len())));
         }
         let particles = self.route(time)?;
-        let (held, exchanged) = self.couple_routed(time, &particles, flow, force_density)?;
+        let coupled = self.couple_routed(time, &particles, flow, force_density)?;
 
         // The forces back to the LAMMPS ranks that own the particles.
         let clock = Instant::now();
         let mut send = vec![Vec::new(); self.comm.size() as usize];
-        for (i, h) in held.iter().enumerate() {
+        for (i, h) in coupled.held.iter().enumerate() {
             let out = &mut send[particles.lammps_rank[i] as usize];
             out.push(f64::from(particles.tag[i]));
             h.to_doubles(out);
@@ -530,9 +533,8 @@ impl Bridge {
                 .flat_map(|r| r.chunks_exact(1 + SEDI_HELD_DOUBLES))
                 .map(|r| (r[0] as i32, SediHeldForce::from_doubles(&r[1..]))),
         );
-        run.particles = particles;
         self.timers.add(SediTimer::Routing, clock.elapsed().as_secs_f64());
-        self.write_trajectory(time, &held, &exchanged)?;
+        self.write_trajectory(time, &particles, &coupled)?;
         self.running_mut()?.step += 1;
         Ok(())
     }
@@ -544,7 +546,7 @@ impl Bridge {
         p: &Particles,
         flow: &CellFlow,
         force_density: &mut [[f64; 3]],
-    ) -> Result<(Vec<SediHeldForce>, Vec<[f64; 3]>)> {
+    ) -> Result<Coupled> {
         let fluid = self.fluid.expect("checked at start");
         let config = &self.config;
         let mesh = self.mesh.as_ref().ok_or_else(|| BridgeError::usage("the mesh was not handed to the bridge"))?;
@@ -632,6 +634,7 @@ impl Bridge {
         let drive_grad_p = self.drive_acceleration.map(|a| -fluid.rho * a);
         let mut held = vec![SediHeldForce::default(); n];
         let mut exchange = vec![[0.0; 3]; n]; // the forces whose reaction the fluid gets: drag and lift
+        let mut fluid_velocity = vec![[0.0; 3]; n];
         for i in 0..n {
             let c = p.cell[i] as usize;
             let g = &flow.grad_u[c];
@@ -665,6 +668,7 @@ impl Bridge {
                 velocity_gradient: std::array::from_fn(|k| g[k / 3][k % 3]),
                 fluid_acceleration: flow.ddt_u[c],
             };
+            fluid_velocity[i] = u_f;
             if let Some(bad) = f.iter().chain(&u_f).find(|x| !x.is_finite()) {
                 return Err(BridgeError::Particle {
                     tag: p.tag[i].into(),
@@ -689,12 +693,12 @@ impl Bridge {
         .into_iter();
         let k_d = exchanged.next().expect("four fields");
         let r: Vec<Vec<f64>> = exchanged.collect();
-        let reaction: Vec<[f64; 3]> = (0..n_cells).map(|j| [r[0][j], r[1][j], r[2][j]]).collect();
         // The reaction conserves momentum: its integral is minus the sum of the forces, over all ranks.
         let mut sums = [0.0; 7];
         for j in 0..n_cells {
+            force_density[j] = [r[0][j], r[1][j], r[2][j]];
             for c in 0..3 {
-                sums[c] += reaction[j][c] * volumes[j];
+                sums[c] += force_density[j][c] * volumes[j];
             }
         }
         for f in &exchange {
@@ -713,33 +717,25 @@ impl Bridge {
             )));
         }
         self.timers.add(SediTimer::Averaging, clock.elapsed().as_secs_f64());
-        force_density.copy_from_slice(&reaction);
         for j in 0..n_cells {
             self.eps_s[j] = (1.0 - eps_f_cells[j]).max(0.0);
             self.k_d[j] = k_d[j] / fluid.rho;
             self.u_s[j] =
                 if solid[j] > 0.0 { std::array::from_fn(|c| momentum[c][j] / solid[j]) } else { [0.0; 3] };
         }
-        self.eps_f_at.clear();
-        self.eps_f_at.extend(p.cell.iter().map(|&c| eps_f_cells[c as usize]));
-        self.fluid_velocity_at.clear();
-        self.fluid_velocity_at.extend((0..n).map(|i| {
-            let c = p.cell[i] as usize;
-            vector_at(config.interpolation, flow.u[c], &flow.grad_u[c], centres[c], p.x[i])
-        }));
-        Ok((held, exchange))
+        let eps_f = p.cell.iter().map(|&c| eps_f_cells[c as usize]).collect();
+        Ok(Coupled { held, exchanged: exchange, fluid_velocity, eps_f })
     }
 
     /// Write the particle table at its interval: each rank's rows go to rank 0 in turn, so that no rank holds
     /// more than one rank's particles.
-    fn write_trajectory(&mut self, time: f64, held: &[SediHeldForce], exchanged: &[[f64; 3]]) -> Result<()> {
+    fn write_trajectory(&mut self, time: f64, p: &Particles, coupled: &Coupled) -> Result<()> {
         let interval = self.config.trajectory_write_interval;
         let run = self.run.as_mut().expect("coupling");
         // A prescribed bed has no particles to write.
         if interval == 0 || !run.step.is_multiple_of(interval) || run.lammps.is_none() {
             return Ok(());
         }
-        let p = &run.particles;
         let mut rows = Vec::with_capacity(p.len() * TRAJECTORY_NUMBERS);
         for i in 0..p.len() {
             rows.push(time);
@@ -748,11 +744,11 @@ impl Bridge {
             rows.push(p.rho[i]);
             rows.extend_from_slice(&p.x[i]);
             rows.extend_from_slice(&p.v[i]);
-            rows.extend_from_slice(&self.fluid_velocity_at[i]);
-            rows.push(self.eps_f_at[i]);
-            rows.extend_from_slice(&held[i].force);
-            rows.extend_from_slice(&exchanged[i]);
-            rows.extend_from_slice(&held[i].fluid_acceleration);
+            rows.extend_from_slice(&coupled.fluid_velocity[i]);
+            rows.push(coupled.eps_f[i]);
+            rows.extend_from_slice(&coupled.held[i].force);
+            rows.extend_from_slice(&coupled.exchanged[i]);
+            rows.extend_from_slice(&coupled.held[i].fluid_acceleration);
         }
         let root = self.comm.process_at_rank(0);
         if self.comm.rank() != 0 {

@@ -41,9 +41,9 @@ const volVectorField forces
   + fParticle/rhob
 );
 
-volScalarField rAU(1.0/UEqn.A());
-surfaceScalarField rAUf("rAUf", fvc::interpolate(rAU));
-surfaceScalarField phiForces("phiForces", fvc::flux(rAU*forces));
+const volScalarField rAU(1.0/UEqn.A());
+const surfaceScalarField rAUf("rAUf", fvc::interpolate(rAU));
+const surfaceScalarField phiForces("phiForces", fvc::flux(rAU*forces));
 
 if (piso.momentumPredictor())
 {

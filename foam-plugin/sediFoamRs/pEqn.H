@@ -7,9 +7,8 @@
 // of the momentum equation does (as in DPMFoam): without it, steady flows
 // with strong drag keep the cell velocity apart from the face flux.
 
-rAU = 1.0/UEqn.A();
-rAUf = fvc::interpolate(rAU);
-phiForces = fvc::flux(rAU*forces);
+// rAU, rAUf and phiForces come from UEqn.H: neither the matrix nor the forces
+// change over the correctors.
 volVectorField HbyA(constrainHbyA(rAU*UEqn.H(), U, p));
 surfaceScalarField phiHbyA
 (

@@ -17,6 +17,35 @@ fn deposits(n: usize, seed: u64) -> Vec<f64> {
     (0..n).map(|_| if rnd() < 0.05 { rnd() } else { 0.0 }).collect()
 }
 
+/// Smooth `phi0` on the parts of `mesh` given by `rank_of`, each part on a thread standing in for a rank: the
+/// field put back together on the whole mesh, and the cells each part solved on.
+fn smooth_on_threads(mesh: &MeshGraph, rank_of: &[i32], n_ranks: i32, s: &Smoothing, phi0: &[f64]) -> (Vec<f64>, Vec<(usize, usize)>) {
+    let parts = decompose(mesh, rank_of, n_ranks);
+    assert!(parts.iter().all(|(m, _)| m.n_processor_faces() > 0));
+    let halos = ThreadHalo::group(n_ranks as usize);
+    let results: Vec<(Vec<usize>, Vec<f64>, usize)> = std::thread::scope(|scope| {
+        let handles: Vec<_> = parts
+            .iter()
+            .zip(halos)
+            .map(|((m, ids), halo)| {
+                let mut phi: Vec<f64> = ids.iter().map(|&c| phi0[c]).collect();
+                scope.spawn(move || {
+                    let report = Smoother::new(m, s).unwrap().smooth(m, &halo, &mut phi).unwrap();
+                    (ids.clone(), phi, report.cells_solved)
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    let mut whole = vec![0.0; mesh.n_cells()];
+    for (ids, phi, _) in &results {
+        for (&c, &v) in ids.iter().zip(phi) {
+            whole[c] = v;
+        }
+    }
+    (whole, results.iter().map(|(ids, _, solved)| (*solved, ids.len())).collect())
+}
+
 #[test]
 fn pcm_deposition_sums_into_cells() {
     let mut out = vec![0.0; 3];
@@ -40,30 +69,7 @@ fn smoothing_conserves_across_walls_cyclics_and_processor_faces() {
 
     // Split along x, across the cyclic direction's interior, and along z, whose cyclic faces then join the parts.
     let rank_of: Vec<i32> = mesh.centres().iter().map(|c| (c[0] > 6.0 * h) as i32 + 2 * (c[2] > 4.0 * h) as i32).collect();
-    let parts = decompose(&mesh, &rank_of, 4);
-    assert!(parts.iter().all(|(m, _)| m.n_processor_faces() > 0));
-    let halos = ThreadHalo::group(4);
-    let results: Vec<(Vec<usize>, Vec<f64>)> = std::thread::scope(|scope| {
-        let handles: Vec<_> = parts
-            .iter()
-            .zip(halos)
-            .map(|((m, ids), halo)| {
-                let mut phi: Vec<f64> = ids.iter().map(|&c| phi0[c]).collect();
-                let s = &s;
-                scope.spawn(move || {
-                    Smoother::new(m, s).unwrap().smooth(m, &halo, &mut phi).unwrap();
-                    (ids.clone(), phi)
-                })
-            })
-            .collect();
-        handles.into_iter().map(|h| h.join().unwrap()).collect()
-    });
-    let mut decomposed = vec![0.0; mesh.n_cells()];
-    for (ids, phi) in &results {
-        for (&c, &v) in ids.iter().zip(phi) {
-            decomposed[c] = v;
-        }
-    }
+    let (decomposed, _) = smooth_on_threads(&mesh, &rank_of, 4, &s, &phi0);
     let after = total(&mesh, &decomposed);
     assert!((after - before).abs() <= 1e-12 * before, "relative change {}", (after - before) / before);
     let peak = serial.iter().cloned().fold(0.0, f64::max);
@@ -90,29 +96,9 @@ fn region_grows_across_processor_faces() {
     let report = Smoother::new(&mesh, &s).unwrap().smooth(&mesh, &SerialHalo, &mut serial).unwrap();
     assert!(report.cells_solved < mesh.n_cells() / 2, "the serial run solves a region ({} cells)", report.cells_solved);
     let rank_of: Vec<i32> = mesh.centres().iter().map(|c| (c[0] > 40.0 * h) as i32).collect();
-    let parts = decompose(&mesh, &rank_of, 2);
-    let halos = ThreadHalo::group(2);
-    let results: Vec<(Vec<usize>, Vec<f64>, usize)> = std::thread::scope(|scope| {
-        let handles: Vec<_> = parts
-            .iter()
-            .zip(halos)
-            .map(|((m, ids), halo)| {
-                let mut phi: Vec<f64> = ids.iter().map(|&c| phi0[c]).collect();
-                let s = &s;
-                scope.spawn(move || {
-                    let report = Smoother::new(m, s).unwrap().smooth(m, &halo, &mut phi).unwrap();
-                    (ids.clone(), phi, report.cells_solved)
-                })
-            })
-            .collect();
-        handles.into_iter().map(|h| h.join().unwrap()).collect()
-    });
-    let mut decomposed = vec![0.0; mesh.n_cells()];
-    for (ids, phi, solved) in &results {
-        assert!(*solved > 0 && *solved < ids.len(), "each rank solves a region ({solved} of {} cells)", ids.len());
-        for (&c, &v) in ids.iter().zip(phi) {
-            decomposed[c] = v;
-        }
+    let (decomposed, solved) = smooth_on_threads(&mesh, &rank_of, 2, &s, &phi0);
+    for (solved, cells) in solved {
+        assert!(solved > 0 && solved < cells, "each rank solves a region ({solved} of {cells} cells)");
     }
     let before = total(&mesh, &phi0);
     assert!((total(&mesh, &decomposed) - before).abs() <= 1e-12 * before);
