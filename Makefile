@@ -16,16 +16,17 @@ SOLVER     := $(BUILD)/bin/sediFoamRs
 HEADER     := $(BUILD)/include/sedibridge.h
 
 .PHONY: all bridge clean
-all: $(SOLVER) $(FIX_LIB) $(BUILD)/bin/sedi-lammps
+all: $(SOLVER) $(FIX_LIB) $(BUILD)/bin/sedi-lammps $(BUILD)/bin/sedi-post
 
 # cargo decides itself whether anything is out of date; copy only what changed.
 bridge:
-	cargo build --release --quiet -p sedibridge
+	cargo build --release --quiet -p sedibridge -p sedipost
 	@mkdir -p $(BUILD)/lib $(BUILD)/bin
 	@cmp -s target/release/libsedibridge.so $(BRIDGE_LIB) || cp target/release/libsedibridge.so $(BRIDGE_LIB)
 	@cmp -s target/release/sedi-lammps $(BUILD)/bin/sedi-lammps || cp target/release/sedi-lammps $(BUILD)/bin/sedi-lammps
+	@cmp -s target/release/sedi-post $(BUILD)/bin/sedi-post || cp target/release/sedi-post $(BUILD)/bin/sedi-post
 
-$(BRIDGE_LIB) $(HEADER) $(BUILD)/bin/sedi-lammps: bridge
+$(BRIDGE_LIB) $(HEADER) $(BUILD)/bin/sedi-lammps $(BUILD)/bin/sedi-post: bridge
 
 # ---- fix fluid/drag: a shared library that sedibridge loads and registers into the LAMMPS it opens ----------
 FIX_SRC := lammps-fix/fix_fluid_drag.cpp

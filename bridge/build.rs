@@ -12,7 +12,7 @@ fn main() {
     println!("cargo:rerun-if-env-changed=LAMMPS_LIBRARY_H");
     bindgen::Builder::default()
         .header(&lammps_header)
-        .allowlist_function("lammps_(open_fortran|close|file|command|extract_global|extract_atom|extract_box|get_natoms|version|free)")
+        .allowlist_function("lammps_(open_fortran|close|file|command|extract_global|extract_atom|extract_box|extract_compute|get_natoms|version|free|create_atoms|scatter_atoms)")
         .dynamic_library_name("LammpsLibrary")
         .dynamic_link_require_all(true)
         .generate()

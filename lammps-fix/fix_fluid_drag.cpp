@@ -31,6 +31,7 @@
 #include "atom.h"
 #include "domain.h"
 #include "error.h"
+#include "force.h"
 #include "lammps.h"
 #include "memory.h"
 #include "modify.h"
@@ -317,6 +318,18 @@ extern "C" int sedi_lammps_refresh_forces(void *handle)
     if (strcmp(lmp->modify->fix[i]->style, "fluid/drag") == 0)
       static_cast<FixFluidDrag *>(lmp->modify->fix[i])->refresh();
   return 0;
+}
+
+/* ----------------------------------------------------------------------
+   called by sedibridge: the pair style's name, or null without one (LAMMPS's library interface does not say,
+   and computes such as contact/atom end the process when there is none)
+------------------------------------------------------------------------- */
+
+extern "C" const char *sedi_lammps_pair_style(void *handle)
+{
+  auto lmp = static_cast<LAMMPS *>(handle);
+  if (!lmp || !lmp->force || !lmp->force->pair) return nullptr;
+  return lmp->force->pair_style;
 }
 
 /* ----------------------------------------------------------------------

@@ -43,6 +43,11 @@ pub struct CouplingConfig {
     pub g: [f64; 3],
     /// `trajectoryWriteInterval`: write the particle table every this many CFD steps (0: never). Default 1.
     pub trajectory_write_interval: u64,
+    /// `snapshots`: write the HDF5 snapshot file (`postProcessing/snapshots/<startTime>/snapshots.h5`) at the
+    /// solver's write times. Default on.
+    pub snapshots: bool,
+    /// `contactWriteInterval`: put the contacts into every this many snapshots (0: never). Default 1.
+    pub contact_write_interval: u64,
     /// `diffusionBandWidth`: bandwidth b (m) of the diffusion-based averaging of the particle fields; 0 gives
     /// PCM. Default (None): 4 times the largest particle diameter, the paper's choice.
     pub diffusion_bandwidth: Option<f64>,
@@ -80,6 +85,8 @@ impl Default for CouplingConfig {
             interpolation: Interpolation::Cell,
             g: [0.0, -9.81, 0.0],
             trajectory_write_interval: 1,
+            snapshots: true,
+            contact_write_interval: 1,
             diffusion_bandwidth: None,
             diffusion_steps: 6,
             diffusion_tolerance: 1e-4,
@@ -187,6 +194,22 @@ pub const KEYWORDS: &[Keyword] = &[
         doc: "write postProcessing/particles every this many CFD steps, 0 for never (default 1)",
         set: |c, v| {
             c.trajectory_write_interval = parse_count(v)?;
+            Ok(())
+        },
+    },
+    Keyword {
+        name: "snapshots",
+        doc: "on/off: write postProcessing/snapshots/<startTime>/snapshots.h5 (particles, fluid fields, contacts) at the write times (default on)",
+        set: |c, v| {
+            c.snapshots = parse_switch(v)?;
+            Ok(())
+        },
+    },
+    Keyword {
+        name: "contactWriteInterval",
+        doc: "put the grain contacts into every this many snapshots, 0 for never (default 1)",
+        set: |c, v| {
+            c.contact_write_interval = parse_count(v)?;
             Ok(())
         },
     },

@@ -21,6 +21,8 @@ use crate::lammps::{Lammps, LocalAtoms};
 use crate::locate::{CellLocator, PolyMesh};
 use crate::mesh::MeshGraph;
 use crate::output::{TrajectoryWriter, TRAJECTORY_NUMBERS};
+use crate::probe::SnapshotProbe;
+use crate::snapshot::{hexahedra, FluidMesh, FluidSnapshot, RunInfo, SnapshotWriter};
 use crate::timing::{SediTimer, Timers, TimingWriter};
 use crate::vector3::norm;
 use mpi::collective::SystemOperation;
@@ -186,6 +188,10 @@ struct CoupledRun {
     dem_runs: u64,
     step: u64,
     trajectory: Option<TrajectoryWriter>,
+    /// LAMMPS's computes for the snapshots, and the snapshot file (rank 0)
+    probe: Option<SnapshotProbe>,
+    snapshots: Option<SnapshotWriter>,
+    snapshots_written: u64,
 }
 
 impl Drop for CoupledRun {
@@ -207,6 +213,9 @@ impl CoupledRun {
             dem_runs: 0,
             step: 0,
             trajectory: None,
+            probe: None,
+            snapshots: None,
+            snapshots_written: 0,
         }
     }
 
@@ -223,6 +232,8 @@ pub struct Bridge {
     mesh: Option<MeshGraph>,
     /// this rank's cells as polyhedra, for finding each particle's cell, and each local particle's last cell
     locator: Option<CellLocator>,
+    /// this rank's cells for the snapshot file: vertical extents, and vertices and hexahedra when all are hexahedra
+    snapshot_mesh: Option<(Vec<f64>, Vec<[f64; 3]>, Vec<[u32; 8]>)>,
     /// the bounding box of this rank's cells, and every rank's (gathered at the first coupling step)
     mesh_bounds: Bounds,
     rank_boxes: Option<RankBoxes>,
@@ -258,6 +269,7 @@ impl Bridge {
             fluid: None,
             mesh: None,
             locator: None,
+            snapshot_mesh: None,
             mesh_bounds: bounds_of(&[]),
             rank_boxes: None,
             last_cell: HashMap::new(),
@@ -308,6 +320,22 @@ impl Bridge {
     /// Hand the bridge this rank's cells as polyhedra, for locating the particles.
     pub fn set_polymesh(&mut self, mesh: &PolyMesh) -> Result<()> {
         self.locator = Some(CellLocator::new(mesh)?);
+        let n_cells = mesh.owner.iter().map(|&o| o as usize + 1).max().unwrap_or(0);
+        let mut extent = vec![[f64::INFINITY, f64::NEG_INFINITY]; n_cells];
+        for (f, face) in mesh.faces.iter().enumerate() {
+            let cells = [Some(mesh.owner[f] as usize), usize::try_from(mesh.neighbour[f]).ok()];
+            for c in cells.into_iter().flatten().filter(|&c| c < n_cells) {
+                for &v in face {
+                    let y = mesh.points[v as usize][1];
+                    extent[c] = [extent[c][0].min(y), extent[c][1].max(y)];
+                }
+            }
+        }
+        let height = extent.iter().map(|e| e[1] - e[0]).collect();
+        self.snapshot_mesh = Some(match hexahedra(mesh, n_cells) {
+            Some(hex) => (height, mesh.points.clone(), hex),
+            None => (height, Vec::new(), Vec::new()),
+        });
         self.mesh_bounds = bounds_of(&mesh.points);
         self.rank_boxes = None;
         self.last_cell.clear();
@@ -394,6 +422,15 @@ impl Bridge {
             )));
         }
         run.substeps = substeps(dt_cfd, lammps.timestep()?).map_err(script_error)?;
+        if self.config.snapshots {
+            let pair_style = run.fix_library.as_ref().and_then(|f| f.pair_style(lammps));
+            run.probe = Some(SnapshotProbe::define(lammps, pair_style.as_deref())?);
+            if self.comm.rank() == 0 {
+                let path = self.case_dir.join("postProcessing").join("snapshots").join(start_time).join("snapshots.h5");
+                let info = RunInfo { sim_box: lammps.simulation_box()?, gravity: self.config.g };
+                run.snapshots = Some(SnapshotWriter::create(&path, &info)?);
+            }
+        }
         if self.config.trajectory_write_interval > 0 && self.comm.rank() == 0 {
             run.trajectory = Some(TrajectoryWriter::create(&self.case_dir, start_time)?);
         }
@@ -762,6 +799,108 @@ impl Bridge {
             out.write_rows(&other)?;
         }
         out.flush()
+    }
+
+    /// Write a snapshot at a write time (collective): LAMMPS's grains with the fluid force of the last coupling
+    /// step and their contact counts, the contacts at `contactWriteInterval`, and the fluid fields: the fluid
+    /// velocity `u` (m/s) and kinematic pressure `p` (m^2/s^2) given per cell, eps_s and U_s of the last
+    /// coupling step. Everything goes to rank 0 one rank at a time. The mesh is written with the first.
+    pub fn write_snapshot(&mut self, time: f64, u: &[[f64; 3]], p: &[f64]) -> Result<()> {
+        let n = self.mesh()?.n_cells();
+        if u.len() != n || p.len() != n {
+            return Err(BridgeError::usage(format!("write_snapshot: {n} cells, but fields of other sizes given")));
+        }
+        let interval = self.config.contact_write_interval;
+        let run = self.running()?;
+        let (Some(probe), Some(lammps)) = (run.probe.as_ref(), run.lammps.as_ref()) else { return Ok(()) };
+        let with_contacts = interval > 0 && run.snapshots_written.is_multiple_of(interval);
+        let table = run.table();
+        let fluid_force = |tag: i32| {
+            let mut held = [SediHeldForce::default()];
+            table.lookup(&[tag], &mut held).map_or([0.0; 3], |_| held[0].force)
+        };
+        let grains = probe.gather(lammps, &self.comm, fluid_force, with_contacts)?;
+        let step = run.step;
+        let first = run.snapshots_written == 0;
+        // The fluid: this rank's cells as rows, gathered in rank order (the mesh's rows with the first snapshot).
+        let mesh = self.mesh()?;
+        let mut rows = Vec::with_capacity(n * 8);
+        for c in 0..n {
+            rows.push(self.eps_s[c]);
+            rows.extend_from_slice(&u[c]);
+            rows.extend_from_slice(&self.u_s[c]);
+            rows.push(p[c]);
+        }
+        let (height, points, hex) = self.snapshot_mesh.clone().unwrap_or_default();
+        let mut mesh_rows = Vec::new();
+        if first {
+            for c in 0..n {
+                mesh_rows.extend_from_slice(&mesh.centres()[c]);
+                mesh_rows.push(mesh.volumes()[c]);
+                mesh_rows.push(height.get(c).copied().unwrap_or(0.0));
+            }
+        }
+        let all_hex = hex.len() == n;
+        let root = self.comm.process_at_rank(0);
+        let mut hex_everywhere = 0i32;
+        if first {
+            self.comm.all_reduce_into(&i32::from(!all_hex), &mut hex_everywhere, SystemOperation::sum());
+        }
+        let hex_everywhere = hex_everywhere == 0;
+        if self.comm.rank() != 0 {
+            root.send(&rows[..]);
+            if first {
+                root.send(&mesh_rows[..]);
+                if hex_everywhere {
+                    root.send(&points.iter().flatten().copied().collect::<Vec<f64>>()[..]);
+                    root.send(&hex.iter().flatten().copied().collect::<Vec<u32>>()[..]);
+                }
+            }
+            self.running_mut()?.snapshots_written += 1;
+            return Ok(());
+        }
+        let mut fluid = FluidSnapshot::default();
+        let mut whole = FluidMesh::default();
+        let take = |rows: &[f64], mesh_rows: &[f64], fluid: &mut FluidSnapshot, whole: &mut FluidMesh| {
+            for r in rows.chunks_exact(8) {
+                fluid.eps_s.push(r[0]);
+                fluid.u.push([r[1], r[2], r[3]]);
+                fluid.u_s.push([r[4], r[5], r[6]]);
+                fluid.p.push(r[7]);
+            }
+            for r in mesh_rows.chunks_exact(5) {
+                whole.centre.push([r[0], r[1], r[2]]);
+                whole.volume.push(r[3]);
+                whole.height.push(r[4]);
+            }
+        };
+        take(&rows, &mesh_rows, &mut fluid, &mut whole);
+        if first && hex_everywhere {
+            whole.points = points;
+            whole.hexahedra = hex;
+        }
+        for r in 1..self.comm.size() {
+            let other = self.comm.process_at_rank(r);
+            let (rows, _) = other.receive_vec::<f64>();
+            let mesh_rows = if first { other.receive_vec::<f64>().0 } else { Vec::new() };
+            take(&rows, &mesh_rows, &mut fluid, &mut whole);
+            if first && hex_everywhere {
+                let offset = whole.points.len() as u32;
+                let (pts, _) = other.receive_vec::<f64>();
+                let (cells, _) = other.receive_vec::<u32>();
+                whole.points.extend(pts.chunks_exact(3).map(|c| [c[0], c[1], c[2]]));
+                whole.hexahedra.extend(cells.chunks_exact(8).map(|c| std::array::from_fn(|k| c[k] + offset)));
+            }
+        }
+        let run = self.running_mut()?;
+        let out = run.snapshots.as_mut().expect("rank 0 writes the snapshots");
+        if first {
+            out.write_mesh(&whole)?;
+        }
+        let (particles, contacts) = grains.expect("rank 0 gathers the grains");
+        out.write(time, step, &particles, Some(&fluid), contacts.as_ref())?;
+        run.snapshots_written += 1;
+        Ok(())
     }
 
     /// Advance LAMMPS by the M sub-steps of one CFD step, with the forces of the last `couple` held.

@@ -32,6 +32,10 @@ pub enum BridgeError {
     #[error("{0}")]
     Usage(String),
 
+    /// An HDF5 file of results cannot be written or read as expected (a missing dataset, a wrong shape, ...).
+    #[error("HDF5 file '{}': {object}: {message}", path.display())]
+    Hdf5 { path: PathBuf, object: String, message: String },
+
     /// An I/O failure while writing results.
     #[error("{context}: {source}")]
     Io { context: String, source: std::io::Error },

@@ -53,7 +53,7 @@ fn status_of(e: &BridgeError) -> SediStatus {
         | BridgeError::Particle { .. } => SediStatus::InputError,
         BridgeError::Lammps(_) => SediStatus::LammpsError,
         BridgeError::Usage(_) => SediStatus::UsageError,
-        BridgeError::Io { .. } => SediStatus::IoError,
+        BridgeError::Io { .. } | BridgeError::Hdf5 { .. } => SediStatus::IoError,
     }
 }
 
@@ -352,6 +352,19 @@ pub unsafe extern "C" fn sedi_bridge_timing(b: *mut SediBridge, time: f64, secon
         let t = bridge(b)?.timing(time)?;
         out.copy_from_slice(&t.seconds);
         Ok(())
+    })
+}
+
+/// Write a snapshot at simulated time `time` (collective): the fluid velocity `u` (3 n_cells, m/s) and kinematic
+/// pressure `p` (n_cells, m^2/s^2) of this rank's cells, with the grains, their contacts and the particle phase
+/// (see `Bridge::write_snapshot`).
+#[no_mangle]
+pub unsafe extern "C" fn sedi_bridge_write_snapshot(b: *mut SediBridge, time: f64, n_cells: i32, u: *const f64, p: *const f64) -> SediStatus {
+    guard(|| {
+        let n = count(n_cells, "n_cells")?;
+        let u = slice(u as *const [f64; 3], n, "u")?;
+        let p = slice(p, n, "p")?;
+        bridge(b)?.write_snapshot(time, u, p)
     })
 }
 

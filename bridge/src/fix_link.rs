@@ -187,6 +187,7 @@ fn fix_library_path() -> Result<std::path::PathBuf> {
 /// The entry points of the fix library.
 pub struct FixLibrary {
     refresh: unsafe extern "C" fn(*mut libc::c_void) -> i32,
+    pair_style: unsafe extern "C" fn(*mut libc::c_void) -> *const libc::c_char,
 }
 
 impl FixLibrary {
@@ -197,6 +198,12 @@ impl FixLibrary {
             return Err(BridgeError::Lammps("the fix library could not refresh the fluid forces".into()));
         }
         Ok(())
+    }
+
+    /// The name of the pair style of `lammps`, if the script defines one.
+    pub fn pair_style(&self, lammps: &crate::lammps::Lammps) -> Option<String> {
+        let name = unsafe { (self.pair_style)(lammps.raw()) };
+        (!name.is_null()).then(|| unsafe { std::ffi::CStr::from_ptr(name) }.to_string_lossy().into_owned())
     }
 }
 
@@ -214,18 +221,20 @@ pub fn register_fix_styles(lammps: &crate::lammps::Lammps, ctx: *mut ForceTable)
     }
     type Register = unsafe extern "C" fn(*mut libc::c_void, *mut ForceTable) -> i32;
     type Refresh = unsafe extern "C" fn(*mut libc::c_void) -> i32;
+    type PairStyle = unsafe extern "C" fn(*mut libc::c_void) -> *const libc::c_char;
     // The library stays loaded for the life of the process: LAMMPS keeps pointers to its fix creators.
     let lib = unsafe { libloading::Library::new(&path) }
         .map_err(|e| BridgeError::Lammps(format!("cannot load {}: {e}", path.display())))?;
     let symbol_error = |e: libloading::Error| BridgeError::Lammps(format!("{}: {e}", path.display()));
-    let (status, refresh) = unsafe {
+    let (status, refresh, pair_style) = unsafe {
         let register: libloading::Symbol<Register> = lib.get(b"sedi_lammps_register_fix\0").map_err(symbol_error)?;
         let refresh: libloading::Symbol<Refresh> = lib.get(b"sedi_lammps_refresh_forces\0").map_err(symbol_error)?;
-        (register(lammps.raw(), ctx), *refresh)
+        let pair_style: libloading::Symbol<PairStyle> = lib.get(b"sedi_lammps_pair_style\0").map_err(symbol_error)?;
+        (register(lammps.raw(), ctx), *refresh, *pair_style)
     };
     std::mem::forget(lib);
     if status != 0 {
         return Err(BridgeError::Lammps(format!("{} could not register fix fluid/drag", path.display())));
     }
-    Ok(FixLibrary { refresh })
+    Ok(FixLibrary { refresh, pair_style })
 }

@@ -33,6 +33,13 @@ pub struct LocalAtoms {
     pub mass: Vec<f64>,
 }
 
+// Selectors of lammps_extract_compute (library.h).
+const LMP_STYLE_ATOM: i32 = 1;
+const LMP_STYLE_LOCAL: i32 = 2;
+const LMP_TYPE_ARRAY: i32 = 2;
+const LMP_SIZE_ROWS: i32 = 4;
+const LMP_SIZE_COLS: i32 = 5;
+
 pub struct Lammps {
     lib: sys::LammpsLibrary,
     handle: *mut c_void,
@@ -137,7 +144,7 @@ impl Lammps {
 
     /// Copy the owned atoms' state (atom style sphere: radius and rmass per atom).
     pub fn local_atoms(&self) -> Result<LocalAtoms> {
-        let nlocal = unsafe { *(self.global_ptr("nlocal")? as *const i32) } as usize;
+        let nlocal = self.nlocal()?;
         let mut atoms = LocalAtoms::default();
         if nlocal == 0 {
             return Ok(atoms);
@@ -169,6 +176,98 @@ impl Lammps {
             atoms.mass = std::slice::from_raw_parts(rmass, nlocal).to_vec();
         }
         Ok(atoms)
+    }
+}
+
+impl Lammps {
+    /// Number of owned atoms on this rank.
+    pub fn nlocal(&self) -> Result<usize> {
+        Ok(unsafe { *(self.global_ptr("nlocal")? as *const i32) } as usize)
+    }
+
+    /// The current DEM step number.
+    pub fn step(&self) -> Result<u64> {
+        Ok(unsafe { *(self.global_ptr("ntimestep")? as *const i64) }.max(0) as u64)
+    }
+
+    /// The simulated time (s): LAMMPS's `atime` plus the steps since `atimestep`.
+    pub fn time(&self) -> Result<f64> {
+        let atime = unsafe { *(self.global_ptr("atime")? as *const f64) };
+        let atimestep = unsafe { *(self.global_ptr("atimestep")? as *const i64) };
+        Ok(atime + (self.step()? as i64 - atimestep) as f64 * self.timestep()?)
+    }
+
+    /// The atom types of the owned atoms.
+    pub fn atom_types(&self) -> Result<Vec<i32>> {
+        let n = self.nlocal()?;
+        let p = self.atom_ptr("type")? as *const i32;
+        if p.is_null() || n == 0 {
+            return Ok(Vec::new());
+        }
+        Ok(unsafe { std::slice::from_raw_parts(p, n) }.to_vec())
+    }
+
+    fn compute_ptr(&self, id: &str, style: i32, kind: i32) -> Result<*mut c_void> {
+        let c = cstring(id)?;
+        let p = unsafe { self.lib.lammps_extract_compute(self.handle, c.as_ptr(), style, kind) };
+        if p.is_null() {
+            return Err(BridgeError::Lammps(format!("compute '{id}' gives no such data")));
+        }
+        Ok(p)
+    }
+
+    /// Column `col` of a per-atom array compute, for the owned atoms.
+    pub fn compute_peratom_column(&self, id: &str, col: usize) -> Result<Vec<f64>> {
+        let n = self.nlocal()?;
+        let p = self.compute_ptr(id, LMP_STYLE_ATOM, LMP_TYPE_ARRAY)? as *const *const f64;
+        Ok(if n == 0 { Vec::new() } else { unsafe { std::slice::from_raw_parts(p, n).iter().map(|r| *r.add(col)).collect() } })
+    }
+
+    /// A local array compute's rows on this rank, flattened, and its number of columns.
+    pub fn compute_local_array(&self, id: &str) -> Result<(Vec<f64>, usize)> {
+        let rows = unsafe { *(self.compute_ptr(id, LMP_STYLE_LOCAL, LMP_SIZE_ROWS)? as *const i32) } as usize;
+        let cols = unsafe { *(self.compute_ptr(id, LMP_STYLE_LOCAL, LMP_SIZE_COLS)? as *const i32) } as usize;
+        if rows == 0 {
+            return Ok((Vec::new(), cols));
+        }
+        let p = self.compute_ptr(id, LMP_STYLE_LOCAL, LMP_TYPE_ARRAY)? as *const *const f64;
+        let mut out = Vec::with_capacity(rows * cols);
+        unsafe {
+            for r in std::slice::from_raw_parts(p, rows) {
+                out.extend_from_slice(std::slice::from_raw_parts(*r, cols));
+            }
+        }
+        Ok((out, cols))
+    }
+
+    /// Create atoms of sphere style from tags, types and positions, and give them radii and masses (needs
+    /// `atom_modify map array` before the box is created).
+    pub fn create_spheres(&self, tag: &[i32], kind: &[i32], x: &[[f64; 3]], radius: &[f64], mass: &[f64]) -> Result<()> {
+        let n = tag.len();
+        let flat: Vec<f64> = x.iter().flatten().copied().collect();
+        let created = unsafe {
+            self.lib.lammps_create_atoms(
+                self.handle,
+                n as i32,
+                tag.as_ptr(),
+                kind.as_ptr(),
+                flat.as_ptr(),
+                std::ptr::null(),
+                std::ptr::null(),
+                0,
+            )
+        };
+        if created != n as i32 {
+            return Err(BridgeError::Lammps(format!("created {created} of {n} atoms (some outside the box?)")));
+        }
+        for (name, values) in [("radius", radius), ("rmass", mass)] {
+            let c = cstring(name)?;
+            let mut data = values.to_vec();
+            unsafe {
+                self.lib.lammps_scatter_atoms(self.handle, c.as_ptr() as *mut _, 1, 1, data.as_mut_ptr() as *mut c_void)
+            };
+        }
+        Ok(())
     }
 }
 

@@ -4,11 +4,11 @@
 //! - [`closures`]: fluid–particle forces;
 //! - [`mesh`], [`halo`], [`averaging`]: the mesh graph, processor exchange, deposition and diffusion smoothing;
 //! - [`locate`], [`interpolate`]: the cell of a point on a polyhedral mesh, and cell fields at particles;
-//! - [`lammps`]: LAMMPS hosted through its C library interface;
+//! - [`lammps`], [`probe`]: LAMMPS hosted through its C library interface, and snapshots of its grains;
 //! - [`exchange`]: routing particle records between LAMMPS's and OpenFOAM's decompositions;
 //! - [`fix_link`]: the force table shared with `fix fluid/drag`;
 //! - [`coupling`]: one coupled run, step by step;
-//! - [`output`], [`timing`]: the particle table and the timing breakdown written during a run;
+//! - [`output`], [`timing`], [`snapshot`]: the particle table, the timing breakdown and the HDF5 snapshots;
 //! - [`ffi`]: the C ABI used by the solver and the fix.
 
 pub mod averaging;
@@ -25,6 +25,8 @@ pub mod lammps;
 pub mod locate;
 pub mod mesh;
 pub mod output;
+pub mod probe;
+pub mod snapshot;
 pub mod timing;
 pub mod vector3;
 #[doc(hidden)]

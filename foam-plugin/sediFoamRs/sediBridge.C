@@ -391,6 +391,27 @@ void Foam::sediBridge::evolve()
 }
 
 
+void Foam::sediBridge::writeSnapshot
+(
+    const volVectorField& U,
+    const volScalarField& p
+)
+{
+    check
+    (
+        sedi_bridge_write_snapshot
+        (
+            handle_,
+            U.time().value(),
+            U.size(),
+            reinterpret_cast<const double*>(U.primitiveField().cdata()),
+            p.primitiveField().cdata()
+        ),
+        "snapshot"
+    );
+}
+
+
 void Foam::sediBridge::addTime(SediTimer part, scalar seconds)
 {
     check(sedi_bridge_add_time(handle_, part, seconds), "timing");

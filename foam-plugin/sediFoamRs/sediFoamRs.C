@@ -137,6 +137,10 @@ int main(int argc, char *argv[])
         ++stepsDone;
 
         runTime.write();
+        if (bridge.valid() && runTime.writeTime())
+        {
+            bridge->writeSnapshot(U, p);
+        }
 
         runTime.printExecutionTime(Info);
 

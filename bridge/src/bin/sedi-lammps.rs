@@ -3,21 +3,64 @@
 //! For the DEM-only stages of a case (pouring and settling a bed, say) with the same LAMMPS the coupled solver
 //! hosts. `fix fluid/drag` needs the fluid, so here it stops with a message that says so.
 //!
-//! Usage: `sedi-lammps -in SCRIPT [LAMMPS options...]`, serial or under `mpirun`.
+//! Usage: `sedi-lammps -in SCRIPT [--snapshot FILE.h5 [--gravity GX GY GZ]] [LAMMPS options...]`, serial or under
+//! `mpirun`. With `--snapshot`, the state at the end of the script (grains, contact counts and contacts) is
+//! written as one snapshot of an HDF5 file (see `sedibridge::snapshot`), for `sedi-post`.
 
 use sedibridge::fix_link::register_fix_styles;
 use sedibridge::lammps::Lammps;
+use sedibridge::probe::SnapshotProbe;
+use sedibridge::snapshot::{RunInfo, SnapshotWriter};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-const USAGE: &str = "usage: sedi-lammps -in SCRIPT [LAMMPS command-line options, e.g. -log FILE -var NAME VALUE]";
+const USAGE: &str = "usage: sedi-lammps -in SCRIPT [--snapshot FILE.h5 [--gravity GX GY GZ]] \
+[LAMMPS command-line options, e.g. -log FILE -var NAME VALUE]";
+const HELP: &str = "Runs a LAMMPS input script with fix styles of sediFoamRs registered, without a fluid.
+  --snapshot FILE.h5   at the end of the script, write the grains (tag, type, d, density, x, v, contact count)
+                       and their contacts (ids, normal and tangential force, branch vector) to FILE.h5, the
+                       snapshot format of sediFoamRs runs, which sedi-post reads (needs a gran/* or granular
+                       pair style for the contacts)
+  --gravity GX GY GZ   the gravitational acceleration recorded in that file, m/s^2 (default 0 -9.81 0); sedi-post
+                       normalises contact forces by the grains' weight with it";
+
+/// Remove `flag` and its `n` values from `args`; None if absent, an error if values are missing.
+fn take_option(args: &mut Vec<String>, flag: &str, n: usize) -> Result<Option<Vec<String>>, String> {
+    let Some(pos) = args.iter().position(|a| a == flag) else { return Ok(None) };
+    if pos + n >= args.len() {
+        return Err(format!("{flag} needs {n} value(s)"));
+    }
+    let values: Vec<String> = args.drain(pos..pos + 1 + n).skip(1).collect();
+    Ok(Some(values))
+}
 
 fn main() -> ExitCode {
     let mut args: Vec<String> = std::env::args().skip(1).collect();
     if args.iter().any(|a| a == "-h" || a == "--help") {
-        println!("{USAGE}\nRuns a LAMMPS input script with fix styles of sediFoamRs registered, without a fluid.");
+        println!("{USAGE}\n{HELP}");
         return ExitCode::SUCCESS;
     }
+    let snapshot = match take_option(&mut args, "--snapshot", 1) {
+        Ok(v) => v.map(|v| PathBuf::from(&v[0])),
+        Err(e) => {
+            eprintln!("sedi-lammps: {e}\n{USAGE}");
+            return ExitCode::from(2);
+        }
+    };
+    let gravity = match take_option(&mut args, "--gravity", 3) {
+        Ok(None) => [0.0, -9.81, 0.0],
+        Ok(Some(v)) => match v.iter().map(|c| c.parse::<f64>()).collect::<Result<Vec<f64>, _>>() {
+            Ok(g) if g.iter().all(|c| c.is_finite()) => [g[0], g[1], g[2]],
+            _ => {
+                eprintln!("sedi-lammps: --gravity needs three numbers (m/s^2), got {v:?}");
+                return ExitCode::from(2);
+            }
+        },
+        Err(e) => {
+            eprintln!("sedi-lammps: {e}\n{USAGE}");
+            return ExitCode::from(2);
+        }
+    };
     let Some(pos) = args.iter().position(|a| a == "-in" || a == "-i") else {
         eprintln!("sedi-lammps: no input script given\n{USAGE}");
         return ExitCode::from(2);
@@ -35,11 +78,27 @@ fn main() -> ExitCode {
         eprintln!("sedi-lammps: MPI could not be initialised");
         return ExitCode::FAILURE;
     };
-    let result = (|| {
+    let result = (|| -> sedibridge::error::Result<()> {
         use mpi::topology::Communicator;
-        let lammps = Lammps::open(universe.world().duplicate(), &args)?;
-        register_fix_styles(&lammps, std::ptr::null_mut())?;
-        lammps.file(&script)
+        let comm = universe.world().duplicate();
+        let lammps = Lammps::open(comm.duplicate(), &args)?;
+        let fixes = register_fix_styles(&lammps, std::ptr::null_mut())?;
+        lammps.file(&script)?;
+        let Some(path) = snapshot else { return Ok(()) };
+        let probe = SnapshotProbe::define(&lammps, fixes.pair_style(&lammps).as_deref())?;
+        if !probe.has_contacts() {
+            eprintln!("sedi-lammps: the pair style is not granular: the snapshot has no contacts");
+        }
+        lammps.command("run 0 post no")?; // initialises the computes and builds the neighbour lists
+        let step = lammps.step()?;
+        if let Some((particles, contacts)) = probe.gather(&lammps, &comm, |_| [0.0; 3], true)? {
+            let info = RunInfo { sim_box: lammps.simulation_box()?, gravity };
+            let mut out = SnapshotWriter::create(&path, &info)?;
+            out.write(lammps.time()?, step, &particles, None, contacts.as_ref())?;
+            println!("sedi-lammps: wrote {} grains and {} contacts to {}", particles.len(),
+                     contacts.map_or(0, |c| c.len()), path.display());
+        }
+        Ok(())
     })();
     match result {
         Ok(()) => ExitCode::SUCCESS,

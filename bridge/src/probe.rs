@@ -1,0 +1,137 @@
+//! Taking a snapshot of LAMMPS's grains: their state, contact counts and contacts, gathered to rank 0.
+//!
+//! The contacts come from LAMMPS's own computes, defined here before the first run (which initialises them):
+//! `pair/local fx fy fz p1 p2 p3` with `property/local patom1 patom2`, both with `cutoff radius`, so that the two
+//! list the same overlapping pairs in the same order. Each grain's contact count is its number of such pairs:
+//! grains that overlap, whose contact carries a force (`contact/atom` would also count pairs exactly touching,
+//! such as the neighbours in a generated hexagonal layer). For the `gran/*` and
+//! `granular` pair styles `fx fy fz` is the normal force on the first atom (its spring and dashpot) and `p1 p2 p3`
+//! the tangential force on it. Other pair styles have no contacts to report.
+
+use crate::error::{BridgeError, Result};
+use crate::exchange::SimulationBox;
+use crate::lammps::Lammps;
+use crate::snapshot::{Contacts, ParticleSnapshot};
+use mpi::topology::{Communicator, SimpleCommunicator};
+use mpi::traits::{Destination, Source};
+use std::collections::HashMap;
+
+const PAIRS: &str = "sedi_snapshot_pairs";
+const PAIR_IDS: &str = "sedi_snapshot_pair_ids";
+/// Doubles per particle row: tag, type, d, density, x (3), v (3), fluid force (3).
+const PARTICLE_ROW: usize = 13;
+/// Doubles per contact row: the two tags, normal force (3), tangential force (3).
+const CONTACT_ROW: usize = 8;
+
+/// Whether the pair style computes granular contacts whose forces `pair/local` can report.
+pub fn is_granular(pair_style: &str) -> bool {
+    pair_style.starts_with("gran/") || pair_style == "granular"
+}
+
+/// The computes of a LAMMPS instance that snapshots read.
+pub struct SnapshotProbe {
+    granular: bool,
+}
+
+impl SnapshotProbe {
+    /// Define the computes, if the pair style is granular (`pair_style`: the script's, if any). Call before the
+    /// first `run`.
+    pub fn define(lammps: &Lammps, pair_style: Option<&str>) -> Result<Self> {
+        let granular = pair_style.is_some_and(is_granular);
+        if granular {
+            lammps.command(&format!("compute {PAIRS} all pair/local fx fy fz p1 p2 p3 cutoff radius"))?;
+            lammps.command(&format!("compute {PAIR_IDS} all property/local patom1 patom2 cutoff radius"))?;
+        }
+        Ok(SnapshotProbe { granular })
+    }
+
+    /// Whether the snapshots carry contacts (a granular pair style).
+    pub fn has_contacts(&self) -> bool {
+        self.granular
+    }
+
+    /// Take a snapshot (collective over `comm`, LAMMPS's communicator): this rank's atoms, with the fluid force
+    /// of each from `fluid_force(tag)`, and their contacts; rank 0 returns the whole, sorted by tag, with each
+    /// grain's contact count, and the contacts with their branch vectors (the minimum image in LAMMPS's box) if
+    /// `with_contacts`; the other ranks return None.
+    pub fn gather(
+        &self,
+        lammps: &Lammps,
+        comm: &SimpleCommunicator,
+        fluid_force: impl Fn(i32) -> [f64; 3],
+        with_contacts: bool,
+    ) -> Result<Option<(ParticleSnapshot, Option<Contacts>)>> {
+        let atoms = lammps.local_atoms()?;
+        let kind = lammps.atom_types()?;
+        let mut rows = Vec::with_capacity(atoms.tag.len() * PARTICLE_ROW);
+        for i in 0..atoms.tag.len() {
+            let d = 2.0 * atoms.radius[i];
+            rows.push(f64::from(atoms.tag[i]));
+            rows.push(f64::from(kind[i]));
+            rows.push(d);
+            rows.push(atoms.mass[i] / (std::f64::consts::PI / 6.0 * d.powi(3)));
+            rows.extend_from_slice(&atoms.x[i]);
+            rows.extend_from_slice(&atoms.v[i]);
+            rows.extend_from_slice(&fluid_force(atoms.tag[i]));
+        }
+        let mut contact_rows = Vec::new();
+        if self.granular {
+            let (forces, fc) = lammps.compute_local_array(PAIRS)?;
+            let (ids, ic) = lammps.compute_local_array(PAIR_IDS)?;
+            if fc != 6 || ic != 2 || forces.len() / 6 != ids.len() / 2 {
+                return Err(BridgeError::Lammps(format!(
+                    "compute pair/local and property/local disagree: {} and {} pairs",
+                    forces.len() / fc.max(1),
+                    ids.len() / ic.max(1)
+                )));
+            }
+            for (f, id) in forces.chunks_exact(6).zip(ids.chunks_exact(2)) {
+                contact_rows.extend_from_slice(id);
+                contact_rows.extend_from_slice(f);
+            }
+        }
+        let root = comm.process_at_rank(0);
+        if comm.rank() != 0 {
+            root.send(&rows[..]);
+            root.send(&contact_rows[..]);
+            return Ok(None);
+        }
+        for r in 1..comm.size() {
+            rows.extend(comm.process_at_rank(r).receive_vec::<f64>().0);
+            contact_rows.extend(comm.process_at_rank(r).receive_vec::<f64>().0);
+        }
+        let mut p = ParticleSnapshot::default();
+        for r in rows.chunks_exact(PARTICLE_ROW) {
+            p.tag.push(r[0] as i32);
+            p.kind.push(r[1] as i32);
+            p.d.push(r[2]);
+            p.density.push(r[3]);
+            p.x.push([r[4], r[5], r[6]]);
+            p.v.push([r[7], r[8], r[9]]);
+            p.fluid_force.push([r[10], r[11], r[12]]);
+            p.contacts.push(0);
+        }
+        p.sort_by_tag();
+        let contacts = contacts_of(&contact_rows, &mut p, &lammps.simulation_box()?)?;
+        Ok(Some((p, (with_contacts && self.granular).then_some(contacts))))
+    }
+}
+
+/// The contacts from gathered rows, with branch vectors from the particles' positions; counts each grain's.
+fn contacts_of(rows: &[f64], p: &mut ParticleSnapshot, sim_box: &SimulationBox) -> Result<Contacts> {
+    let index: HashMap<i32, usize> = p.tag.iter().enumerate().map(|(i, &t)| (t, i)).collect();
+    let mut c = Contacts::default();
+    for r in rows.chunks_exact(CONTACT_ROW) {
+        let (a, b) = (r[0] as i32, r[1] as i32);
+        let (Some(&i), Some(&j)) = (index.get(&a), index.get(&b)) else {
+            return Err(BridgeError::Lammps(format!("a contact between atoms {a} and {b}, one of which LAMMPS does not own")));
+        };
+        p.contacts[i] += 1;
+        p.contacts[j] += 1;
+        c.ids.push([a, b]);
+        c.normal_force.push([r[2], r[3], r[4]]);
+        c.tangential_force.push([r[5], r[6], r[7]]);
+        c.branch.push(sim_box.minimum_image(p.x[i], p.x[j]));
+    }
+    Ok(c)
+}

@@ -1,0 +1,15 @@
+//! sedipost: the quantities of the sheet-flow paper from sediFoamRs snapshot files (`sedibridge::snapshot`).
+//!
+//! - [`kernel`]: Gaussian-kernel profiles of particle quantities (the paper's appendix, Eqs. A.1–A.2);
+//! - [`eulerian`]: horizontally averaged fluid profiles, phase averages, the transport rate q_sf (Eq. 9);
+//! - [`micro`]: coordination numbers, contact forces, probability densities;
+//! - [`voronoi`]: Voronoi solid fractions through LAMMPS's `compute voronoi/atom` (voro++);
+//! - [`vtk`]: the contact-force network as VTK polydata;
+//! - [`table`]: the whitespace-separated tables the commands write.
+
+pub mod eulerian;
+pub mod kernel;
+pub mod micro;
+pub mod table;
+pub mod voronoi;
+pub mod vtk;

@@ -1,0 +1,61 @@
+//! Voronoi solid fractions through LAMMPS's `compute voronoi/atom` (voro++, as the paper's Appendix A.1).
+//!
+//! The grains of a snapshot are recreated in a LAMMPS of their own with the run's box: periodic where the run
+//! was (x and z in the sheet-flow cases) and bounded by the box's faces elsewhere (the bottom and the top). The
+//! tessellation is radical (Laguerre: weighted by the radii, the plain one for equal grains). Each grain's
+//! fraction is its volume over its cell's. Across periodic sides LAMMPS sees images within the communication
+//! cutoff: a cell wider than it (a grain far from any other) comes out truncated.
+
+use mpi::topology::SimpleCommunicator;
+use std::path::Path;
+use sedibridge::lammps::Lammps;
+use sedibridge::snapshot::{ParticleSnapshot, RunInfo};
+
+/// The Voronoi solid fraction of each grain of `p` (in its order), with `cutoff` (m) the ghost-atom reach.
+/// LAMMPS's output goes to `log` only (an error there ends the process, after the checks made here).
+pub fn solid_fractions(comm: SimpleCommunicator, info: &RunInfo, p: &ParticleSnapshot, cutoff: f64, log: &Path) -> Result<Vec<f64>, String> {
+    if p.is_empty() {
+        return Err("the snapshot has no particles".into());
+    }
+    let args = ["-log".into(), log.to_string_lossy().into_owned(), "-screen".into(), "none".into(), "-nocite".into()];
+    let lmp = Lammps::open(comm, &args).map_err(|e| e.to_string())?;
+    let (lo, hi) = (info.sim_box.lo, info.sim_box.hi);
+    if let Some(i) = (0..p.len()).find(|&i| (0..3).any(|d| !(p.x[i][d] >= lo[d] && p.x[i][d] <= hi[d]))) {
+        return Err(format!("grain {} at {:?} is outside the run's box {lo:?} .. {hi:?}", p.tag[i], p.x[i]));
+    }
+    let boundary: Vec<&str> = info.sim_box.periodic.iter().map(|&b| if b { "p" } else { "f" }).collect();
+    let types = p.kind.iter().copied().max().unwrap_or(1).max(1);
+    let run = |c: &str| lmp.command(c).map_err(|e| e.to_string());
+    for c in [
+        "units si".to_string(),
+        "atom_style sphere".into(),
+        "atom_modify map array".into(),
+        format!("boundary {}", boundary.join(" ")),
+        format!("region sedi_box block {} {} {} {} {} {}", lo[0], hi[0], lo[1], hi[1], lo[2], hi[2]),
+        format!("create_box {types} sedi_box"),
+    ] {
+        run(&c)?;
+    }
+    let radius: Vec<f64> = p.d.iter().map(|d| 0.5 * d).collect();
+    // This LAMMPS only tessellates: its masses are the grains' volumes (density 1), from which an atom-style
+    // variable gives the radii (a variable cannot read a compute of radii between runs).
+    let mass: Vec<f64> = p.d.iter().map(|d| std::f64::consts::PI / 6.0 * d.powi(3)).collect();
+    lmp.create_spheres(&p.tag, &p.kind, &p.x, &radius, &mass).map_err(|e| e.to_string())?;
+    for c in [
+        format!("comm_modify cutoff {cutoff}"),
+        "variable sedi_r atom (3*mass/(4*PI))^(1/3)".into(),
+        "compute sedi_voronoi all voronoi/atom radius v_sedi_r".into(),
+        "run 0 post no".into(),
+    ] {
+        run(&c)?;
+    }
+    let volume = lmp.compute_peratom_column("sedi_voronoi", 0).map_err(|e| e.to_string())?;
+    let atoms = lmp.local_atoms().map_err(|e| e.to_string())?;
+    let index = crate::micro::index_of(p);
+    let mut fraction = vec![f64::NAN; p.len()];
+    for (k, t) in atoms.tag.iter().enumerate() {
+        let i = index[t];
+        fraction[i] = std::f64::consts::PI / 6.0 * p.d[i].powi(3) / volume[k];
+    }
+    Ok(fraction)
+}

@@ -1,0 +1,41 @@
+//! The contact-force network as VTK XML polydata (`.vtp`): one line per contact, from the second grain's centre
+//! along the branch vector to the first's (so a contact across a periodic side is drawn at the grain that holds
+//! it, not across the box), with the normal force magnitude (N) and its ratio to the mean weight of the pair's
+//! grains as cell data. In ParaView: the Tube filter, scaled by the force.
+
+use sedibridge::snapshot::{Contacts, ParticleSnapshot};
+use std::fmt::Write as _;
+use std::path::Path;
+
+pub fn write_network(path: &Path, p: &ParticleSnapshot, c: &Contacts, g: f64) -> Result<(), String> {
+    let index = crate::micro::index_of(p);
+    let mut points = String::new();
+    let (mut force, mut ratio) = (String::new(), String::new());
+    for (k, &[a, b]) in c.ids.iter().enumerate() {
+        let (i, j) = match (index.get(&a), index.get(&b)) {
+            (Some(&i), Some(&j)) => (i, j),
+            _ => return Err(format!("contact {k} names grains {a} and {b}, not both in the snapshot")),
+        };
+        let from = p.x[j];
+        let to: Vec<f64> = (0..3).map(|d| from[d] + c.branch[k][d]).collect();
+        let _ = writeln!(points, "{:e} {:e} {:e} {:e} {:e} {:e}", from[0], from[1], from[2], to[0], to[1], to[2]);
+        let f = c.normal_force[k].iter().map(|v| v * v).sum::<f64>().sqrt();
+        let _ = write!(force, "{f:e} ");
+        let _ = write!(ratio, "{:e} ", f / (0.5 * (p.mass(i) + p.mass(j)) * g));
+    }
+    let m = c.len();
+    let connectivity: String = (0..2 * m).map(|i| format!("{i} ")).collect();
+    let offsets: String = (1..=m).map(|i| format!("{} ", 2 * i)).collect();
+    let xml = format!(
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n<PolyData>\n\
+<Piece NumberOfPoints=\"{np}\" NumberOfVerts=\"0\" NumberOfLines=\"{m}\" NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n\
+<Points><DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n{points}</DataArray></Points>\n\
+<Lines><DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">{connectivity}</DataArray>\n\
+<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">{offsets}</DataArray></Lines>\n\
+<CellData Scalars=\"normal_force\"><DataArray type=\"Float64\" Name=\"normal_force\" format=\"ascii\">{force}</DataArray>\n\
+<DataArray type=\"Float64\" Name=\"normal_force_over_weight\" format=\"ascii\">{ratio}</DataArray></CellData>\n\
+</Piece>\n</PolyData>\n</VTKFile>\n",
+        np = 2 * m
+    );
+    std::fs::write(path, xml).map_err(|e| format!("write {}: {e}", path.display()))
+}
