@@ -4,6 +4,7 @@ walls, Syamlal-O'Brien drag at the averaged eps_f, 0.4 s (the hindered settling 
 LAMMPS along y). The two runs keep the same grains at every step, and the beds they build agree."""
 import glob
 
+import h5py
 import numpy as np
 import pytest
 
@@ -68,8 +69,14 @@ def summary(case):
     times, counts = np.unique(np.round(t["time"], 9), return_counts=True)
     last = t["time"] == t["time"].max()
     dump = np.loadtxt(sorted(glob.glob(str(case / "bed.*.dump")))[-1], skiprows=9)
+    dump = dump[np.argsort(dump[:, 0])]
+    with h5py.File(case / "postProcessing" / "snapshots" / "0" / "snapshots.h5") as f:
+        s = f["snapshots"][sorted(f["snapshots"])[-1]]
+        snapshot = {"time": s.attrs["time"], "tag": s["particles/tag"][:], "x": s["particles/x"][:],
+                    "contacts": s["particles/contacts"][:], "pairs": s["contacts/ids"][:],
+                    "eps_s": s["fluid/eps_s"][:], "volume": f["mesh/volume"][:], "d": s["particles/d"][:]}
     return {"counts": counts, "steps": len(times), "height": t["y"][last].mean(), "cn": dump[:, 4].mean(),
-            "eps_f_min": t["epsf"].min()}
+            "eps_f_min": t["epsf"].min(), "dump": dump, "snapshot": snapshot}
 
 
 @pytest.fixture(scope="module")
@@ -80,6 +87,22 @@ def runs(tmp_path_factory):
 def test_no_grain_lost_or_doubled(runs):
     for r in runs:
         assert r["steps"] == 4000 and np.all(r["counts"] == 490)
+
+
+def test_snapshot_holds_the_bed_with_lammps_own_contact_counts(runs):
+    """The snapshot at the end (t = 0.4 s): every grain, at the positions of LAMMPS's dump of the same step, with
+    each grain's contacts counted as LAMMPS's compute contact/atom counts them; on 2 ranks the pairs that cross the
+    ranks' border are each listed once. The averaged solid fraction in the file holds the grains' volume."""
+    for r in runs:
+        s, dump = r["snapshot"], r["dump"]
+        assert abs(s["time"] - 0.4) < 1e-9
+        assert np.array_equal(s["tag"], dump[:, 0].astype(int))
+        assert np.allclose(s["x"], dump[:, 1:4], rtol=5e-6, atol=0)  # the dump prints 6 digits
+        assert np.array_equal(s["contacts"], dump[:, 4].astype(int))
+        pairs = np.sort(s["pairs"], axis=1)
+        assert len(np.unique(pairs, axis=0)) == len(pairs) and 2 * len(pairs) == s["contacts"].sum()
+        grains = (np.pi / 6 * s["d"] ** 3).sum()
+        assert abs((s["eps_s"] * s["volume"]).sum() / grains - 1) < 1e-10
 
 
 def test_one_and_two_ranks_build_the_same_bed(runs):
