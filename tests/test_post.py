@@ -146,6 +146,41 @@ def test_force_network_lines_carry_the_contacts(poured):
     assert f'NumberOfLines="{len(contacts)}"' in text
     forces = text.split('Name="normal_force" format="ascii">')[1].split("<")[0].split()
     assert np.allclose(np.array(forces, float), np.linalg.norm(contacts, axis=1), rtol=1e-12)
+    # ParaView reads it: as many lines, each as long as its contact's branch vector
+    script = folder / "read_network.py"
+    script.write_text("import sys\nfrom paraview.simple import XMLPolyDataReader, CellSize, servermanager\n"
+                      "data = servermanager.Fetch(CellSize(Input=XMLPolyDataReader(FileName=[sys.argv[1]])))\n"
+                      "lengths = data.GetCellData().GetArray('Length')\n"
+                      "print('lines', data.GetNumberOfLines(), *[lengths.GetValue(i) for i in range(data.GetNumberOfLines())])\n")
+    code, out = run(["pvbatch", str(script), str(folder / "post" / "network.vtp")], folder)
+    line = next(line for line in out.splitlines() if line.startswith("lines"))
+    values = np.array(line.split()[1:], float)
+    with h5py.File(h5) as f:
+        branch = f["snapshots/000000/contacts/branch"][:]
+    assert int(values[0]) == len(contacts) and np.allclose(values[1:], np.linalg.norm(branch, axis=1), rtol=1e-6)
+    assert np.all(np.linalg.norm(branch, axis=1) < 1e-3), "contacts overlap: branch vectors shorter than d"
+
+
+def test_densities_of_the_poured_bed_and_their_plots(poured):
+    """The probability densities integrate to one; the coordination number's peaks at 5, as the paper's bed at
+    t/T = 0; denser Voronoi cells have more contacts (the correlation the paper draws); sedi-plot draws them."""
+    folder, h5 = poured
+    with h5py.File(h5) as f:
+        t = f["snapshots/000000"].attrs["time"]
+    run(["sedi-post", "pdf", str(h5), "--period", str(4 * t), "--phases", "0.25", "--out", "post"], folder)
+    cn = np.loadtxt(folder / "post" / "pdf_cn_phase_0.25.dat")
+    vor = np.loadtxt(folder / "post" / "pdf_voronoi_phase_0.25.dat")
+    assert abs(cn[:, 1].sum() - 1) < 1e-12 and abs(vor[:, 1].sum() * 0.02 - 1) < 1e-12
+    assert cn[np.argmax(cn[:, 1]), 0] == 5
+    corr = np.loadtxt(folder / "post" / "cn_vs_voronoi_phase_0.25.dat")
+    loose, dense = corr[(corr[:, 0] > 0.5) & (corr[:, 0] < 0.56)], corr[(corr[:, 0] > 0.6) & (corr[:, 0] < 0.66)]
+    mean = lambda rows: (rows[:, 1] * rows[:, 2]).sum() / rows[:, 2].sum()
+    print(f"mean coordination number at Voronoi 0.50-0.56: {mean(loose):.2f}, at 0.60-0.66: {mean(dense):.2f}")
+    assert mean(dense) > mean(loose) + 0.5
+    code, out = run([str(TOP / "tools" / "sedi-plot.py"), "post", "--d", "0.001"], folder)
+    for name in ["pdf", "cn_vs_voronoi"]:
+        for ext in ("png", "pdf"):
+            assert (folder / "post" / f"{name}.{ext}").stat().st_size > 10000
 
 
 def synthetic_run(path, period=2.0, samples=40, periods=2.25, u0=0.3, u1=1.2, bed=7, cells_y=20, dy=1e-3):
@@ -199,6 +234,8 @@ def test_transport_rate_and_net_rate_of_a_known_flux(tmp_path):
     print(f"net transport rate {net:.12e} m^2/s (exact {0.5 * 0.3 * 7e-3:.12e}) over 2 periods")
     assert abs(net - 0.5 * 0.3 * 7e-3) < 1e-14
     assert "over 2 period(s)" in out
+    run([str(TOP / "tools" / "sedi-plot.py"), "post"], tmp_path)
+    assert (tmp_path / "post" / "transport.png").stat().st_size > 10000
 
 
 def test_phase_profiles_average_the_periods(tmp_path):
@@ -209,6 +246,8 @@ def test_phase_profiles_average_the_periods(tmp_path):
     assert np.allclose(p[:7, 2], 0.5) and np.all(p[7:, 2] == 0)
     assert np.allclose(p[:, 3], 0.3 + 1.2)  # U_f,x at t/T = 0.25 of both periods
     assert np.allclose(p[:7, 5], 0.5 * 1.5)
+    run([str(TOP / "tools" / "sedi-plot.py"), "post"], tmp_path)
+    assert (tmp_path / "post" / "profiles.pdf").stat().st_size > 5000
 
 
 def test_bad_input_is_named(tmp_path):

@@ -33,7 +33,8 @@ struct Pick {
 
 #[derive(Args)]
 struct Micro {
-    /// ghost-atom reach of the Voronoi tessellation (LAMMPS's log of it: voronoi.log.lammps in --out) across periodic sides, in diameters of the largest grain
+    /// ghost-atom reach of the Voronoi tessellation across periodic sides, and the height above the highest grain
+    /// where its cells end, in diameters of the largest grain (LAMMPS's log of it: voronoi.log.lammps in --out)
     #[arg(long, default_value_t = 6.0)]
     voronoi_cutoff: f64,
     /// grains at least this many (largest) diameters from the lowest and the highest grain centre are the

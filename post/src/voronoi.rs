@@ -4,7 +4,11 @@
 //! was (x and z in the sheet-flow cases) and bounded by the box's faces elsewhere (the bottom and the top). The
 //! tessellation is radical (Laguerre: weighted by the radii, the plain one for equal grains). Each grain's
 //! fraction is its volume over its cell's. Across periodic sides LAMMPS sees images within the communication
-//! cutoff: a cell wider than it (a grain far from any other) comes out truncated.
+//! cutoff: a cell wider than it (a grain far from any other) comes out truncated. Above the grains, a bounded
+//! (non-periodic) top is put at the highest grain's top plus the cutoff, if the run's box reaches higher: the
+//! cells of the bed's surface grains then end there instead of at the top of the fluid domain (voro++ would
+//! otherwise search the empty domain above the bed, the most of its time), and whatever the top, those cells are
+//! a matter of convention.
 
 use mpi::topology::SimpleCommunicator;
 use std::path::Path;
@@ -19,9 +23,13 @@ pub fn solid_fractions(comm: SimpleCommunicator, info: &RunInfo, p: &ParticleSna
     }
     let args = ["-log".into(), log.to_string_lossy().into_owned(), "-screen".into(), "none".into(), "-nocite".into()];
     let lmp = Lammps::open(comm, &args).map_err(|e| e.to_string())?;
-    let (lo, hi) = (info.sim_box.lo, info.sim_box.hi);
+    let (lo, mut hi) = (info.sim_box.lo, info.sim_box.hi);
     if let Some(i) = (0..p.len()).find(|&i| (0..3).any(|d| !(p.x[i][d] >= lo[d] && p.x[i][d] <= hi[d]))) {
         return Err(format!("grain {} at {:?} is outside the run's box {lo:?} .. {hi:?}", p.tag[i], p.x[i]));
+    }
+    for d in (0..3).filter(|&d| !info.sim_box.periodic[d]) {
+        let highest = (0..p.len()).map(|i| p.x[i][d] + 0.5 * p.d[i]).fold(f64::NEG_INFINITY, f64::max);
+        hi[d] = hi[d].min(highest + cutoff);
     }
     let boundary: Vec<&str> = info.sim_box.periodic.iter().map(|&b| if b { "p" } else { "f" }).collect();
     let types = p.kind.iter().copied().max().unwrap_or(1).max(1);
