@@ -13,7 +13,7 @@ use crate::averaging::{deposit, fluid_fraction, Smoother};
 use crate::closures::{buoyancy, lift, pressure_gradient_force, sphere_volume};
 use crate::config::{CouplingConfig, FluidProperties, CLOUD_PROPERTIES};
 use crate::error::{BridgeError, Result};
-use crate::exchange::{all_to_all, bounds_of, check_count, Bounds, RankBoxes};
+use crate::exchange::{all_to_all, bounds_of, check_count, gather_to_root, Bounds, RankBoxes};
 use crate::fix_link::{register_fix_styles, FixLibrary, ForceTable, SediHeldForce, SEDI_HELD_DOUBLES};
 use crate::halo::{Halo, MpiHalo, SerialHalo};
 use crate::interpolate::vector_at;
@@ -804,7 +804,8 @@ impl Bridge {
     /// Write a snapshot at a write time (collective): LAMMPS's grains with the fluid force of the last coupling
     /// step and their contact counts, the contacts at `contactWriteInterval`, and the fluid fields: the fluid
     /// velocity `u` (m/s) and kinematic pressure `p` (m^2/s^2) given per cell, eps_s and U_s of the last
-    /// coupling step. Everything goes to rank 0 one rank at a time. The mesh is written with the first.
+    /// coupling step. Everything goes to rank 0 one rank at a time, cells in rank order. The mesh is written
+    /// with the first.
     pub fn write_snapshot(&mut self, time: f64, u: &[[f64; 3]], p: &[f64]) -> Result<()> {
         let n = self.mesh()?.n_cells();
         if u.len() != n || p.len() != n {
@@ -820,10 +821,8 @@ impl Bridge {
             table.lookup(&[tag], &mut held).map_or([0.0; 3], |_| held[0].force)
         };
         let grains = probe.gather(lammps, &self.comm, fluid_force, with_contacts)?;
-        let step = run.step;
-        let first = run.snapshots_written == 0;
-        // The fluid: this rank's cells as rows, gathered in rank order (the mesh's rows with the first snapshot).
-        let mesh = self.mesh()?;
+        let (step, first) = (run.step, run.snapshots_written == 0);
+        let whole_mesh = if first { self.gather_snapshot_mesh()? } else { None };
         let mut rows = Vec::with_capacity(n * 8);
         for c in 0..n {
             rows.push(self.eps_s[c]);
@@ -831,76 +830,56 @@ impl Bridge {
             rows.extend_from_slice(&self.u_s[c]);
             rows.push(p[c]);
         }
-        let (height, points, hex) = self.snapshot_mesh.clone().unwrap_or_default();
-        let mut mesh_rows = Vec::new();
-        if first {
-            for c in 0..n {
-                mesh_rows.extend_from_slice(&mesh.centres()[c]);
-                mesh_rows.push(mesh.volumes()[c]);
-                mesh_rows.push(height.get(c).copied().unwrap_or(0.0));
-            }
-        }
-        let all_hex = hex.len() == n;
-        let root = self.comm.process_at_rank(0);
-        let mut hex_everywhere = 0i32;
-        if first {
-            self.comm.all_reduce_into(&i32::from(!all_hex), &mut hex_everywhere, SystemOperation::sum());
-        }
-        let hex_everywhere = hex_everywhere == 0;
-        if self.comm.rank() != 0 {
-            root.send(&rows[..]);
-            if first {
-                root.send(&mesh_rows[..]);
-                if hex_everywhere {
-                    root.send(&points.iter().flatten().copied().collect::<Vec<f64>>()[..]);
-                    root.send(&hex.iter().flatten().copied().collect::<Vec<u32>>()[..]);
-                }
-            }
-            self.running_mut()?.snapshots_written += 1;
-            return Ok(());
-        }
-        let mut fluid = FluidSnapshot::default();
-        let mut whole = FluidMesh::default();
-        let take = |rows: &[f64], mesh_rows: &[f64], fluid: &mut FluidSnapshot, whole: &mut FluidMesh| {
-            for r in rows.chunks_exact(8) {
-                fluid.eps_s.push(r[0]);
-                fluid.u.push([r[1], r[2], r[3]]);
-                fluid.u_s.push([r[4], r[5], r[6]]);
-                fluid.p.push(r[7]);
-            }
-            for r in mesh_rows.chunks_exact(5) {
-                whole.centre.push([r[0], r[1], r[2]]);
-                whole.volume.push(r[3]);
-                whole.height.push(r[4]);
-            }
-        };
-        take(&rows, &mesh_rows, &mut fluid, &mut whole);
-        if first && hex_everywhere {
-            whole.points = points;
-            whole.hexahedra = hex;
-        }
-        for r in 1..self.comm.size() {
-            let other = self.comm.process_at_rank(r);
-            let (rows, _) = other.receive_vec::<f64>();
-            let mesh_rows = if first { other.receive_vec::<f64>().0 } else { Vec::new() };
-            take(&rows, &mesh_rows, &mut fluid, &mut whole);
-            if first && hex_everywhere {
-                let offset = whole.points.len() as u32;
-                let (pts, _) = other.receive_vec::<f64>();
-                let (cells, _) = other.receive_vec::<u32>();
-                whole.points.extend(pts.chunks_exact(3).map(|c| [c[0], c[1], c[2]]));
-                whole.hexahedra.extend(cells.chunks_exact(8).map(|c| std::array::from_fn(|k| c[k] + offset)));
-            }
-        }
+        let gathered = gather_to_root(&self.comm, rows);
         let run = self.running_mut()?;
+        run.snapshots_written += 1;
+        let Some(rows) = gathered else { return Ok(()) };
+        let mut fluid = FluidSnapshot::default();
+        for r in rows.concat().chunks_exact(8) {
+            fluid.eps_s.push(r[0]);
+            fluid.u.push([r[1], r[2], r[3]]);
+            fluid.u_s.push([r[4], r[5], r[6]]);
+            fluid.p.push(r[7]);
+        }
         let out = run.snapshots.as_mut().expect("rank 0 writes the snapshots");
-        if first {
-            out.write_mesh(&whole)?;
+        if let Some(mesh) = whole_mesh {
+            out.write_mesh(&mesh)?;
         }
         let (particles, contacts) = grains.expect("rank 0 gathers the grains");
-        out.write(time, step, &particles, Some(&fluid), contacts.as_ref())?;
-        run.snapshots_written += 1;
-        Ok(())
+        out.write(time, step, &particles, Some(&fluid), contacts.as_ref())
+    }
+
+    /// Every rank's cells for the snapshot file, on rank 0 (collective): centres, volumes and heights in rank
+    /// order, and the vertices and hexahedra (their vertex numbers offset by rank) if every rank's cells are
+    /// hexahedra.
+    fn gather_snapshot_mesh(&self) -> Result<Option<FluidMesh>> {
+        let mesh = self.mesh()?;
+        let (height, points, hex) = self.snapshot_mesh.clone().unwrap_or_default();
+        let mut rows = Vec::with_capacity(mesh.n_cells() * 5);
+        for c in 0..mesh.n_cells() {
+            rows.extend_from_slice(&mesh.centres()[c]);
+            rows.push(mesh.volumes()[c]);
+            rows.push(height.get(c).copied().unwrap_or(0.0));
+        }
+        let mut not_hex = 0i32;
+        self.comm.all_reduce_into(&i32::from(hex.len() != mesh.n_cells()), &mut not_hex, SystemOperation::sum());
+        let (points, hex) = if not_hex == 0 { (points, hex) } else { (Vec::new(), Vec::new()) };
+        let rows = gather_to_root(&self.comm, rows);
+        let points = gather_to_root(&self.comm, points.iter().flatten().copied().collect::<Vec<f64>>());
+        let hex = gather_to_root(&self.comm, hex.iter().flatten().copied().collect::<Vec<u32>>());
+        let (Some(rows), Some(points), Some(hex)) = (rows, points, hex) else { return Ok(None) };
+        let mut whole = FluidMesh::default();
+        for r in rows.concat().chunks_exact(5) {
+            whole.centre.push([r[0], r[1], r[2]]);
+            whole.volume.push(r[3]);
+            whole.height.push(r[4]);
+        }
+        for (pts, cells) in points.iter().zip(&hex) {
+            let offset = whole.points.len() as u32;
+            whole.points.extend(pts.chunks_exact(3).map(|c| [c[0], c[1], c[2]]));
+            whole.hexahedra.extend(cells.chunks_exact(8).map(|c| std::array::from_fn(|k| c[k] + offset)));
+        }
+        Ok(Some(whole))
     }
 
     /// Advance LAMMPS by the M sub-steps of one CFD step, with the forces of the last `couple` held.

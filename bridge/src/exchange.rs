@@ -42,6 +42,22 @@ where
         .collect()
 }
 
+/// Send `part` to rank 0, which receives every rank's in turn (so that it holds them all only when it must):
+/// rank 0 gets the parts by rank, the others None. Point-to-point messages from one rank keep their order, so
+/// successive calls pair up.
+pub fn gather_to_root<T>(comm: &SimpleCommunicator, part: Vec<T>) -> Option<Vec<Vec<T>>>
+where
+    T: Equivalence,
+{
+    if comm.rank() != 0 {
+        comm.process_at_rank(0).send(&part[..]);
+        return None;
+    }
+    let mut parts = vec![part];
+    parts.extend((1..comm.size()).map(|r| comm.process_at_rank(r).receive_vec::<T>().0));
+    Some(parts)
+}
+
 /// An axis-aligned box, lower and upper corners (m).
 pub type Bounds = [[f64; 3]; 2];
 

@@ -9,11 +9,10 @@
 //! the tangential force on it. Other pair styles have no contacts to report.
 
 use crate::error::{BridgeError, Result};
-use crate::exchange::SimulationBox;
+use crate::exchange::{gather_to_root, SimulationBox};
 use crate::lammps::Lammps;
 use crate::snapshot::{Contacts, ParticleSnapshot};
-use mpi::topology::{Communicator, SimpleCommunicator};
-use mpi::traits::{Destination, Source};
+use mpi::topology::SimpleCommunicator;
 use std::collections::HashMap;
 
 const PAIRS: &str = "sedi_snapshot_pairs";
@@ -63,7 +62,7 @@ impl SnapshotProbe {
     ) -> Result<Option<(ParticleSnapshot, Option<Contacts>)>> {
         let atoms = lammps.local_atoms()?;
         let kind = lammps.atom_types()?;
-        let mut rows = Vec::with_capacity(atoms.tag.len() * PARTICLE_ROW);
+        let mut rows: Vec<f64> = Vec::with_capacity(atoms.tag.len() * PARTICLE_ROW);
         for i in 0..atoms.tag.len() {
             let d = 2.0 * atoms.radius[i];
             rows.push(f64::from(atoms.tag[i]));
@@ -90,16 +89,10 @@ impl SnapshotProbe {
                 contact_rows.extend_from_slice(f);
             }
         }
-        let root = comm.process_at_rank(0);
-        if comm.rank() != 0 {
-            root.send(&rows[..]);
-            root.send(&contact_rows[..]);
+        let (Some(rows), Some(contact_rows)) = (gather_to_root(comm, rows), gather_to_root(comm, contact_rows)) else {
             return Ok(None);
-        }
-        for r in 1..comm.size() {
-            rows.extend(comm.process_at_rank(r).receive_vec::<f64>().0);
-            contact_rows.extend(comm.process_at_rank(r).receive_vec::<f64>().0);
-        }
+        };
+        let (rows, contact_rows): (Vec<f64>, Vec<f64>) = (rows.concat(), contact_rows.concat());
         let mut p = ParticleSnapshot::default();
         for r in rows.chunks_exact(PARTICLE_ROW) {
             p.tag.push(r[0] as i32);
