@@ -77,11 +77,13 @@ def test_voronoi_cells_are_bounded_by_a_non_periodic_bottom(tmp_path):
 
 @pytest.fixture(scope="module")
 def poured(tmp_path_factory):
-    """A real LAMMPS pour: 1,872 grains (d = 1 mm) on a fixed hexagonal layer of 120, periodic in x and z."""
+    """A real LAMMPS pour: 1,872 grains (d = 1 mm) on a fixed hexagonal layer of 120, periodic in x and z, friction
+    0.15."""
     folder = tmp_path_factory.mktemp("poured")
     run([str(TOP / "tools" / "hexbed.py"), "--d", "0.001", "--rows", "12", "--per-row", "10", "--layers", "1",
-         "--fixed", "1", "--height", "0.04", "--out", "bed.data"], folder)
-    run(["sedi-lammps", "-in", str(TOP / "tools" / "pour-bed.lammps"), "-var", "data", "bed.data",
+         "--fixed", "1", "--loose", "1872", "--height", "0.04", "--out", "bed.data"], folder)
+    # friction 0.15 while pouring: the bed packs between random loose and random close packing (0.3 gives 0.598)
+    run(["sedi-lammps", "-in", str(TOP / "tools" / "pour-bed.lammps"), "-var", "data", "bed.data", "-var", "mu", "0.15",
          "--snapshot", "bed.h5", "-log", "log.pour", "-screen", "none"], folder, timeout=900)
     return folder, folder / "bed.h5"
 
