@@ -1,6 +1,7 @@
 # Environment for running sediFoamRs cases; sourced by the scripts (and by users: `. scripts/env.sh`).
 # Debian's OpenFOAM needs only WM_PROJECT_DIR (its etc/bashrc is broken: do not source it).
 sedifoam_top=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+export SEDIFOAM_TOP="$sedifoam_top"
 export WM_PROJECT_DIR=/usr/share/openfoam
 export PATH="$sedifoam_top/build/bin:$PATH"
 export OMP_NUM_THREADS=1

@@ -17,6 +17,8 @@ def case_env():
     env = dict(os.environ)
     env["WM_PROJECT_DIR"] = "/usr/share/openfoam"
     env["PATH"] = f"{BIN}:{env['PATH']}"
+    env["SEDIFOAM_TOP"] = str(TOP)
+    env["SEDIFOAM_MPIRUN"] = " ".join(mpirun(1)[:-2])
     env["OMP_NUM_THREADS"] = "1"
     env["OMPI_MCA_rmaps_base_oversubscribe"] = "1"
     return env

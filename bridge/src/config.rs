@@ -48,6 +48,9 @@ pub struct CouplingConfig {
     pub snapshots: bool,
     /// `contactWriteInterval`: put the contacts into every this many snapshots (0: never). Default 1.
     pub contact_write_interval: u64,
+    /// `lammpsRestart`: write LAMMPS's state (`write_restart`, contact history included) to
+    /// `lammpsRestart/<time>` at the solver's write times, so that a run can continue from any of them. Default on.
+    pub lammps_restart: bool,
     /// `diffusionBandWidth`: bandwidth b (m) of the diffusion-based averaging of the particle fields; 0 gives
     /// PCM. Default (None): 4 times the largest particle diameter, the paper's choice.
     pub diffusion_bandwidth: Option<f64>,
@@ -87,6 +90,7 @@ impl Default for CouplingConfig {
             trajectory_write_interval: 1,
             snapshots: true,
             contact_write_interval: 1,
+            lammps_restart: true,
             diffusion_bandwidth: None,
             diffusion_steps: 6,
             diffusion_tolerance: 1e-4,
@@ -210,6 +214,14 @@ pub const KEYWORDS: &[Keyword] = &[
         doc: "put the grain contacts into every this many snapshots, 0 for never (default 1)",
         set: |c, v| {
             c.contact_write_interval = parse_count(v)?;
+            Ok(())
+        },
+    },
+    Keyword {
+        name: "lammpsRestart",
+        doc: "on/off: write LAMMPS's state to lammpsRestart/<time> at the write times, for restarts (default on)",
+        set: |c, v| {
+            c.lammps_restart = parse_switch(v)?;
             Ok(())
         },
     },

@@ -186,6 +186,9 @@ struct CoupledRun {
     forces: *mut ForceTable,
     substeps: u64,
     dem_runs: u64,
+    /// LAMMPS must set up its next run (`pre yes`): the first, and after a `write_restart` (which migrates the
+    /// atoms and rebuilds the ghosts)
+    needs_setup: bool,
     step: u64,
     trajectory: Option<TrajectoryWriter>,
     /// LAMMPS's computes for the snapshots, and the snapshot file (rank 0)
@@ -211,6 +214,7 @@ impl CoupledRun {
             forces: Box::into_raw(Box::<ForceTable>::default()),
             substeps: 0,
             dem_runs: 0,
+            needs_setup: true,
             step: 0,
             trajectory: None,
             probe: None,
@@ -223,6 +227,9 @@ impl CoupledRun {
         unsafe { &*self.forces }
     }
 }
+
+/// The folder of the case where LAMMPS's restarts go, one file per write time.
+pub const LAMMPS_RESTART_DIR: &str = "lammpsRestart";
 
 /// The bridge of one solver process.
 pub struct Bridge {
@@ -394,11 +401,14 @@ impl Bridge {
             return Ok(());
         }
         let input = self.lammps_input()?;
+        let restart = self.lammps_restart_file(start_time)?;
         let log = self.case_dir.join("log.lammps");
-        let lammps = Lammps::open(
-            self.comm.duplicate(),
-            &["-log".into(), log.to_string_lossy().into_owned(), "-nocite".into()],
-        )?;
+        let mut args = vec!["-log".into(), log.to_string_lossy().into_owned(), "-nocite".into()];
+        if let Some(file) = &restart {
+            args.extend(["-var".into(), "sedi_restarting".into(), "1".into()]);
+            args.extend(["-var".into(), "sedi_restart_file".into(), file.to_string_lossy().into_owned()]);
+        }
+        let lammps = Lammps::open(self.comm.duplicate(), &args)?;
         let mut run = CoupledRun::new(Some(lammps));
         let lammps = run.lammps.as_ref().expect("opened above");
         run.fix_library = Some(register_fix_styles(lammps, run.forces)?);
@@ -422,6 +432,19 @@ impl Bridge {
             )));
         }
         run.substeps = substeps(dt_cfd, lammps.timestep()?).map_err(script_error)?;
+        if let Some(file) = &restart {
+            // LAMMPS keeps its step count in the restart; a script that read its data file instead starts at 0.
+            let expected = (start_time.parse::<f64>().unwrap_or(0.0) / dt_cfd).round() as u64 * run.substeps;
+            let step = lammps.step()?;
+            if step != expected {
+                return Err(script_error(format!(
+                    "the run restarts at time {start_time} (DEM step {expected}) from {}, but LAMMPS is at step \
+                     {step}: read it with `variable sedi_restarting index 0` and \
+                     if \"${{sedi_restarting}} == 1\" then \"read_restart ${{sedi_restart_file}}\" else \"read_data ...\"",
+                    file.display()
+                )));
+            }
+        }
         if self.config.snapshots {
             let pair_style = run.fix_library.as_ref().and_then(|f| f.pair_style(lammps));
             run.probe = Some(SnapshotProbe::define(lammps, pair_style.as_deref())?);
@@ -436,6 +459,23 @@ impl Bridge {
         }
         self.run = Some(run);
         Ok(())
+    }
+
+    /// The LAMMPS restart to continue from when the run starts at `start_time`: none at time 0; otherwise the one
+    /// written at that time, which must exist.
+    fn lammps_restart_file(&self, start_time: &str) -> Result<Option<PathBuf>> {
+        if start_time.parse::<f64>().is_ok_and(|t| t == 0.0) {
+            return Ok(None);
+        }
+        let file = self.case_dir.join(LAMMPS_RESTART_DIR).join(start_time);
+        if !file.is_file() {
+            return Err(BridgeError::File {
+                what: format!("the run starts at time {start_time}: LAMMPS's restart (written at the write times with lammpsRestart on)"),
+                path: file,
+                reason: "does not exist".into(),
+            });
+        }
+        Ok(Some(file))
     }
 
     /// DEM sub-steps per CFD step.
@@ -801,12 +841,32 @@ impl Bridge {
         out.flush()
     }
 
+    /// At a write time `time` (s; `time_name` as the solver names its folder), collective: LAMMPS's restart
+    /// (`lammpsRestart`), then the snapshot (`snapshots`).
+    pub fn write(&mut self, time: f64, time_name: &str, u: &[[f64; 3]], p: &[f64]) -> Result<()> {
+        if self.config.lammps_restart && self.running()?.lammps.is_some() {
+            let dir = self.case_dir.join(LAMMPS_RESTART_DIR);
+            if self.comm.rank() == 0 {
+                std::fs::create_dir_all(&dir).map_err(BridgeError::io(format!("create {}", dir.display())))?;
+            }
+            self.comm.barrier();
+            let run = self.running_mut()?;
+            let lammps = run.lammps.as_ref().expect("checked above");
+            lammps.command(&format!("write_restart {}", dir.join(time_name).display()))?;
+            run.needs_setup = true;
+        }
+        if self.config.snapshots {
+            self.write_snapshot(time, u, p)?;
+        }
+        Ok(())
+    }
+
     /// Write a snapshot at a write time (collective): LAMMPS's grains with the fluid force of the last coupling
     /// step and their contact counts, the contacts at `contactWriteInterval`, and the fluid fields: the fluid
     /// velocity `u` (m/s) and kinematic pressure `p` (m^2/s^2) given per cell, eps_s and U_s of the last
     /// coupling step. Everything goes to rank 0 one rank at a time, cells in rank order. The mesh is written
     /// with the first.
-    pub fn write_snapshot(&mut self, time: f64, u: &[[f64; 3]], p: &[f64]) -> Result<()> {
+    fn write_snapshot(&mut self, time: f64, u: &[[f64; 3]], p: &[f64]) -> Result<()> {
         let n = self.mesh()?.n_cells();
         if u.len() != n || p.len() != n {
             return Err(BridgeError::usage(format!("write_snapshot: {n} cells, but fields of other sizes given")));
@@ -888,7 +948,8 @@ impl Bridge {
         if run.table().generation() != run.step {
             return Err(BridgeError::usage("evolve: couple the particles to the fluid first, once per CFD step"));
         }
-        let pre = if run.dem_runs == 0 { "yes" } else { "no" };
+        let pre = if run.needs_setup { "yes" } else { "no" };
+        run.needs_setup = false;
         if let Some(lammps) = run.lammps.as_ref() {
             let (clock, fetched) = (Instant::now(), run.table().lookup_seconds());
             if let Some(fix) = run.fix_library.as_ref() {
@@ -927,8 +988,12 @@ impl Bridge {
             return Err(BridgeError::usage(format!("cell_fields: cell {i} has fluid velocity {:?}", u[i])));
         }
         if !self.config.prescribed() {
-            eps_s.copy_from_slice(&self.eps_s);
-            u_s.copy_from_slice(&self.u_s);
+            // Before the first coupling step the solver's eps_s and U_s stay: those of its start time's folder (a
+            // restart continues with the particle phase it wrote), or zero at a fresh start.
+            if self.running()?.step > 0 {
+                eps_s.copy_from_slice(&self.eps_s);
+                u_s.copy_from_slice(&self.u_s);
+            }
             k_d.copy_from_slice(&self.k_d);
             u_d.copy_from_slice(u);
             return Ok(());

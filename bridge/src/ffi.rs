@@ -355,16 +355,24 @@ pub unsafe extern "C" fn sedi_bridge_timing(b: *mut SediBridge, time: f64, secon
     })
 }
 
-/// Write a snapshot at simulated time `time` (collective): the fluid velocity `u` (3 n_cells, m/s) and kinematic
-/// pressure `p` (n_cells, m^2/s^2) of this rank's cells, with the grains, their contacts and the particle phase
-/// (see `Bridge::write_snapshot`).
+/// At a write time (collective): LAMMPS's restart and the snapshot (see `Bridge::write`), at simulated time
+/// `time` whose folder the solver names `time_name`, with the fluid velocity `u` (3 n_cells, m/s) and kinematic
+/// pressure `p` (n_cells, m^2/s^2) of this rank's cells.
 #[no_mangle]
-pub unsafe extern "C" fn sedi_bridge_write_snapshot(b: *mut SediBridge, time: f64, n_cells: i32, u: *const f64, p: *const f64) -> SediStatus {
+pub unsafe extern "C" fn sedi_bridge_write(
+    b: *mut SediBridge,
+    time: f64,
+    time_name: *const c_char,
+    n_cells: i32,
+    u: *const f64,
+    p: *const f64,
+) -> SediStatus {
     guard(|| {
+        let name = text(time_name, "time_name")?;
         let n = count(n_cells, "n_cells")?;
         let u = slice(u as *const [f64; 3], n, "u")?;
         let p = slice(p, n, "p")?;
-        bridge(b)?.write_snapshot(time, u, p)
+        bridge(b)?.write(time, name, u, p)
     })
 }
 

@@ -86,12 +86,13 @@ volScalarField epsf
         "epsf",
         runTime.timeName(),
         mesh,
-        IOobject::NO_READ,
+        IOobject::READ_IF_PRESENT,
         IOobject::AUTO_WRITE
     ),
     1 - epss
 );
-// Keep the old-time level: d(eps_f)/dt enters the momentum equation
+// Keep the old-time levels: d(eps_f)/dt enters the momentum equation (a
+// restart reads them, epsf_0, with epsf, to continue the run as it was)
 epsf.oldTime();
 
 volVectorField Us

@@ -391,7 +391,7 @@ void Foam::sediBridge::evolve()
 }
 
 
-void Foam::sediBridge::writeSnapshot
+void Foam::sediBridge::write
 (
     const volVectorField& U,
     const volScalarField& p
@@ -399,15 +399,16 @@ void Foam::sediBridge::writeSnapshot
 {
     check
     (
-        sedi_bridge_write_snapshot
+        sedi_bridge_write
         (
             handle_,
             U.time().value(),
+            U.time().timeName().c_str(),
             U.size(),
             reinterpret_cast<const double*>(U.primitiveField().cdata()),
             p.primitiveField().cdata()
         ),
-        "snapshot"
+        "write"
     );
 }
 

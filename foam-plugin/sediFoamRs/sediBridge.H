@@ -111,8 +111,9 @@ public:
     //- Run LAMMPS over the sub-steps of one CFD step
     void evolve();
 
-    //- Write a snapshot (grains, contacts, fluid fields) to postProcessing/snapshots at a write time
-    void writeSnapshot(const volVectorField& U, const volScalarField& p);
+    //- At a write time: LAMMPS's restart (lammpsRestart/<time>) and a snapshot
+    //  (grains, contacts, fluid fields) in postProcessing/snapshots
+    void write(const volVectorField& U, const volScalarField& p);
 
     //- Add wall time the solver spent on a part of the step
     void addTime(SediTimer part, scalar seconds);

@@ -139,7 +139,7 @@ int main(int argc, char *argv[])
         runTime.write();
         if (bridge.valid() && runTime.writeTime())
         {
-            bridge->writeSnapshot(U, p);
+            bridge->write(U, p);
         }
 
         runTime.printExecutionTime(Info);

@@ -1,0 +1,357 @@
+#!/usr/bin/python3
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Write a case folder of the paper's oscillatory sheet flow (Table 1 of Sun & Xiao's sheet-flow CFD-DEM paper;
+numbers in ../shared/design.md): Case 1 (medium sand, d = 0.27 mm) or Case 2 (coarse sand, d = 0.46 mm), full or
+reduced in width. The folders cases/sheetflow-case{1,2}[-reduced] are this script's output (tests/test_cases.py
+checks that they still are): edit this script, not them, and rerun
+
+    tools/sheetflow-case.py --all cases
+
+What a case holds: the mesh of cases/meshes (blockMesh), the locally averaged equations with kEqn LES, backward
+time and central space differences, PISO, the wave drive u(t) = u1 sin(wt) - u2 cos(2wt) (u1 1.06, u2 0.22 m/s,
+T 5 s) started from U = -u2, Syamlal-O'Brien drag with b = 4 d; LAMMPS's grains with gran/hooke/history
+(K_n 20 N/m, K_t 2/7 K_n, restitution 0.01, friction 0.4, DEM step 2e-6 s), three fixed hexagonal layers and
+a mobile bed poured onto them (Allrun.pre), and a Slurm batch script.
+"""
+import argparse
+import math
+import os
+import shutil
+import stat
+import sys
+
+TOP = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+RHO_S, RHO_F, NU, G = 2650.0, 1000.0, 1e-6, 9.81
+KN, FRICTION, RESTITUTION, DT_DEM, DT_CFD = 20.0, 0.4, 0.01, 2e-6, 1e-4
+U1, U2, PERIOD = 1.06, 0.22, 5.0
+
+# name: diameter (m), rows along x (2 per sqrt(3) d), grains per row (L_z / d), layers, mesh, default end time (s)
+CASES = {
+    "sheetflow-case1": dict(d=0.27e-3, rows=160, per_row=80, layers=20, mesh="case1", end=2 * PERIOD,
+                            title="Case 1 (medium sand), full: 80 sqrt(3) d x 278 d x 80 d, 256,000 grains"),
+    "sheetflow-case2": dict(d=0.46e-3, rows=120, per_row=60, layers=15, mesh="case2", end=2 * PERIOD,
+                            title="Case 2 (coarse sand), full: 60 sqrt(3) d x 163 d x 60 d, 108,000 grains"),
+    "sheetflow-case1-reduced": dict(d=0.27e-3, rows=24, per_row=12, layers=20, mesh="case1-reduced",
+                                    end=PERIOD / 4,
+                                    title="Case 1 reduced: 12 sqrt(3) d x 278 d x 12 d, 5,760 grains"),
+    "sheetflow-case2-reduced": dict(d=0.46e-3, rows=24, per_row=12, layers=15, mesh="case2-reduced",
+                                    end=PERIOD / 4,
+                                    title="Case 2 reduced: 12 sqrt(3) d x 163 d x 12 d, 4,320 grains"),
+}
+FIXED_LAYERS = 3
+HEIGHT = 0.075
+WRITE_STEPS = 500  # T / 100
+
+
+def damping(d):
+    """gamma_n (1/s) of restitution e between two mobile grains, LAMMPS's effective mass m/2."""
+    m = RHO_S * math.pi / 6 * d**3
+    zeta = -math.log(RESTITUTION) / math.sqrt(math.pi**2 + math.log(RESTITUTION) ** 2)
+    return 2 * zeta * math.sqrt(2 * KN / m)
+
+
+def header(cls, obj, location=None):
+    loc = f'\n    location    "{location}";' if location else ""
+    return ("/*--------------------------------*- C++ -*----------------------------------*\\\n"
+            "  sediFoamRs: written by tools/sheetflow-case.py; edit that, not this file\n"
+            "\\*---------------------------------------------------------------------------*/\n"
+            f"FoamFile\n{{\n    version     2.0;\n    format      ascii;\n    class       {cls};{loc}\n"
+            f"    object      {obj};\n}}\n\n")
+
+
+def write(path, text, executable=False):
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    with open(path, "w") as f:
+        f.write(text)
+    if executable:
+        os.chmod(path, os.stat(path).st_mode | stat.S_IXUSR | stat.S_IXGRP | stat.S_IXOTH)
+
+
+def case_files(name):
+    c = CASES[name]
+    d = c["d"]
+    per_layer = c["rows"] * c["per_row"]
+    grains = per_layer * c["layers"]
+    fixed = per_layer * FIXED_LAYERS
+    gn = damping(d)
+    kt = 2.0 / 7.0 * KN
+    lx, lz = c["rows"] * math.sqrt(3) / 2 * d, c["per_row"] * d
+    g_buoyant = G * (1 - RHO_F / RHO_S)
+    bc = ("boundaryField\n{{\n    left   {{ type cyclic; }}\n    right  {{ type cyclic; }}\n"
+          "    front  {{ type cyclic; }}\n    back   {{ type cyclic; }}\n    bottom {{ {bottom} }}\n"
+          "    top    {{ {top} }}\n}}\n")
+    files = {}
+    mesh_dict = os.path.join(TOP, "cases", "meshes", c["mesh"], "blockMeshDict")
+    with open(mesh_dict) as f:
+        files["system/blockMeshDict"] = f.read()
+    files["system/controlDict"] = header("dictionary", "controlDict", "system") + f"""\
+application     sediFoamRs;
+startFrom       latestTime;
+startTime       0;
+stopAt          endTime;
+endTime         {c['end']:g};          // t/T = {c['end'] / PERIOD:g}
+deltaT          {DT_CFD:g};
+writeControl    timeStep;
+writeInterval   {WRITE_STEPS};           // T/100: the fields, a snapshot and a LAMMPS restart
+purgeWrite      0;
+writeFormat     binary;        // full precision: a restart continues the run to round-off
+writeCompression off;
+timeFormat      general;
+timePrecision   8;
+runTimeModifiable false;
+"""
+    files["system/fvSchemes"] = header("dictionary", "fvSchemes", "system") + """\
+ddtSchemes      { default backward; }
+gradSchemes     { default Gauss linear; }
+divSchemes
+{
+    default         none;
+    div(epsfPhi,U)  Gauss linear;
+    div(phi,k)      Gauss limitedLinear 1;
+    div((nuEff*dev2(T(grad(U))))) Gauss linear;
+}
+laplacianSchemes { default Gauss linear corrected; }
+interpolationSchemes { default linear; }
+snGradSchemes   { default corrected; }
+"""
+    files["system/fvSolution"] = header("dictionary", "fvSolution", "system") + """\
+solvers
+{
+    p       { solver PCG; preconditioner DIC; tolerance 1e-7; relTol 0.05; }
+    pFinal  { $p; relTol 0; }
+    "(U|k)" { solver smoothSolver; smoother symGaussSeidel; tolerance 1e-7; relTol 0; }
+}
+PISO
+{
+    nCorrectors     2;
+    nNonOrthogonalCorrectors 0;
+    pRefCell        0;
+    pRefValue       0;
+}
+"""
+    files["system/decomposeParDict"] = header("dictionary", "decomposeParDict", "system") + """\
+numberOfSubdomains 2;       // Allrun -np N sets both
+method          simple;     // slabs along x; LAMMPS splits along x too (processors * 1 1 in in.lammps)
+simpleCoeffs    { n (2 1 1); delta 0.001; }
+"""
+    files["constant/transportProperties"] = header("dictionary", "transportProperties", "constant") + f"""\
+transportModel  Newtonian;
+nu              {NU:g};      // m^2/s
+rhob            {RHO_F:g};      // kg/m^3
+"""
+    files["constant/turbulenceProperties"] = header("dictionary", "turbulenceProperties", "constant") + """\
+simulationType  LES;
+LES
+{
+    LESModel        kEqn;
+    turbulence      on;
+    printCoeffs     on;
+    delta           cubeRootVol;
+    cubeRootVolCoeffs { deltaCoeff 1; }
+}
+"""
+    files["constant/driveProperties"] = header("dictionary", "driveProperties", "constant") + f"""\
+drive           wave;
+waveCoeffs
+{{
+    u1          {U1:g};       // m/s
+    u2          {U2:g};       // m/s
+    period      {PERIOD:g};          // s
+    direction   (1 0 0);
+}}
+"""
+    files["constant/cloudProperties"] = header("dictionary", "cloudProperties", "constant") + f"""\
+lammpsInput         "in.lammps";
+dragModel           SyamlalOBrien;
+particlePressureGrad on;
+particleBuoyancy    on;
+g                   (0 -{G:g} 0);
+// the averaging: b = 4 d (the default), 6 steps
+trajectoryWriteInterval 0;      // the particles go into the snapshots at the write times
+snapshots           on;
+contactWriteInterval 1;
+"""
+    files["0/U"] = header("volVectorField", "U", "0") + f"""\
+dimensions      [0 1 -1 0 0 0 0];
+internalField   uniform (-{U2:g} 0 0);     // u(0) = -u2: from rest the drive would keep a current of u2
+""" + bc.format(bottom="type noSlip;", top="type slip;")
+    files["0/p"] = header("volScalarField", "p", "0") + """\
+dimensions      [0 2 -2 0 0 0 0];
+internalField   uniform 0;
+""" + bc.format(bottom="type zeroGradient;", top="type zeroGradient;")
+    files["0/k"] = header("volScalarField", "k", "0") + """\
+dimensions      [0 2 -2 0 0 0 0];
+internalField   uniform 1e-5;
+""" + bc.format(bottom="type fixedValue; value uniform 0;", top="type zeroGradient;")
+    files["0/nut"] = header("volScalarField", "nut", "0") + """\
+dimensions      [0 2 -1 0 0 0 0];
+internalField   uniform 0;
+""" + bc.format(bottom="type zeroGradient;", top="type calculated; value uniform 0;")
+    files["in.lammps"] = f"""\
+# {c['title']}: the grains for sediFoamRs (written by tools/sheetflow-case.py).
+# Contacts (Table 1): K_n {KN:g} N/m, K_t 2/7 K_n, restitution {RESTITUTION:g} between two mobile grains
+# (gamma_n {gn:.4g} 1/s, gamma_t gamma_n / 2), friction {FRICTION:g}; DEM step {DT_DEM:g} s (M = 50 per CFD step).
+# The bed (bed.data) comes from Allrun.pre. When sediFoamRs restarts from a write time it sets sedi_restarting
+# to 1 and sedi_restart_file to LAMMPS's restart of that time.
+variable        sedi_restarting index 0
+units           si
+atom_style      sphere
+atom_modify     map array
+boundary        p f p
+newton          off
+comm_modify     vel yes
+processors      * 1 1
+if "${{sedi_restarting}} == 1" then "read_restart ${{sedi_restart_file}}" else "read_data bed.data"
+pair_style      gran/hooke/history {KN:g} {kt:.6g} {gn:.6g} {gn / 2:.6g} {FRICTION:g} 1
+pair_coeff      * *
+neighbor        {0.2 * d:.4g} bin
+neigh_modify    delay 0
+timestep        {DT_DEM:g}
+group           mobile type 1
+group           bottom type 2
+fix             integrate mobile nve/sphere
+fix             weight mobile gravity {G:g} vector 0 -1 0
+fix             fixed bottom freeze
+fix             fluid mobile fluid/drag
+thermo          5000
+"""
+    loose = grains - fixed
+    files["Allrun.pre"] = f"""\
+#!/usr/bin/env bash
+# The bed of {c['title']}:
+# {FIXED_LAYERS} fixed hexagonal layers ({fixed:,} grains, tools/hexbed.py) and {loose:,} grains poured onto them
+# (tools/pour-bed.lammps: from a jittered lattice above the layers, under the buoyant gravity
+# {g_buoyant:.4g} m/s^2 with the case's contacts, {POUR_STEPS:,} DEM steps of {DT_DEM:g} s), written to bed.data,
+# with its snapshot bed.h5 (the bed at t/T = 0 for sedi-post). -layered: all {c['layers']} layers hexagonal instead
+# (seconds: for start-up checks; not the paper's bed).
+# Usage: ./Allrun.pre [-np N] [-layered]        (the environment of scripts/env.sh)
+set -euo pipefail
+cd "$(dirname "$0")"
+np=1; layered=0
+while [ $# -gt 0 ]; do
+  case "$1" in -np) np=$2; shift 2 ;; -layered) layered=1; shift ;; *) echo "Allrun.pre: unknown option $1" >&2; exit 2 ;; esac
+done
+: "${{SEDIFOAM_TOP:?source scripts/env.sh first}}"
+hexbed="$SEDIFOAM_TOP/tools/hexbed.py --d {d:g} --rows {c['rows']} --per-row {c['per_row']} --fixed {FIXED_LAYERS} --height {HEIGHT:g}"
+if [ $layered -eq 1 ]; then
+  $hexbed --layers {c['layers']} --out bed.data
+  exit 0
+fi
+$hexbed --layers {FIXED_LAYERS} --loose {loose} --out start.data
+launch=""; [ "$np" -gt 1 ] && launch="$SEDIFOAM_MPIRUN -np $np"
+$launch sedi-lammps -in "$SEDIFOAM_TOP/tools/pour-bed.lammps" -var data start.data -var out bed.data \\
+  -var kn {KN:g} -var gn {gn:.6g} -var mu {FRICTION:g} -var g {g_buoyant:.6g} -var dt {DT_DEM:g} \\
+  -var steps {POUR_STEPS} -var skin {0.2 * d:.4g} \\
+  --snapshot bed.h5 --gravity 0 -{g_buoyant:.6g} 0 -log log.pour > /dev/null
+rm -f start.data
+echo "Allrun.pre: poured bed in bed.data ({grains:,} grains), its snapshot in bed.h5"
+"""
+    files["Allrun"] = f"""\
+#!/usr/bin/env bash
+# Run {c['title']}: the bed (Allrun.pre, if there is no bed.data yet), the mesh, and sediFoamRs on N ranks.
+# It continues from the latest write time when there is one (startFrom latestTime; LAMMPS from its restart).
+# Usage: ./Allrun [-np N] [-layered]   |   ./Allrun -results        (the environment of scripts/env.sh)
+set -euo pipefail
+cd "$(dirname "$0")"
+if [ "${{1:-}}" = "-results" ]; then
+  cat <<MSG
+  log.sediFoamRs                              the solver's log, with progress (simulated time, steps/s, time left)
+  <time> folders (processor*/ on N ranks)     fields (binary): U, p, k, nut, epss, epsf, Us, Kd, fParticle
+  lammpsRestart/<time>                        LAMMPS's state at each write time (a run continues from the latest)
+  postProcessing/snapshots/0/snapshots.h5     grains, contacts and fluid fields at the write times (open
+                                              snapshots.xmf in ParaView); bed.h5: the bed at t/T = 0
+  postProcessing/timing/0/timing.dat          where the wall time went
+Analyse with sedi-post (e.g. sedi-post transport postProcessing/snapshots/0/snapshots.h5 --period {PERIOD:g}) or
+all at once with scripts/validate.
+MSG
+  exit 0
+fi
+np=1; pre=()
+while [ $# -gt 0 ]; do
+  case "$1" in -np) np=$2; shift 2 ;; -layered) pre+=(-layered); shift ;; *) echo "Allrun: unknown option $1" >&2; exit 2 ;; esac
+done
+: "${{SEDIFOAM_MPIRUN:?source scripts/env.sh first}}"
+[ -f bed.data ] || ./Allrun.pre -np "$np" "${{pre[@]}}"
+[ -f constant/polyMesh/faces ] || blockMesh > log.blockMesh 2>&1
+if [ "$np" -gt 1 ]; then
+  foamDictionary -entry numberOfSubdomains -set "$np" system/decomposeParDict > /dev/null
+  foamDictionary -entry simpleCoeffs/n -set "($np 1 1)" system/decomposeParDict > /dev/null
+  [ -d processor0 ] || decomposePar > log.decomposePar 2>&1
+  $SEDIFOAM_MPIRUN -np "$np" sediFoamRs -parallel >> log.sediFoamRs 2>&1 || {{ tail -20 log.sediFoamRs; exit 1; }}
+else
+  sediFoamRs >> log.sediFoamRs 2>&1 || {{ tail -20 log.sediFoamRs; exit 1; }}
+fi
+grep '^Progress' log.sediFoamRs | tail -1
+"""
+    files["Allclean"] = """\
+#!/usr/bin/env bash
+# Remove everything a run of this case wrote (the bed too: -keep-bed keeps bed.data and bed.h5).
+cd "$(dirname "$0")"
+rm -rf [1-9]* 0.[0-9]* processor* postProcessing lammpsRestart constant/polyMesh log.* case.foam start.data post
+[ "${1:-}" = "-keep-bed" ] || rm -f bed.data bed.h5 bed.xmf
+"""
+    files["job.slurm"] = f"""\
+#!/bin/bash
+# Slurm batch script for {c['title']}.
+# Submit from the case folder: sbatch job.slurm (resubmit to continue: the run restarts from its latest write).
+# The machine needs the project installed (scripts/install) at SEDIFOAM_TOP.
+#SBATCH --job-name={name}
+#SBATCH --ntasks={64 if 'reduced' not in name else 4}
+#SBATCH --time=48:00:00
+#SBATCH --output=slurm-%j.out
+set -euo pipefail
+export SEDIFOAM_TOP=${{SEDIFOAM_TOP:-$HOME/sediFoamRs}}
+. "$SEDIFOAM_TOP/scripts/env.sh"
+export SEDIFOAM_MPIRUN="${{SEDIFOAM_MPIRUN_SLURM:-srun}}"
+cd "$SLURM_SUBMIT_DIR"
+./Allrun -np "$SLURM_NTASKS"
+"""
+    reduced = "reduced" in name
+    files["README.md"] = f"""\
+# {name}: {c['title']}
+
+Written by `tools/sheetflow-case.py` (edit that, not these files). d = {d * 1e3:g} mm, density {RHO_S:g}
+kg/m^3; {c['layers']} layers' worth of grains ({grains:,}: {FIXED_LAYERS} fixed hexagonal layers of {per_layer:,}
+and {loose:,} poured onto them); domain {lx * 1e3:.4g} x {HEIGHT * 1e3:g} x {lz * 1e3:.4g} mm, mesh
+`cases/meshes/{c['mesh']}`; the wave u1 = {U1:g} m/s, u2 = {U2:g} m/s, T = {PERIOD:g} s; CFD step {DT_CFD:g} s,
+DEM step {DT_DEM:g} s; contacts K_n = {KN:g} N/m, K_t = 2/7 K_n, gamma_n = {gn:.4g} 1/s (restitution
+{RESTITUTION:g}), friction {FRICTION:g}; Syamlal-O'Brien drag, b = 4 d; kEqn LES. End time {c['end']:g} s
+(t/T = {c['end'] / PERIOD:g}; `foamDictionary -entry endTime -set 5 system/controlDict` for a whole period).
+
+    ./Allrun -np 2          # bed (Allrun.pre), mesh, run; again to continue from the latest write time
+    sbatch job.slurm        # on a cluster
+    scripts/validate {name}  # from the project's folder: run it, post-process, write the report
+
+{"Reduced in width only: the bed depth, the mesh in y and the wave are the full case's. With 12 sqrt(3) d x 12 d of bed instead of the full width, the horizontal averages are over 20 times fewer grains (their scatter about 4.5 times larger), the largest turbulent structures are cut at the box width (3.2 mm against 21.6 mm), and the periodic box correlates the grains across it: the sheet-flow layer's thickness and the transport rate may move by some tens of percent; the Voronoi fraction, coordination number and contact-force distributions, which are local, much less." if reduced else "The full case is for a cluster: the bed's pour alone is about 75,000 DEM steps of all grains."}
+"""
+    return files
+
+
+POUR_STEPS = 75000
+
+
+def write_case(name, dest):
+    folder = os.path.join(dest, name)
+    if os.path.isdir(folder):
+        shutil.rmtree(folder)
+    for rel, text in case_files(name).items():
+        write(os.path.join(folder, rel), text, executable=rel in ("Allrun", "Allrun.pre", "Allclean", "job.slurm"))
+    return folder
+
+
+def main(argv):
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("dest", help="the folder to write the case folder(s) into")
+    p.add_argument("--case", choices=sorted(CASES), action="append", help="a case to write (repeatable)")
+    p.add_argument("--all", action="store_true", help="write all four")
+    a = p.parse_args(argv)
+    names = sorted(CASES) if a.all else (a.case or [])
+    if not names:
+        p.error("name a --case, or --all")
+    for name in names:
+        print(write_case(name, a.dest))
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
