@@ -179,7 +179,7 @@ internalField   uniform (-{U2:g} 0 0);     // u(0) = -u2: from rest the drive wo
     files["0/p"] = header("volScalarField", "p", "0") + """\
 dimensions      [0 2 -2 0 0 0 0];
 internalField   uniform 0;
-""" + bc.format(bottom="type zeroGradient;", top="type zeroGradient;")
+""" + bc.format(bottom="type fixedFluxPressure; value uniform 0;", top="type fixedFluxPressure; value uniform 0;")
     files["0/k"] = header("volScalarField", "k", "0") + """\
 dimensions      [0 2 -2 0 0 0 0];
 internalField   uniform 1e-5;
@@ -223,7 +223,8 @@ thermo          5000
 # {FIXED_LAYERS} fixed hexagonal layers ({fixed:,} grains, tools/hexbed.py) and {loose:,} grains poured onto them
 # (tools/pour-bed.lammps: from a jittered lattice above the layers, under the buoyant gravity
 # {g_buoyant:.4g} m/s^2 with the case's contacts, {POUR_STEPS:,} DEM steps of {DT_DEM:g} s), written to bed.data,
-# with its snapshot bed.h5 (the bed at t/T = 0 for sedi-post). -layered: all {c['layers']} layers hexagonal instead
+# with its snapshot bed.h5 (the bed at t/T = 0 for sedi-post; its gravity is the true one, by which sedi-post
+# normalises the contact forces). -layered: all {c['layers']} layers hexagonal instead
 # (seconds: for start-up checks; not the paper's bed).
 # Usage: ./Allrun.pre [-np N] [-layered]        (the environment of scripts/env.sh)
 set -euo pipefail
@@ -243,7 +244,7 @@ launch=""; [ "$np" -gt 1 ] && launch="$SEDIFOAM_MPIRUN -np $np"
 $launch sedi-lammps -in "$SEDIFOAM_TOP/tools/pour-bed.lammps" -var data start.data -var out bed.data \\
   -var kn {KN:g} -var gn {gn:.6g} -var mu {FRICTION:g} -var g {g_buoyant:.6g} -var dt {DT_DEM:g} \\
   -var steps {POUR_STEPS} -var skin {0.2 * d:.4g} \\
-  --snapshot bed.h5 --gravity 0 -{g_buoyant:.6g} 0 -log log.pour > /dev/null
+  --snapshot bed.h5 --gravity 0 -{G:g} 0 --time 0 -log log.pour > /dev/null
 rm -f start.data
 echo "Allrun.pre: poured bed in bed.data ({grains:,} grains), its snapshot in bed.h5"
 """

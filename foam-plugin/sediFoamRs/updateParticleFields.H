@@ -3,3 +3,12 @@
 bridge->cellFields(U, epss, Us, Kd, Ud);
 epsf = 1 - epss;
 phiS = fvc::flux(Us);
+// No grain crosses the domain's boundaries (walls, inlets, outlets): the
+// solid flux there is zero, whatever the averaged Us next to them
+forAll(phiS.boundaryField(), patchi)
+{
+    if (!phiS.boundaryField()[patchi].coupled())
+    {
+        phiS.boundaryFieldRef()[patchi] = 0;
+    }
+}

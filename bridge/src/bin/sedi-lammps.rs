@@ -14,7 +14,7 @@ use sedibridge::snapshot::{RunInfo, SnapshotWriter};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-const USAGE: &str = "usage: sedi-lammps -in SCRIPT [--snapshot FILE.h5 [--gravity GX GY GZ]] \
+const USAGE: &str = "usage: sedi-lammps -in SCRIPT [--snapshot FILE.h5 [--gravity GX GY GZ] [--time T]] \
 [LAMMPS command-line options, e.g. -log FILE -var NAME VALUE]";
 const HELP: &str = "Runs a LAMMPS input script with fix styles of sediFoamRs registered, without a fluid.
   --snapshot FILE.h5   at the end of the script, write the grains (tag, type, d, density, x, v, contact count)
@@ -22,7 +22,9 @@ const HELP: &str = "Runs a LAMMPS input script with fix styles of sediFoamRs reg
                        snapshot format of sediFoamRs runs, which sedi-post reads (needs a gran/* or granular
                        pair style for the contacts)
   --gravity GX GY GZ   the gravitational acceleration recorded in that file, m/s^2 (default 0 -9.81 0); sedi-post
-                       normalises contact forces by the grains' weight with it";
+                       normalises contact forces by the grains' weight with it
+  --time T             the time recorded for the snapshot, s (default LAMMPS's simulated time; 0 for a bed that
+                       is the start of a coupled run)";
 
 /// Remove `flag` and its `n` values from `args`; None if absent, an error if values are missing.
 fn take_option(args: &mut Vec<String>, flag: &str, n: usize) -> Result<Option<Vec<String>>, String> {
@@ -78,6 +80,20 @@ fn main() -> ExitCode {
         eprintln!("sedi-lammps: MPI could not be initialised");
         return ExitCode::FAILURE;
     };
+    let time = match take_option(&mut args, "--time", 1) {
+        Ok(None) => None,
+        Ok(Some(v)) => match v[0].parse::<f64>() {
+            Ok(t) if t.is_finite() => Some(t),
+            _ => {
+                eprintln!("sedi-lammps: --time needs a number (s), got {:?}", v[0]);
+                return ExitCode::from(2);
+            }
+        },
+        Err(e) => {
+            eprintln!("sedi-lammps: {e}\n{USAGE}");
+            return ExitCode::from(2);
+        }
+    };
     let result = (|| -> sedibridge::error::Result<()> {
         use mpi::topology::Communicator;
         let comm = universe.world().duplicate();
@@ -94,7 +110,11 @@ fn main() -> ExitCode {
         if let Some((particles, contacts)) = probe.gather(&lammps, &comm, |_| [0.0; 3], true)? {
             let info = RunInfo { sim_box: lammps.simulation_box()?, gravity };
             let mut out = SnapshotWriter::create(&path, &info)?;
-            out.write(lammps.time()?, step, &particles, None, contacts.as_ref())?;
+            let t = match time {
+                Some(t) => t,
+                None => lammps.time()?,
+            };
+            out.write(t, step, &particles, None, contacts.as_ref())?;
             println!("sedi-lammps: wrote {} grains and {} contacts to {}", particles.len(),
                      contacts.map_or(0, |c| c.len()), path.display());
         }
