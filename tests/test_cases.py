@@ -1,0 +1,161 @@
+"""The paper's sheet-flow cases (cases/sheetflow-case{1,2}[-reduced], written by tools/sheetflow-case.py), run for
+real: the reduced Case 1 from its poured bed through scripts/validate (run, post-processing, report), restarted
+from a write time against the uninterrupted run, and the full cases starting and running 10 CFD steps on 2
+ranks."""
+import filecmp
+import glob
+import re
+import shutil
+
+import h5py
+import numpy as np
+import pytest
+
+from conftest import TOP, mpirun, run
+
+RHO_S, RHO_F, G = 2650.0, 1000.0, 9.81
+
+
+def test_shipped_cases_are_the_generators_output(tmp_path):
+    run(["/usr/bin/python3", str(TOP / "tools" / "sheetflow-case.py"), "--all", str(tmp_path)], tmp_path)
+    for name in ["sheetflow-case1", "sheetflow-case2", "sheetflow-case1-reduced", "sheetflow-case2-reduced"]:
+        generated = sorted(p.relative_to(tmp_path / name) for p in (tmp_path / name).rglob("*") if p.is_file())
+        shipped = sorted(p.relative_to(TOP / "cases" / name) for p in (TOP / "cases" / name).rglob("*") if p.is_file())
+        assert generated == shipped, name
+        for rel in generated:
+            assert filecmp.cmp(tmp_path / name / rel, TOP / "cases" / name / rel, shallow=False), f"{name}/{rel}"
+
+
+def grains_volume(s):
+    return (np.pi / 6 * s["particles/d"][:] ** 3).sum()
+
+
+def snapshots(path):
+    f = h5py.File(path, "r")
+    return f, [f["snapshots"][k] for k in sorted(f["snapshots"])]
+
+
+def check_run(case, grains, max_deficit=0.005):
+    """Every snapshot holds every grain; the averaged solid fraction holds their volume, but for what the cap
+    maxPossibleAlpha = 0.64 takes from the cells of the fixed hexagonal layers (packed at 0.74, and the cells there
+    are half a grain high); the mixture's continuity holds to round-off at every corrector."""
+    f, snaps = snapshots(case / "postProcessing" / "snapshots" / "0" / "snapshots.h5")
+    with f:
+        volume = f["mesh/volume"][:]
+        times = [s.attrs["time"] for s in snaps]
+        for s in snaps:
+            assert len(s["particles/tag"]) == grains
+            assert np.array_equal(np.sort(s["particles/tag"][:]), np.arange(1, grains + 1))
+            eps = s["fluid/eps_s"][:]
+            capped = eps >= 0.64 - 1e-12
+            assert eps.max() <= 0.64 + 1e-12 and capped.any()
+            deficit = 1 - (eps * volume).sum() / grains_volume(s)
+            print(f"t = {s.attrs['time']:.4g} s: {capped.sum()} cells at the cap, solid volume deficit {deficit:.2e}")
+            assert 0 <= deficit < max_deficit
+    log = (case / "log.sediFoamRs").read_text()
+    errors = [abs(float(x)) for x in re.findall(r"global = (\S+),", log)]
+    assert errors and max(errors) < 1e-12, max(errors)
+    return times
+
+
+@pytest.fixture(scope="module")
+def reduced(tmp_path_factory):
+    """scripts/validate on the reduced Case 1: its bed poured (5,760 grains), 40 CFD steps written every 20,
+    post-processed and reported."""
+    folder = tmp_path_factory.mktemp("reduced") / "case"
+    run([str(TOP / "scripts" / "validate"), "sheetflow-case1-reduced", "-np", "2", "-until", "0.0008",
+         "-write", "20", "-dir", str(folder)], TOP, timeout=1800)
+    return folder
+
+
+def test_reduced_case_pours_its_bed_onto_the_fixed_layers(reduced):
+    with h5py.File(reduced / "bed.h5") as f:
+        s = f["snapshots/000000"]
+        assert s.attrs["time"] == 0.0
+        kinds = s["particles/type"][:]
+        assert len(kinds) == 5760 and (kinds == 2).sum() == 3 * 288
+        top = (s["particles/x"][:, 1] + 0.5 * s["particles/d"][:]).max()
+    # the poured bed: 17 layers' worth of grains on 3 fixed layers, 0.27 mm grains, at a packing below the
+    # hexagonal layers' 0.74: higher than their 20 layers would stand (4.46 mm)
+    assert 4.5e-3 < top < 6.5e-3, top
+    summary = dict(line.split(" ", 1) for line in
+                   run(["sedi-post", "micro", "bed.h5", "--support-types", "2", "--out", "post-bed"], reduced)[1]
+                   .strip().splitlines())
+    fy = float(summary["support_force"].split()[1])
+    # poured under the buoyant gravity g (1 - rho_f / rho_s): the fixed layers carry the mobile grains' buoyant
+    # weight (the file's weights are the true ones)
+    buoyant = float(summary["supported_weight"]) * (1 - RHO_F / RHO_S)
+    print(f"fixed layers carry {-fy:.5e} N, the mobile grains' buoyant weight is {buoyant:.5e} N; interior "
+          f"Voronoi fraction {float(summary['interior_mean_voronoi']):.3f}, CN {float(summary['interior_mean_cn']):.2f}")
+    assert abs(-fy / buoyant - 1) < 0.01
+
+
+def test_reduced_case_runs_conserving_grains_and_mixture(reduced):
+    times = check_run(reduced, 5760)
+    assert [round(t, 9) for t in times] == [0.002, 0.004]
+    # the grains start from the poured bed of bed.data and the fluid from -u2
+    with h5py.File(reduced / "postProcessing" / "snapshots" / "0" / "snapshots.h5") as f:
+        u = f["snapshots/000001/fluid/U"][:]
+        y = f["mesh/centre"][:, 1]
+        assert abs(u[y > 0.05, 0].mean() + 0.22) < 0.01
+
+
+def test_reduced_case_is_post_processed_and_reported(reduced):
+    post = reduced / "post"
+    t = np.loadtxt(post / "transport.dat")
+    assert t.shape == (2, 4) and np.all(np.isfinite(t))
+    # U = -u2 offshore: what moves, moves offshore
+    assert np.all(t[:, 2] <= 1e-12)
+    for name in ["transport.png", "pdf.png", "kernel_0.png", "report.md"]:
+        assert (post / name).stat().st_size > 1000, name
+    report = (post / "report.md").read_text()
+    assert "| net transport rate | 53 mm^2/s | 56 mm^2/s | not available" in report
+    assert "coordination number, peak of the PDF | 5 at t/T = 0 |" in report
+
+
+def test_restart_reproduces_the_uninterrupted_run(reduced, tmp_path):
+    """Stopped at the write time 0.002 s and restarted: after 20 more CFD steps the fluid fields and the grains
+    agree with the uninterrupted run within 1e-8 relative (to the bit, here)."""
+    case = tmp_path / "restarted"
+    shutil.copytree(reduced, case, ignore=shutil.ignore_patterns("postProcessing", "post*", "log.sediFoamRs"))
+    for later in glob.glob(str(case / "processor*" / "0.004")):
+        shutil.rmtree(later)
+    (case / "lammpsRestart" / "0.004").unlink()
+    code, out = run([*mpirun(2), "sediFoamRs", "-parallel"], case)
+    assert "Starting time loop" in out and "Time = 0.0021" in out and "Time = 0.0001\n" not in out
+    a, b = (h5py.File(p) for p in (reduced / "postProcessing" / "snapshots" / "0" / "snapshots.h5",
+                                   case / "postProcessing" / "snapshots" / "0.002" / "snapshots.h5"))
+    with a, b:
+        sa, sb = a["snapshots/000001"], b["snapshots/000000"]
+        assert abs(sa.attrs["time"] - sb.attrs["time"]) < 1e-12
+        for group, name in [("particles", "x"), ("particles", "v"), ("particles", "fluid_force"), ("fluid", "U"),
+                            ("fluid", "p"), ("fluid", "eps_s"), ("fluid", "Us")]:
+            x, y = sa[group][name][:], sb[group][name][:]
+            err = np.abs(x - y).max() / np.abs(x).max()
+            print(f"{group}/{name}: {err:.1e}")
+            assert err < 1e-8, f"{group}/{name}"
+        contacts_a = {tuple(sorted(p)) for p in sa["contacts/ids"][:]}
+        assert contacts_a == {tuple(sorted(p)) for p in sb["contacts/ids"][:]}
+
+
+def test_restart_without_lammps_restart_is_refused(reduced, tmp_path):
+    case = tmp_path / "norestart"
+    shutil.copytree(reduced, case, ignore=shutil.ignore_patterns("postProcessing", "post*", "lammpsRestart"))
+    code, out = run([*mpirun(2), "sediFoamRs", "-parallel"], case, check=False)
+    assert code != 0 and "the run starts at time 0.004" in out and "lammpsRestart/0.004" in out, out[-2000:]
+
+
+@pytest.mark.parametrize("name,grains", [("sheetflow-case1", 256000), ("sheetflow-case2", 108000)])
+def test_full_case_starts_and_runs_ten_steps_on_two_ranks(name, grains, tmp_path):
+    """The full cases as the paper set them up (mesh, grains, wave), with the hexagonal bed of Allrun.pre -layered
+    (the poured one is for a cluster): 10 CFD steps on 2 ranks, every grain in the snapshot, mixture conserved."""
+    case = tmp_path / name
+    shutil.copytree(TOP / "cases" / name, case)
+    run(["foamDictionary", "-entry", "endTime", "-set", "0.001", "system/controlDict"], case)
+    run(["foamDictionary", "-entry", "writeInterval", "-set", "10", "system/controlDict"], case)
+    run(["./Allrun", "-np", "2", "-layered"], case, timeout=1800)
+    log = (case / "log.sediFoamRs").read_text()
+    assert log.count("\nTime = ") == 10
+    # the hexagonal bed packs at pi / (3 sqrt 2) = 0.74 throughout: the cap takes at most 1 - 0.64 / 0.74 of it
+    times = check_run(case, grains, max_deficit=1 - 0.64 / (np.pi / (3 * np.sqrt(2))))
+    assert len(times) == 1 and abs(times[0] - 0.001) < 1e-12
