@@ -39,6 +39,7 @@ Description
 #include <chrono>
 #include "sediBridge.H"
 #include "fluidDrive.H"
+#include "wallFvPatch.H"
 
 // * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * //
 

@@ -3,11 +3,11 @@
 bridge->cellFields(U, epss, Us, Kd, Ud);
 epsf = 1 - epss;
 phiS = fvc::flux(Us);
-// No grain crosses the domain's boundaries (walls, inlets, outlets): the
-// solid flux there is zero, whatever the averaged Us next to them
+// No grain crosses a wall: the solid flux there is zero, whatever the
+// averaged Us next to it (the mixture would leak through the wall otherwise)
 forAll(phiS.boundaryField(), patchi)
 {
-    if (!phiS.boundaryField()[patchi].coupled())
+    if (isA<wallFvPatch>(mesh.boundary()[patchi]))
     {
         phiS.boundaryFieldRef()[patchi] = 0;
     }
