@@ -144,6 +144,9 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    // A run writing its snapshot file holds HDF5's lock on it; every snapshot is flushed whole before the next, so
+    // reading it meanwhile (watching a run) is safe: do not ask for the lock.
+    std::env::set_var("HDF5_USE_FILE_LOCKING", "FALSE");
     match run(cli.command) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
