@@ -77,14 +77,20 @@ def main():
     lines += ["## Profiles at the phases", ""]
     profiles = sorted(glob.glob(os.path.join(a.post, "profiles_phase_*.dat")), key=phase_of)
     if profiles:
-        lines += ["| t/T | sheet-flow top (eps_s = 0.08), y/d | max U_f,x (m/s) | max phi (mm/s) |",
-                  "| --- | --- | --- | --- |"]
+        lines += ["| t/T | sheet-flow top (eps_s = 0.08), y/d | max U_f,x (m/s) | max phi (mm/s) | "
+                  "integral of phi = eps_s U_f,x (mm^2/s) | of eps_s U_s,x, the grains' own flux (mm^2/s) |",
+                  "| --- | --- | --- | --- | --- | --- |"]
         for path in profiles:
             names, t, _ = table(path)
-            y, eps, u, phi = (t[:, names.index(n)] for n in ("y", "eps_s", "U_fx", "phi"))
+            y, dy, eps, u, us, phi = (t[:, names.index(n)] for n in ("y", "dy", "eps_s", "U_fx", "U_sx", "phi"))
             below = np.nonzero(eps < 0.08)[0]
             top = y[below[0]] / d if len(below) else float("nan")
-            lines.append(f"| {phase_of(path):.2f} | {top:.1f} | {u.max():.3f} | {phi.max() * 1e3:.2f} |")
+            lines.append(f"| {phase_of(path):.2f} | {top:.1f} | {u.max():.3f} | {phi.max() * 1e3:.2f} | "
+                         f"{(phi * dy).sum() * 1e6:.1f} | {(eps * us * dy).sum() * 1e6:.1f} |")
+        lines += ["", "The paper's flux uses the fluid velocity (as the experiments must); where the averaged "
+                  "eps_s reaches above the bed into fast fluid (the averaging's bandwidth is 4 d) it counts "
+                  "transport the grains do not make: the last column, with the grains' own velocity, says how "
+                  "much."]
         lines += ["", "The paper shows these as figures (velocity and flux profiles against O'Donoghue & Wright's "
                   "measurements at eight phases) without tabulated values: compare the shapes in the figure.", "",
                   "![profiles](profiles.png)", ""]
