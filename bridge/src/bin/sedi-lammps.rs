@@ -36,63 +36,52 @@ fn take_option(args: &mut Vec<String>, flag: &str, n: usize) -> Result<Option<Ve
     Ok(Some(values))
 }
 
+/// Remove `flag` and its `n` numbers (in `unit`) from `args`.
+fn take_numbers(args: &mut Vec<String>, flag: &str, n: usize, unit: &str) -> Result<Option<Vec<f64>>, String> {
+    let Some(values) = take_option(args, flag, n)? else { return Ok(None) };
+    match values.iter().map(|c| c.parse::<f64>()).collect::<Result<Vec<f64>, _>>() {
+        Ok(x) if x.iter().all(|c| c.is_finite()) => Ok(Some(x)),
+        _ => Err(format!("{flag} needs {n} number(s) ({unit}), got {values:?}")),
+    }
+}
+
+/// What the command line asks beyond LAMMPS's own options (left in `args`).
+struct Options {
+    script: PathBuf,
+    snapshot: Option<PathBuf>,
+    gravity: [f64; 3],
+    time: Option<f64>,
+}
+
+fn parse(args: &mut Vec<String>) -> Result<Options, String> {
+    let snapshot = take_option(args, "--snapshot", 1)?.map(|v| PathBuf::from(&v[0]));
+    let gravity = take_numbers(args, "--gravity", 3, "m/s^2")?.map_or([0.0, -9.81, 0.0], |g| [g[0], g[1], g[2]]);
+    let time = take_numbers(args, "--time", 1, "s")?.map(|t| t[0]);
+    let pos = args.iter().position(|a| a == "-in" || a == "-i").ok_or("no input script given")?;
+    let script = args.get(pos + 1).map(PathBuf::from).ok_or("-in needs a file name")?;
+    args.drain(pos..pos + 2);
+    if !script.is_file() {
+        return Err(format!("the input script '{}' does not exist", script.display()));
+    }
+    Ok(Options { script, snapshot, gravity, time })
+}
+
 fn main() -> ExitCode {
     let mut args: Vec<String> = std::env::args().skip(1).collect();
     if args.iter().any(|a| a == "-h" || a == "--help") {
         println!("{USAGE}\n{HELP}");
         return ExitCode::SUCCESS;
     }
-    let snapshot = match take_option(&mut args, "--snapshot", 1) {
-        Ok(v) => v.map(|v| PathBuf::from(&v[0])),
+    let Options { script, snapshot, gravity, time } = match parse(&mut args) {
+        Ok(o) => o,
         Err(e) => {
             eprintln!("sedi-lammps: {e}\n{USAGE}");
             return ExitCode::from(2);
         }
     };
-    let gravity = match take_option(&mut args, "--gravity", 3) {
-        Ok(None) => [0.0, -9.81, 0.0],
-        Ok(Some(v)) => match v.iter().map(|c| c.parse::<f64>()).collect::<Result<Vec<f64>, _>>() {
-            Ok(g) if g.iter().all(|c| c.is_finite()) => [g[0], g[1], g[2]],
-            _ => {
-                eprintln!("sedi-lammps: --gravity needs three numbers (m/s^2), got {v:?}");
-                return ExitCode::from(2);
-            }
-        },
-        Err(e) => {
-            eprintln!("sedi-lammps: {e}\n{USAGE}");
-            return ExitCode::from(2);
-        }
-    };
-    let Some(pos) = args.iter().position(|a| a == "-in" || a == "-i") else {
-        eprintln!("sedi-lammps: no input script given\n{USAGE}");
-        return ExitCode::from(2);
-    };
-    let Some(script) = args.get(pos + 1).map(PathBuf::from) else {
-        eprintln!("sedi-lammps: -in needs a file name\n{USAGE}");
-        return ExitCode::from(2);
-    };
-    args.drain(pos..pos + 2);
-    if !script.is_file() {
-        eprintln!("sedi-lammps: the input script '{}' does not exist", script.display());
-        return ExitCode::from(2);
-    }
     let Some(universe) = mpi::initialize() else {
         eprintln!("sedi-lammps: MPI could not be initialised");
         return ExitCode::FAILURE;
-    };
-    let time = match take_option(&mut args, "--time", 1) {
-        Ok(None) => None,
-        Ok(Some(v)) => match v[0].parse::<f64>() {
-            Ok(t) if t.is_finite() => Some(t),
-            _ => {
-                eprintln!("sedi-lammps: --time needs a number (s), got {:?}", v[0]);
-                return ExitCode::from(2);
-            }
-        },
-        Err(e) => {
-            eprintln!("sedi-lammps: {e}\n{USAGE}");
-            return ExitCode::from(2);
-        }
     };
     let result = (|| -> sedibridge::error::Result<()> {
         use mpi::topology::Communicator;
