@@ -22,7 +22,7 @@ use crate::locate::{CellLocator, PolyMesh};
 use crate::mesh::MeshGraph;
 use crate::output::{TrajectoryWriter, TRAJECTORY_NUMBERS};
 use crate::probe::SnapshotProbe;
-use crate::snapshot::{hexahedra, FluidMesh, FluidSnapshot, RunInfo, SnapshotWriter};
+use crate::snapshot::{CellShapes, FluidMesh, FluidSnapshot, RunInfo, SnapshotWriter};
 use crate::timing::{SediTimer, Timers, TimingWriter};
 use crate::vector3::norm;
 use mpi::collective::SystemOperation;
@@ -185,7 +185,6 @@ struct CoupledRun {
     /// Owned here; LAMMPS's fix instances hold a pointer to it until LAMMPS is closed.
     forces: *mut ForceTable,
     substeps: u64,
-    dem_runs: u64,
     /// LAMMPS must set up its next run (`pre yes`): the first, and after a `write_restart` (which migrates the
     /// atoms and rebuilds the ghosts)
     needs_setup: bool,
@@ -213,7 +212,6 @@ impl CoupledRun {
             fix_library: None,
             forces: Box::into_raw(Box::<ForceTable>::default()),
             substeps: 0,
-            dem_runs: 0,
             needs_setup: true,
             step: 0,
             trajectory: None,
@@ -240,7 +238,7 @@ pub struct Bridge {
     /// this rank's cells as polyhedra, for finding each particle's cell, and each local particle's last cell
     locator: Option<CellLocator>,
     /// this rank's cells for the snapshot file: vertical extents, and vertices and hexahedra when all are hexahedra
-    snapshot_mesh: Option<(Vec<f64>, Vec<[f64; 3]>, Vec<[u32; 8]>)>,
+    cell_shapes: Option<CellShapes>,
     /// the bounding box of this rank's cells, and every rank's (gathered at the first coupling step)
     mesh_bounds: Bounds,
     rank_boxes: Option<RankBoxes>,
@@ -276,7 +274,7 @@ impl Bridge {
             fluid: None,
             mesh: None,
             locator: None,
-            snapshot_mesh: None,
+            cell_shapes: None,
             mesh_bounds: bounds_of(&[]),
             rank_boxes: None,
             last_cell: HashMap::new(),
@@ -327,22 +325,7 @@ impl Bridge {
     /// Hand the bridge this rank's cells as polyhedra, for locating the particles.
     pub fn set_polymesh(&mut self, mesh: &PolyMesh) -> Result<()> {
         self.locator = Some(CellLocator::new(mesh)?);
-        let n_cells = mesh.owner.iter().map(|&o| o as usize + 1).max().unwrap_or(0);
-        let mut extent = vec![[f64::INFINITY, f64::NEG_INFINITY]; n_cells];
-        for (f, face) in mesh.faces.iter().enumerate() {
-            let cells = [Some(mesh.owner[f] as usize), usize::try_from(mesh.neighbour[f]).ok()];
-            for c in cells.into_iter().flatten().filter(|&c| c < n_cells) {
-                for &v in face {
-                    let y = mesh.points[v as usize][1];
-                    extent[c] = [extent[c][0].min(y), extent[c][1].max(y)];
-                }
-            }
-        }
-        let height = extent.iter().map(|e| e[1] - e[0]).collect();
-        self.snapshot_mesh = Some(match hexahedra(mesh, n_cells) {
-            Some(hex) => (height, mesh.points.clone(), hex),
-            None => (height, Vec::new(), Vec::new()),
-        });
+        self.cell_shapes = Some(CellShapes::of(mesh));
         self.mesh_bounds = bounds_of(&mesh.points);
         self.rank_boxes = None;
         self.last_cell.clear();
@@ -914,7 +897,7 @@ impl Bridge {
     /// hexahedra.
     fn gather_snapshot_mesh(&self) -> Result<Option<FluidMesh>> {
         let mesh = self.mesh()?;
-        let (height, points, hex) = self.snapshot_mesh.clone().unwrap_or_default();
+        let CellShapes { height, points, hexahedra: hex } = self.cell_shapes.clone().unwrap_or_default();
         let mut rows = Vec::with_capacity(mesh.n_cells() * 5);
         for c in 0..mesh.n_cells() {
             rows.extend_from_slice(&mesh.centres()[c]);
@@ -956,7 +939,6 @@ impl Bridge {
                 fix.refresh_forces(lammps)?;
             }
             lammps.command(&format!("run {} pre {pre} post no", run.substeps))?;
-            run.dem_runs += 1;
             let exchange = run.table().lookup_seconds() - fetched;
             self.timers.add(SediTimer::FixExchange, exchange);
             self.timers.add(SediTimer::Dem, clock.elapsed().as_secs_f64() - exchange);

@@ -8,12 +8,12 @@
 //! `granular` pair styles `fx fy fz` is the normal force on the first atom (its spring and dashpot) and `p1 p2 p3`
 //! the tangential force on it. Other pair styles have no contacts to report.
 
+use crate::closures::sphere_volume;
 use crate::error::{BridgeError, Result};
 use crate::exchange::{gather_to_root, SimulationBox};
 use crate::lammps::Lammps;
 use crate::snapshot::{Contacts, ParticleSnapshot};
 use mpi::topology::SimpleCommunicator;
-use std::collections::HashMap;
 
 const PAIRS: &str = "sedi_snapshot_pairs";
 const PAIR_IDS: &str = "sedi_snapshot_pair_ids";
@@ -68,7 +68,7 @@ impl SnapshotProbe {
             rows.push(f64::from(atoms.tag[i]));
             rows.push(f64::from(kind[i]));
             rows.push(d);
-            rows.push(atoms.mass[i] / (std::f64::consts::PI / 6.0 * d.powi(3)));
+            rows.push(atoms.mass[i] / sphere_volume(d));
             rows.extend_from_slice(&atoms.x[i]);
             rows.extend_from_slice(&atoms.v[i]);
             rows.extend_from_slice(&fluid_force(atoms.tag[i]));
@@ -112,12 +112,12 @@ impl SnapshotProbe {
 
 /// The contacts from gathered rows, with branch vectors from the particles' positions; counts each grain's.
 fn contacts_of(rows: &[f64], p: &mut ParticleSnapshot, sim_box: &SimulationBox) -> Result<Contacts> {
-    let index: HashMap<i32, usize> = p.tag.iter().enumerate().map(|(i, &t)| (t, i)).collect();
+    let index = p.index_by_tag();
     let mut c = Contacts::default();
     for r in rows.chunks_exact(CONTACT_ROW) {
         let (a, b) = (r[0] as i32, r[1] as i32);
         let (Some(&i), Some(&j)) = (index.get(&a), index.get(&b)) else {
-            return Err(BridgeError::Lammps(format!("a contact between atoms {a} and {b}, one of which LAMMPS does not own")));
+            return Err(BridgeError::Lammps(format!("a contact between atoms {a} and {b}, one of which no rank owns")));
         };
         p.contacts[i] += 1;
         p.contacts[j] += 1;

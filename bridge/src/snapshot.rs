@@ -21,9 +21,11 @@
 //! contacts of `fix wall/gran`). The file is flushed after every snapshot and the XDMF file rewritten, so a run
 //! that stops keeps everything it wrote.
 
+use crate::closures::sphere_volume;
 use crate::error::{BridgeError, Result};
 use crate::exchange::SimulationBox;
 use crate::locate::PolyMesh;
+use std::collections::HashMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -59,9 +61,17 @@ impl ParticleSnapshot {
     pub fn is_empty(&self) -> bool {
         self.tag.is_empty()
     }
+    /// Volume of grain `i` (m^3).
+    pub fn volume(&self, i: usize) -> f64 {
+        sphere_volume(self.d[i])
+    }
     /// Mass of grain `i` (kg): density times the sphere's volume.
     pub fn mass(&self, i: usize) -> f64 {
-        self.density[i] * std::f64::consts::PI / 6.0 * self.d[i].powi(3)
+        self.density[i] * self.volume(i)
+    }
+    /// The index of each tag.
+    pub fn index_by_tag(&self) -> HashMap<i32, usize> {
+        self.tag.iter().enumerate().map(|(i, &t)| (t, i)).collect()
     }
     /// Sort every column by tag.
     pub fn sort_by_tag(&mut self) {
@@ -124,6 +134,36 @@ pub struct FluidMesh {
     /// vertices and hexahedra (XDMF/VTK order), empty unless every cell is a hexahedron
     pub points: Vec<[f64; 3]>,
     pub hexahedra: Vec<[u32; 8]>,
+}
+
+/// The shapes of one rank's cells that the snapshot file needs beyond the mesh graph: each cell's vertical (y)
+/// extent, and its vertices and hexahedra (empty unless every cell is a hexahedron).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct CellShapes {
+    pub height: Vec<f64>,
+    pub points: Vec<[f64; 3]>,
+    pub hexahedra: Vec<[u32; 8]>,
+}
+
+impl CellShapes {
+    pub fn of(mesh: &PolyMesh) -> Self {
+        let n_cells = mesh.owner.iter().map(|&o| o as usize + 1).max().unwrap_or(0);
+        let mut extent = vec![[f64::INFINITY, f64::NEG_INFINITY]; n_cells];
+        for (f, face) in mesh.faces.iter().enumerate() {
+            let cells = [Some(mesh.owner[f] as usize), usize::try_from(mesh.neighbour[f]).ok()];
+            for c in cells.into_iter().flatten().filter(|&c| c < n_cells) {
+                for &v in face {
+                    let y = mesh.points[v as usize][1];
+                    extent[c] = [extent[c][0].min(y), extent[c][1].max(y)];
+                }
+            }
+        }
+        let height = extent.iter().map(|e| e[1] - e[0]).collect();
+        match hexahedra(mesh, n_cells) {
+            Some(hexahedra) => CellShapes { height, points: mesh.points.clone(), hexahedra },
+            None => CellShapes { height, points: Vec::new(), hexahedra: Vec::new() },
+        }
+    }
 }
 
 /// What a file says about the run as a whole.

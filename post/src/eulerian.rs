@@ -16,6 +16,22 @@ pub struct Layers {
     pub flux: Vec<f64>,
 }
 
+/// The mean of profiles on the same layers (a phase average); `profiles` must not be empty.
+pub fn mean_of(profiles: &[Layers]) -> Layers {
+    let n = profiles.len() as f64;
+    let mean = |f: fn(&Layers) -> &Vec<f64>| -> Vec<f64> {
+        (0..f(&profiles[0]).len()).map(|k| profiles.iter().map(|l| f(l)[k]).sum::<f64>() / n).collect()
+    };
+    Layers {
+        y: profiles[0].y.clone(),
+        dy: profiles[0].dy.clone(),
+        eps_s: mean(|l| &l.eps_s),
+        u_f: mean(|l| &l.u_f),
+        u_s: mean(|l| &l.u_s),
+        flux: mean(|l| &l.flux),
+    }
+}
+
 /// Which cells form each layer: the cells sorted by centre height and cut where the height changes by more than
 /// `1e-9` of the mesh's height.
 pub fn layers_of(centre_y: &[f64]) -> Vec<Vec<usize>> {
@@ -169,6 +185,16 @@ mod tests {
         assert_eq!(at_phase(&times, 4.0, 0.2, 0.0126).unwrap(), vec![8]);
         let msg = at_phase(&times, 4.0, 0.71, 0.0126).unwrap_err();
         assert!(msg.contains("0.71") && msg.contains("t/T = 0.0000 to 0.2500"), "{msg}");
+    }
+
+    #[test]
+    fn phase_mean_averages_each_profile_on_the_same_layers() {
+        let (a, b) = (bed(0.1, 4, 2, 1.0), bed(0.1, 4, 2, 3.0));
+        let m = mean_of(&[a.clone(), b]);
+        assert_eq!(m.y, a.y);
+        assert_eq!(m.u_f, vec![2.0; 4]);
+        assert_eq!(m.flux, vec![1.0, 1.0, 0.0, 0.0]);
+        assert_eq!(m.eps_s, a.eps_s);
     }
 
     #[test]

@@ -2,6 +2,7 @@
 
 use clap::{Args, Parser, Subcommand};
 use sedibridge::snapshot::{ParticleSnapshot, SnapshotReader};
+use sedibridge::vector3::norm;
 use sedipost::{eulerian, kernel, micro, table, voronoi, vtk};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -217,10 +218,6 @@ fn grains(r: &SnapshotReader, i: usize, m: &Micro, world: &mpi::topology::Simple
     Ok(Grains { p, voronoi, cn: cn.iter().map(|&c| f64::from(c)).collect(), load, contacts })
 }
 
-fn norm(a: [f64; 3]) -> f64 {
-    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
-}
-
 fn mean(v: impl Iterator<Item = f64>) -> f64 {
     let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
     if n == 0 { f64::NAN } else { s / n as f64 }
@@ -308,7 +305,7 @@ fn run(command: Command) -> Result<()> {
             let (lo, hi) = (info.sim_box.lo, info.sim_box.hi);
             let grid = kernel::Grid { bottom: bottom.unwrap_or(lo[1]), h, cells, area: (hi[0] - lo[0]) * (hi[2] - lo[2]) };
             let y: Vec<f64> = p.x.iter().map(|x| x[1]).collect();
-            let vol: Vec<f64> = p.d.iter().map(|d| std::f64::consts::PI / 6.0 * d.powi(3)).collect();
+            let vol: Vec<f64> = (0..p.len()).map(|i| p.volume(i)).collect();
             let ux: Vec<f64> = p.v.iter().map(|v| v[0]).collect();
             let prof = kernel::profiles(&grid, b, &y, &vol, &[&gr.voronoi, &gr.cn, &gr.load, &ux]);
             let yc: Vec<f64> = (0..cells).map(|k| grid.centre(k)).collect();
@@ -330,27 +327,11 @@ fn run(command: Command) -> Result<()> {
             let layers = eulerian::layers_of(&centre_y);
             for &ph in &phases {
                 let hits = eulerian::at_phase(&times, period, ph, tol).map_err(|e| format!("{}: {e}", file.display()))?;
-                let mut sum: Option<eulerian::Layers> = None;
-                for &h in &hits {
-                    let l = layers_at(&r, &mesh, &layers, &centre_y, fluid_times[h])?;
-                    sum = Some(match sum {
-                        None => l,
-                        Some(mut s) => {
-                            for k in 0..s.y.len() {
-                                s.eps_s[k] += l.eps_s[k];
-                                s.u_f[k] += l.u_f[k];
-                                s.u_s[k] += l.u_s[k];
-                                s.flux[k] += l.flux[k];
-                            }
-                            s
-                        }
-                    });
-                }
-                let mut s = sum.expect("at least one hit");
-                let n = hits.len() as f64;
-                for v in [&mut s.eps_s, &mut s.u_f, &mut s.u_s, &mut s.flux] {
-                    v.iter_mut().for_each(|x| *x /= n);
-                }
+                let at_phase = hits
+                    .iter()
+                    .map(|&h| layers_at(&r, &mesh, &layers, &centre_y, fluid_times[h]))
+                    .collect::<Result<Vec<_>>>()?;
+                let s = eulerian::mean_of(&at_phase);
                 let comments = vec![format!("sedi-post profiles {}: phase t/T = {ph} (period {period} s), mean of {} snapshots at t = {:?} s", file.display(), hits.len(), hits.iter().map(|&h| times[h]).collect::<Vec<_>>())];
                 table::write(&out.join(format!("profiles_phase_{}.dat", phase_name(ph))), &comments, &["y", "dy", "eps_s", "U_fx", "U_sx", "phi"], &[&s.y, &s.dy, &s.eps_s, &s.u_f, &s.u_s, &s.flux])?;
             }

@@ -3,21 +3,12 @@
 //! and probability densities.
 
 use sedibridge::snapshot::{Contacts, ParticleSnapshot};
-use std::collections::HashMap;
-
-fn norm(a: [f64; 3]) -> f64 {
-    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
-}
-
-/// Index of each tag in the (tag-sorted) snapshot.
-pub fn index_of(p: &ParticleSnapshot) -> HashMap<i32, usize> {
-    p.tag.iter().enumerate().map(|(i, &t)| (t, i)).collect()
-}
+use sedibridge::vector3::norm;
 
 /// Per grain: the coordination number (grains it touches) and the sum of the magnitudes of the normal contact
 /// forces on it divided by its weight m |g|. Contacts naming a grain the snapshot lacks are an error.
 pub fn coordination_and_load(p: &ParticleSnapshot, c: &Contacts, g: f64) -> Result<(Vec<u32>, Vec<f64>), String> {
-    let index = index_of(p);
+    let index = p.index_by_tag();
     let mut cn = vec![0u32; p.len()];
     let mut load = vec![0.0; p.len()];
     for (k, ids) in c.ids.iter().enumerate() {
@@ -37,7 +28,7 @@ pub fn coordination_and_load(p: &ParticleSnapshot, c: &Contacts, g: f64) -> Resu
 /// The total contact force (normal plus tangential, N) that the grains for which `held(i)` is true take from the
 /// others.
 pub fn force_on(p: &ParticleSnapshot, c: &Contacts, held: impl Fn(usize) -> bool) -> Result<[f64; 3], String> {
-    let index = index_of(p);
+    let index = p.index_by_tag();
     let mut f = [0.0; 3];
     for (k, &[a, b]) in c.ids.iter().enumerate() {
         let find = |t: i32| index.get(&t).copied().ok_or_else(|| format!("contact {k} names grain {t}, which the snapshot lacks"));

@@ -47,7 +47,7 @@ pub fn solid_fractions(comm: SimpleCommunicator, info: &RunInfo, p: &ParticleSna
     let radius: Vec<f64> = p.d.iter().map(|d| 0.5 * d).collect();
     // This LAMMPS only tessellates: its masses are the grains' volumes (density 1), from which an atom-style
     // variable gives the radii (a variable cannot read a compute of radii between runs).
-    let mass: Vec<f64> = p.d.iter().map(|d| std::f64::consts::PI / 6.0 * d.powi(3)).collect();
+    let mass: Vec<f64> = (0..p.len()).map(|i| p.volume(i)).collect();
     lmp.create_spheres(&p.tag, &p.kind, &p.x, &radius, &mass).map_err(|e| e.to_string())?;
     for c in [
         format!("comm_modify cutoff {cutoff}"),
@@ -59,11 +59,11 @@ pub fn solid_fractions(comm: SimpleCommunicator, info: &RunInfo, p: &ParticleSna
     }
     let volume = lmp.compute_peratom_column("sedi_voronoi", 0).map_err(|e| e.to_string())?;
     let atoms = lmp.local_atoms().map_err(|e| e.to_string())?;
-    let index = crate::micro::index_of(p);
+    let index = p.index_by_tag();
     let mut fraction = vec![f64::NAN; p.len()];
     for (k, t) in atoms.tag.iter().enumerate() {
         let i = index[t];
-        fraction[i] = std::f64::consts::PI / 6.0 * p.d[i].powi(3) / volume[k];
+        fraction[i] = p.volume(i) / volume[k];
     }
     Ok(fraction)
 }

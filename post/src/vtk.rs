@@ -8,7 +8,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 pub fn write_network(path: &Path, p: &ParticleSnapshot, c: &Contacts, g: f64) -> Result<(), String> {
-    let index = crate::micro::index_of(p);
+    let index = p.index_by_tag();
     let mut points = String::new();
     let (mut force, mut ratio) = (String::new(), String::new());
     for (k, &[a, b]) in c.ids.iter().enumerate() {
