@@ -7,7 +7,7 @@ use sedibridge::closures::{drag_and_lift, DragModel, ParticleFluidState};
 use sedibridge::config::FluidProperties;
 use sedibridge::halo::SerialHalo;
 use sedibridge::locate::{CellLocator, PolyMesh};
-use sedibridge::mesh::structured_box;
+use sedibridge::mesh::{graded_box, structured_box};
 use std::hint::black_box;
 use sedibridge::testing::uniform;
 
@@ -172,6 +172,29 @@ fn smoothing(c: &mut Criterion) {
             })
         });
     }
+    // One rank's half of scripts/bench-coupling's Case 1 slab: 40 x 180 x 8 cells, 0.468 mm x graded y x 0.54 mm,
+    // y as blockMesh's simpleGrading (1 ((0.1 0.3 1) (0.9 0.7 8)) 1) over 75 mm (54 uniform cells of 0.139 mm, then
+    // 126 growing to 8 times the first), the bed's deposits in the lowest 4.4 mm; x periodic as the slab's halves
+    // are not (they border the other rank), z periodic.
+    let graded = |length: f64, cells: usize, ratio: f64| -> Vec<f64> {
+        let r = ratio.powf(1.0 / (cells as f64 - 1.0));
+        let first = if ratio == 1.0 { length / cells as f64 } else { length * (r - 1.0) / (r.powi(cells as i32) - 1.0) };
+        (0..cells).map(|i| first * r.powi(i as i32)).collect()
+    };
+    let y: Vec<f64> = graded(7.5e-3, 54, 1.0).into_iter().chain(graded(67.5e-3, 126, 8.0)).collect();
+    let slab = graded_box([vec![0.4677e-3; 40], y, vec![0.54e-3; 8]], [0.0; 3], [false, false, true]);
+    let mut rnd = uniform(5);
+    let bed: Vec<f64> = slab.centres().iter().map(|x| if x[1] < 4.4e-3 { 0.6 * rnd() } else { 0.0 }).collect();
+    let four: Vec<Vec<f64>> = (0..4).map(|k| bed.iter().map(|v| v * (1.0 + k as f64)).collect()).collect();
+    let s = Smoothing { bandwidth: 4.0 * 0.27e-3, steps: 6, tolerance: 1e-4, ..Smoothing::default() };
+    let mut smoother = Smoother::new(&slab, &s).unwrap();
+    g.bench_function("Case 1 slab, one rank (57,600 cells), b = 4d, 4 fields together", |b| {
+        b.iter(|| {
+            let mut fields = four.clone();
+            let mut views: Vec<&mut [f64]> = fields.iter_mut().map(|f| f.as_mut_slice()).collect();
+            smoother.smooth_many(&slab, &SerialHalo, &mut views).unwrap()
+        })
+    });
     g.finish();
 }
 

@@ -110,9 +110,10 @@ struct Operator {
     proc_cell: Vec<u32>,
     da_proc: Vec<f64>,
     proc_slot: Vec<u32>,
-    /// V_i + dtau sum_f a_f, and its inverse (the Jacobi preconditioner)
+    /// V_i + dtau sum_f a_f
     diag: Vec<f64>,
-    inv_diag: Vec<f64>,
+    /// the preconditioner
+    lines: Lines,
 }
 
 impl Operator {
@@ -126,12 +127,125 @@ impl Operator {
         for (c, d) in self.proc_cell.iter().zip(&self.da_proc) {
             self.diag[*c as usize] += d;
         }
-        self.inv_diag.clear();
-        self.inv_diag.extend(self.diag.iter().map(|d| 1.0 / d));
+        self.lines.build(&self.diag, &self.faces, &self.da);
     }
 
     fn n(&self) -> usize {
         self.volume.len()
+    }
+}
+
+/// The conjugate gradients' preconditioner: block Jacobi whose blocks are lines of strongly coupled cells, each
+/// solved exactly (a tridiagonal system, by its LDL^T factors). On the sheet-flow meshes the cells in the bed are
+/// several times flatter than wide, so that dtau a_f / V is about 3 across their top and bottom faces and 0.2
+/// across the others: lines through the top and bottom faces take up the stiff direction whole, and the
+/// iterations need only resolve the weak coupling across the lines (Mavriplis' line-implicit relaxation). A face
+/// joins a line when it is among the two most strongly coupled faces of both its cells, so that each cell has at
+/// most two line neighbours; a closed loop (a periodic direction) is cut once. A cell in no line is a block of
+/// one: Jacobi. The blocks are diagonal blocks of M, so the preconditioner is symmetric positive definite as M is.
+#[derive(Default)]
+struct Lines {
+    /// the cells, line after line, in order along each line
+    order: Vec<u32>,
+    /// l_i = M(c_{i−1}, c_i) / d_{i−1} at each place of `order` (0 at the first cell of a line)
+    lower: Vec<f64>,
+    /// 1 / d_i, the inverse pivots d_i = M(c_i, c_i) − l_i M(c_{i−1}, c_i)
+    inv_pivot: Vec<f64>,
+}
+
+impl Lines {
+    fn build(&mut self, diag: &[f64], faces: &[[u32; 2]], da: &[f64]) {
+        let n = diag.len();
+        const NONE: u32 = u32::MAX;
+        // each cell's two most strongly coupled faces
+        let mut best = vec![[NONE; 2]; n];
+        let stronger = |f: u32, g: u32| g == NONE || da[f as usize] > da[g as usize];
+        for (f, [o, nb]) in faces.iter().enumerate() {
+            for c in [*o, *nb] {
+                let b = &mut best[c as usize];
+                let f = f as u32;
+                if stronger(f, b[0]) {
+                    b[1] = b[0];
+                    b[0] = f;
+                } else if stronger(f, b[1]) {
+                    b[1] = f;
+                }
+            }
+        }
+        // line neighbours and the coupling to each
+        let mut next = vec![[NONE; 2]; n];
+        let mut coupling = vec![[0.0; 2]; n];
+        for (f, ([o, nb], d)) in faces.iter().zip(da).enumerate() {
+            let f = f as u32;
+            let (o, nb) = (*o as usize, *nb as usize);
+            if *d <= 0.0 || !best[o].contains(&f) || !best[nb].contains(&f) || next[o].contains(&(nb as u32)) {
+                continue;
+            }
+            let (so, sn) = (next[o].iter().position(|&x| x == NONE), next[nb].iter().position(|&x| x == NONE));
+            if let (Some(so), Some(sn)) = (so, sn) {
+                next[o][so] = nb as u32;
+                coupling[o][so] = -d;
+                next[nb][sn] = o as u32;
+                coupling[nb][sn] = -d;
+            }
+        }
+        self.order.clear();
+        self.lower.clear();
+        self.inv_pivot.clear();
+        let mut placed = vec![false; n];
+        let ends = (0..n).filter(|&c| next[c][1] == NONE);
+        // open lines from one of their ends, then the closed loops from any of their cells
+        for start in ends.chain(0..n) {
+            if placed[start] {
+                continue;
+            }
+            let (mut c, mut previous, mut a) = (start, NONE, 0.0);
+            let mut pivot = 0.0;
+            loop {
+                placed[c] = true;
+                let l = if previous == NONE { 0.0 } else { a / pivot };
+                pivot = diag[c] - l * a;
+                self.order.push(c as u32);
+                self.lower.push(l);
+                self.inv_pivot.push(1.0 / pivot);
+                let step = (0..2).find(|&s| next[c][s] != NONE && next[c][s] != previous && !placed[next[c][s] as usize]);
+                match step {
+                    Some(s) => {
+                        previous = c as u32;
+                        a = coupling[c][s];
+                        c = next[c][s] as usize;
+                    }
+                    None => break,
+                }
+            }
+        }
+    }
+
+    /// z = P^(−1) r for K interleaved fields; returns each field's r·z on this rank.
+    fn apply<const K: usize>(&self, r: &[[f64; K]], z: &mut [[f64; K]]) -> [f64; K] {
+        // forward: y_i = r_i − l_i y_(i−1), in z
+        let mut y = [0.0; K];
+        for (&c, &l) in self.order.iter().zip(&self.lower) {
+            let c = c as usize;
+            for j in 0..K {
+                y[j] = r[c][j] - l * y[j];
+            }
+            z[c] = y;
+        }
+        // backward: z_i = y_i / d_i − l_(i+1) z_(i+1)
+        let mut rz = [0.0; K];
+        let mut after = [0.0; K];
+        let mut l_after = 0.0;
+        for ((&c, &l), &inv) in self.order.iter().zip(&self.lower).zip(&self.inv_pivot).rev() {
+            let c = c as usize;
+            for j in 0..K {
+                after[j] = z[c][j] * inv - l_after * after[j];
+                rz[j] += r[c][j] * after[j];
+            }
+            z[c] = after;
+            l_after = l;
+        }
+        rz
     }
 }
 
@@ -143,32 +257,39 @@ struct Work {
     z: Vec<f64>,
     p: Vec<f64>,
     q: Vec<f64>,
-    send: Vec<f64>,
-    recv: Vec<f64>,
-    /// what the halo exchange receives at all of the mesh's processor faces
-    received: Vec<f64>,
+    halo: HaloBuffers,
     /// the field on the region, and its cells' distance (in face layers) from the particles
     region_phi: Vec<f64>,
     layer: Vec<u32>,
     local: Vec<u32>,
 }
 
+/// A smoothing on a region starts from the layers in which the last one's mass fell below this fraction of the
+/// tail (or from the bound, the first time): a margin for the deposits' spread changing between calls, as they
+/// do between coupling steps. Should the outermost layer then still hold more than the tail, the layers are
+/// doubled and the smoothing redone, as from the bound.
+const LAYERS_MARGIN: f64 = 0.1;
+
 /// Meshes (this rank's part) below this many cells are always solved whole.
 const REGION_MIN_CELLS: usize = 20_000;
 
 /// Mass a smoothing may leave beyond its region, relative to the total: the region around the particles grows
-/// until its outermost layer holds less than this.
-const REGION_TAIL: f64 = 1e-14;
+/// until its outermost layer holds less than 1e-4 times the solver's tolerance of the total (1e-8 at the default
+/// `diffusionTolerance` 1e-4), four orders of magnitude below what the solution's own error may be, and never
+/// less than 1e-14, near round-off.
+fn region_tail(tolerance: f64) -> f64 {
+    (1e-4 * tolerance).max(1e-14)
+}
 
 fn normal_coefficient(tensor: &[[f64; 3]; 3], n: &[f64; 3]) -> f64 {
     (0..3).map(|i| n[i] * (0..3).map(|j| tensor[i][j] * n[j]).sum::<f64>()).sum()
 }
 
-/// Face layers beyond which n backward-Euler steps leave less than REGION_TAIL of the mass. One step's kernel
+/// Face layers beyond which n backward-Euler steps leave less than `tail` of the mass. One step's kernel
 /// decays by e^(−mu) per layer, cosh(mu) = 1 + 1 / (2 lambda), lambda = max over faces of dtau a_f / V (the
 /// one-dimensional resolvent, worst face); n steps convolve n such kernels, which leaves at most
 /// C(m + n − 1, n − 1) e^(−mu m) at m layers.
-fn region_layers(op: &Operator, steps: u32) -> u32 {
+fn region_layers(op: &Operator, steps: u32, tail: f64) -> u32 {
     let lambda = op
         .faces
         .iter()
@@ -180,7 +301,7 @@ fn region_layers(op: &Operator, steps: u32) -> u32 {
         return 0;
     }
     let mu = (1.0 + 0.5 / lambda).acosh();
-    let ln_tail = REGION_TAIL.ln();
+    let ln_tail = tail.ln();
     let ln_choose = |m: f64| -> f64 { (1..steps).map(|k| ((m + k as f64) / k as f64).ln()).sum() };
     (1..100_000).find(|&m| ln_choose(m as f64) - mu * m as f64 <= ln_tail).unwrap_or(100_000)
 }
@@ -190,9 +311,9 @@ fn region_layers(op: &Operator, steps: u32) -> u32 {
 /// Smoothing spreads each deposit over a few bandwidths only: cells far from every particle receive nothing
 /// measurable. So each call solves on the region of the cells within K face layers of a non-zero value (and of
 /// the processor faces, whose other side may hold particles), with zero flux at its border. K bounds the layers
-/// beyond which the steps leave less than 1e-14 of the mass ([`region_layers`]); if the region's outermost layer
-/// still holds more than that, K is doubled and the smoothing redone. Beyond the region the field stays exactly
-/// zero. When the region would cover more than three quarters of the mesh, or the mesh has fewer than 20,000
+/// beyond which the steps leave less than [`region_tail`] of the mass ([`region_layers`]); if the
+/// region's outermost layer still holds more than that, K is doubled and the smoothing redone. Beyond the region
+/// the field stays exactly zero. When the region would cover more than three quarters of the mesh, or the mesh has fewer than 20,000
 /// cells, the whole mesh is solved.
 pub struct Smoother {
     steps: u32,
@@ -204,6 +325,11 @@ pub struct Smoother {
     /// cell -> faces (indices into the full operator's faces), for growing regions
     cell_face_start: Vec<u32>,
     cell_faces: Vec<u32>,
+    /// the layers the last smoothing on a region needed: where its kernels' mass fell below LAYERS_MARGIN times
+    /// the tail (the bound `layers` is several times too many on anisotropic meshes)
+    layers_needed: Option<u32>,
+    /// the seeds and layers of the last region, and whether it was used (false: the whole mesh was solved)
+    last_region: Option<(Vec<u32>, u32, bool)>,
     work: Work,
 }
 
@@ -273,7 +399,7 @@ impl Smoother {
                 fill[c as usize] += 1;
             }
         }
-        let layers = region_layers(&full, s.steps);
+        let layers = region_layers(&full, s.steps, region_tail(s.tolerance));
         Ok(Smoother {
             steps: if dtau > 0.0 { s.steps } else { 0 },
             tolerance: s.tolerance,
@@ -283,6 +409,8 @@ impl Smoother {
             region: Operator::default(),
             cell_face_start,
             cell_faces,
+            layers_needed: None,
+            last_region: None,
             work: Work::default(),
         })
     }
@@ -294,13 +422,28 @@ impl Smoother {
     }
 
     /// Smooth several cell fields at once, each as [`smooth`](Self::smooth) would: one conjugate-gradient solve
-    /// per step for all of them, so that the operator is read once per iteration for every field (the solve is
-    /// bound by memory traffic). The region is the one around all fields' non-zero values. The report gives, per
-    /// step, the iterations of the slowest field and the largest final residual.
+    /// per step for up to eight of them, so that the operator is read once per iteration for every field (the
+    /// solve is bound by memory traffic). The region is the one around all fields' non-zero values. The report
+    /// gives, per step, the iterations of the slowest field and the largest final residual.
     pub fn smooth_many(&mut self, mesh: &MeshGraph, halo: &dyn Halo, fields: &mut [&mut [f64]]) -> Result<SmoothingReport> {
+        self.smooth_alongside(mesh, halo, fields, &mut [])
+    }
+
+    /// Smooth `fields` as [`smooth_many`](Self::smooth_many) does, and `alongside` with them on the same cells:
+    /// the region around the non-zero values of `fields` only, with zero flux at its border, and zero beyond.
+    /// An `alongside` field is so smoothed exactly where the kernels of `fields`' deposits reach (to the
+    /// region's tail) and is meant to be read there only: sampling a cell field through the kernel at the
+    /// deposits, as the particles' pressure gradient is. The smoothing is self-adjoint on the region as on the
+    /// mesh, so that sum_c V_c phi_c (S g)_c = sum_c V_c (S phi)_c g_c holds to round-off.
+    pub fn smooth_alongside(
+        &mut self,
+        mesh: &MeshGraph,
+        halo: &dyn Halo,
+        fields: &mut [&mut [f64]],
+        alongside: &mut [&mut [f64]],
+    ) -> Result<SmoothingReport> {
         let n = mesh.n_cells();
-        let k = fields.len();
-        for phi in fields.iter() {
+        for phi in fields.iter().chain(alongside.iter()) {
             if phi.len() != n || self.full.n() != n {
                 return Err(BridgeError::usage(format!("smooth: {} values for {n} cells", phi.len())));
             }
@@ -308,39 +451,25 @@ impl Smoother {
                 return Err(BridgeError::usage(format!("smooth: cell {i} holds {}", phi[i])));
             }
         }
-        if self.steps == 0 || k == 0 {
+        let deposits = fields.len();
+        if self.steps == 0 || deposits + alongside.len() == 0 {
             return Ok(SmoothingReport::default());
-        }
-        if k > MAX_FIELDS_TOGETHER {
-            let (first, rest) = fields.split_at_mut(MAX_FIELDS_TOGETHER);
-            let mut report = self.smooth_many(mesh, halo, first)?;
-            let other = self.smooth_many(mesh, halo, rest)?;
-            for (s, (i, r)) in other.iterations.iter().zip(&other.residuals).enumerate() {
-                report.iterations[s] = report.iterations[s].max(*i);
-                report.residuals[s] = report.residuals[s].max(*r);
-            }
-            report.cells_solved = report.cells_solved.max(other.cells_solved);
-            return Ok(report);
         }
         // OpenFOAM's residual normalisation refers to the mean over the whole mesh, however many cells are solved.
         let n_total = halo.sum(n as f64);
-        let mut layers = self.layers;
+        let tail = region_tail(self.tolerance);
+        let mut layers = self.layers_needed.unwrap_or(self.layers);
         loop {
             // On small meshes the region costs more to find than it saves.
             let use_region = self.build_region(mesh, halo, |c| fields.iter().any(|phi| phi[c] != 0.0), layers);
-            let mut report = SmoothingReport::default();
             let op = if use_region { &self.region } else { &self.full };
             let w = &mut self.work;
             let m = op.n();
-            // The fields on the solved cells, interleaved: value j of cell i at k i + j.
-            w.region_phi.clear();
-            w.region_phi.resize(m * k, 0.0);
-            for (j, phi) in fields.iter().enumerate() {
-                for i in 0..m {
-                    w.region_phi[k * i + j] = phi[if use_region { w.local[i] as usize } else { i }];
-                }
-            }
-            report.cells_solved = m;
+            let cells: Vec<usize> = if use_region { w.local.iter().map(|&c| c as usize).collect() } else { (0..m).collect() };
+            // Every field on the solved cells.
+            let mut solved: Vec<Vec<f64>> =
+                fields.iter().chain(alongside.iter()).map(|phi| cells.iter().map(|&c| phi[c]).collect()).collect();
+            let mut report = SmoothingReport { cells_solved: m, ..SmoothingReport::default() };
             let region_volume: f64 = op.volume.iter().sum();
             let solve = Solve {
                 n_total,
@@ -348,42 +477,74 @@ impl Smoother {
                 tolerance: self.tolerance,
                 max_iterations: self.max_iterations,
             };
-            for _ in 0..self.steps {
-                let (it, res) = match k {
-                    1 => implicit_step::<1>(op, w, mesh, halo, &solve),
-                    2 => implicit_step::<2>(op, w, mesh, halo, &solve),
-                    3 => implicit_step::<3>(op, w, mesh, halo, &solve),
-                    _ => implicit_step::<4>(op, w, mesh, halo, &solve),
-                }?;
-                report.iterations.push(it);
-                report.residuals.push(res);
-            }
-            // How much of each field reached the region's outermost layer (zero for a whole-mesh solve).
-            let (mut edge, mut total) = (vec![0.0; k], vec![0.0; k]);
-            for i in 0..m {
-                let outermost = use_region && w.layer[w.local[i] as usize] == layers;
-                for j in 0..k {
-                    let mass = (w.region_phi[k * i + j] * op.volume[i]).abs();
-                    total[j] += mass;
-                    if outermost {
-                        edge[j] += mass;
+            for together in solved.chunks_mut(MAX_FIELDS_TOGETHER) {
+                let k = together.len();
+                // interleaved: value j of cell i at k i + j
+                w.region_phi.clear();
+                w.region_phi.resize(m * k, 0.0);
+                for (j, phi) in together.iter().enumerate() {
+                    for (i, v) in phi.iter().enumerate() {
+                        w.region_phi[k * i + j] = *v;
                     }
                 }
-            }
-            halo.sum_many(&mut edge);
-            halo.sum_many(&mut total);
-            if (0..k).all(|j| edge[j] <= REGION_TAIL * total[j]) {
-                for (j, phi) in fields.iter_mut().enumerate() {
-                    if use_region {
-                        for (i, &c) in w.local.iter().enumerate() {
-                            phi[c as usize] = w.region_phi[k * i + j];
-                        }
+                for step in 0..self.steps as usize {
+                    let (it, res) = match k {
+                        1 => implicit_step::<1>(op, w, mesh, halo, &solve),
+                        2 => implicit_step::<2>(op, w, mesh, halo, &solve),
+                        3 => implicit_step::<3>(op, w, mesh, halo, &solve),
+                        4 => implicit_step::<4>(op, w, mesh, halo, &solve),
+                        5 => implicit_step::<5>(op, w, mesh, halo, &solve),
+                        6 => implicit_step::<6>(op, w, mesh, halo, &solve),
+                        7 => implicit_step::<7>(op, w, mesh, halo, &solve),
+                        _ => implicit_step::<8>(op, w, mesh, halo, &solve),
+                    }?;
+                    if step < report.iterations.len() {
+                        report.iterations[step] = report.iterations[step].max(it);
+                        report.residuals[step] = report.residuals[step].max(res);
                     } else {
-                        for i in 0..m {
-                            phi[i] = w.region_phi[k * i + j];
-                        }
+                        report.iterations.push(it);
+                        report.residuals.push(res);
                     }
                 }
+                for (j, phi) in together.iter_mut().enumerate() {
+                    for (i, v) in phi.iter_mut().enumerate() {
+                        *v = w.region_phi[k * i + j];
+                    }
+                }
+            }
+            // Each deposited field's mass by face layer from the deposits (all in layer 0 for a whole-mesh solve):
+            // how much reached the region's outermost layer, and in which layer it fell below the tail.
+            let n_layers = layers as usize + 1;
+            let mut by_layer = vec![0.0; deposits * n_layers];
+            for (i, &c) in cells.iter().enumerate() {
+                let l = if use_region { w.layer[c] as usize } else { 0 };
+                for j in 0..deposits {
+                    by_layer[j * n_layers + l] += (solved[j][i] * op.volume[i]).abs();
+                }
+            }
+            halo.sum_many(&mut by_layer);
+            let total: Vec<f64> = by_layer.chunks(n_layers).map(|m| m.iter().sum()).collect();
+            let edge: Vec<f64> = by_layer.chunks(n_layers).map(|m| m[layers as usize]).collect();
+            if use_region {
+                self.layers_needed = by_layer
+                    .chunks(n_layers)
+                    .zip(&total)
+                    .map(|(m, t)| m.iter().position(|v| *v <= LAYERS_MARGIN * tail * t).unwrap_or(n_layers) as u32)
+                    .max()
+                    .map(|l| l.clamp(1, self.layers));
+            }
+            if (0..deposits).all(|j| edge[j] <= tail * total[j]) {
+                let write = |phi: &mut [f64], values: &[f64]| {
+                    if use_region {
+                        phi.iter_mut().for_each(|v| *v = 0.0);
+                    }
+                    for (&c, v) in cells.iter().zip(values) {
+                        phi[c] = *v;
+                    }
+                };
+                let (of_fields, of_alongside) = solved.split_at(deposits);
+                fields.iter_mut().zip(of_fields).for_each(|(phi, values)| write(phi, values));
+                alongside.iter_mut().zip(of_alongside).for_each(|(phi, values)| write(phi, values));
                 return Ok(report);
             }
             layers *= 2;
@@ -406,30 +567,43 @@ impl Smoother {
     /// operator from them. A processor face is coupled when the cells on both of its sides are in their regions;
     /// otherwise it is a zero-flux border on both sides, so the integral stays exact. False (the whole mesh is
     /// solved, on every rank) if the mesh has fewer than REGION_MIN_CELLS cells or the region would cover more
-    /// than 3/4 of it, on any rank. Collective.
+    /// than 3/4 of it, on any rank. The last region is kept when no rank's seeds or layers changed (a coupling
+    /// step's second smoothing deposits in the cells of its first). Collective.
     fn build_region(&mut self, mesh: &MeshGraph, halo: &dyn Halo, nonzero: impl Fn(usize) -> bool, layers: u32) -> bool {
         let n = mesh.n_cells();
         let small = halo.sum(if n < REGION_MIN_CELLS { 1.0 } else { 0.0 });
         if small > 0.0 {
             return false;
         }
+        let seeds: Vec<u32> = (0..n as u32).filter(|&c| nonzero(c as usize)).collect();
+        let unchanged = matches!(&self.last_region, Some((s, l, _)) if *s == seeds && *l == layers);
+        if halo.sum(if unchanged { 0.0 } else { 1.0 }) == 0.0 {
+            return self.last_region.as_ref().expect("unchanged").2;
+        }
+        let use_region = self.grow_region(mesh, halo, &mut seeds.clone(), layers);
+        self.last_region = Some((seeds, layers, use_region));
+        use_region
+    }
+
+    /// The region's cells and operator, for `build_region`.
+    fn grow_region(&mut self, mesh: &MeshGraph, halo: &dyn Halo, seeds: &mut Vec<u32>, layers: u32) -> bool {
+        let n = mesh.n_cells();
         let w = &mut self.work;
         w.layer.clear();
         w.layer.resize(n, u32::MAX);
-        let mut seeds: Vec<u32> = (0..n as u32).filter(|&c| nonzero(c as usize)).collect();
-        for &c in &seeds {
+        for &c in seeds.iter() {
             w.layer[c as usize] = 0;
         }
         let n_proc = self.full.proc_cell.len();
         loop {
-            grow(&mut w.layer, &seeds, layers, &self.full.faces, &self.cell_face_start, &self.cell_faces);
+            grow(&mut w.layer, seeds, layers, &self.full.faces, &self.cell_face_start, &self.cell_faces);
             // The neighbours' layers across the processor faces seed ours one further.
-            w.send.clear();
-            w.send.extend(self.full.proc_cell.iter().map(|&c| f64::from(w.layer[c as usize])));
-            w.recv.resize(n_proc, 0.0);
-            halo.exchange(mesh, &w.send, &mut w.recv);
+            w.halo.send.clear();
+            w.halo.send.extend(self.full.proc_cell.iter().map(|&c| f64::from(w.layer[c as usize])));
+            w.halo.received.resize(n_proc, 0.0);
+            halo.exchange(mesh, 1, &w.halo.send, &mut w.halo.received);
             seeds.clear();
-            for (&c, &remote) in self.full.proc_cell.iter().zip(&w.recv) {
+            for (&c, &remote) in self.full.proc_cell.iter().zip(&w.halo.received) {
                 let across = remote + 1.0;
                 if across <= f64::from(layers) && across < f64::from(w.layer[c as usize]) {
                     w.layer[c as usize] = across as u32;
@@ -466,14 +640,14 @@ impl Smoother {
             }
         }
         // Which processor faces have their other side in the neighbour's region.
-        w.send.clear();
-        w.send.extend(self.full.proc_cell.iter().map(|&c| if index[c as usize] != u32::MAX { 1.0 } else { 0.0 }));
-        halo.exchange(mesh, &w.send, &mut w.recv);
+        w.halo.send.clear();
+        w.halo.send.extend(self.full.proc_cell.iter().map(|&c| if index[c as usize] != u32::MAX { 1.0 } else { 0.0 }));
+        halo.exchange(mesh, 1, &w.halo.send, &mut w.halo.received);
         r.proc_cell.clear();
         r.da_proc.clear();
         r.proc_slot.clear();
         for (f, &c) in self.full.proc_cell.iter().enumerate() {
-            if index[c as usize] != u32::MAX && w.recv[f] == 1.0 {
+            if index[c as usize] != u32::MAX && w.halo.received[f] == 1.0 {
                 r.proc_cell.push(index[c as usize]);
                 r.da_proc.push(self.full.da_proc[f]);
                 r.proc_slot.push(f as u32);
@@ -510,38 +684,41 @@ fn grow(layer: &mut [u32], seeds: &[u32], layers: u32, faces: &[[u32; 2]], cell_
     }
 }
 
-/// q = M p for M = V + dtau L, for the k interleaved fields of `w.p`, given q = diag p already and each field's
-/// sum pdp = sum diag p^2 in `pq`; leaves each field's p·q on this rank in `pq`. Each face subtracts
-/// dtau a_f p_j from q_i, and 2 dtau a_f p_i p_j from p·q.
-fn add_faces<const K: usize>(op: &Operator, w: &mut Work, mesh: &MeshGraph, halo: &dyn Halo, pq: &mut [f64; K]) {
-    let k = K;
-    exchange(op, mesh, halo, &w.p, k, &mut w.send, &mut w.recv, &mut w.received);
-    let (p, q) = (&w.p, &mut w.q);
+/// q += (M − diag M) p for the K interleaved fields of `p`: each face subtracts dtau a_f p_j from q_i; a
+/// processor face takes p_j from the neighbour. Returns what the faces take from each field's p·q on this rank,
+/// 2 dtau a_f p_i p_j per face.
+fn add_faces<const K: usize>(op: &Operator, p: &[f64], q: &mut [f64], bufs: &mut HaloBuffers, mesh: &MeshGraph, halo: &dyn Halo) -> [f64; K] {
+    exchange::<K>(op, mesh, halo, p, bufs);
+    let (pc, qc) = (p.as_chunks::<K>().0, q.as_chunks_mut::<K>().0);
     let mut off = [0.0; K];
-    for ([o, n], d) in op.faces.iter().zip(&op.da) {
-        let (o, n) = (k * *o as usize, k * *n as usize);
-        for j in 0..k {
-            let (po, pn) = (p[o + j], p[n + j]);
-            q[o + j] -= d * pn;
-            q[n + j] -= d * po;
-            off[j] += 2.0 * d * po * pn;
+    for ([o, n], &d) in op.faces.iter().zip(&op.da) {
+        let (o, n) = (*o as usize, *n as usize);
+        let (po, pn) = (pc[o], pc[n]);
+        for j in 0..K {
+            qc[o][j] -= d * pn[j];
+            qc[n][j] -= d * po[j];
+            off[j] += 2.0 * d * po[j] * pn[j];
         }
     }
-    for (f, (c, d)) in op.proc_cell.iter().zip(&op.da_proc).enumerate() {
-        let c = k * *c as usize;
-        for j in 0..k {
-            let remote = w.recv[k * f + j];
-            q[c + j] -= d * remote;
-            off[j] += d * p[c + j] * remote;
+    for ((&c, &d), remote) in op.proc_cell.iter().zip(&op.da_proc).zip(bufs.recv.as_chunks::<K>().0) {
+        let c = c as usize;
+        for j in 0..K {
+            qc[c][j] -= d * remote[j];
+            off[j] += d * pc[c][j] * remote[j];
         }
     }
-    for j in 0..k {
-        pq[j] -= off[j];
-    }
+    off
 }
 
-/// Fields solved together at most: the kernels are compiled for 1 to 4 interleaved fields.
-const MAX_FIELDS_TOGETHER: usize = 4;
+/// Each entry of `parts` summed over all ranks, in one reduction.
+fn sum_over_ranks<const K: usize, const N: usize>(halo: &dyn Halo, parts: [[f64; K]; N]) -> [[f64; K]; N] {
+    let mut flat: Vec<f64> = parts.iter().flatten().copied().collect();
+    halo.sum_many(&mut flat);
+    std::array::from_fn(|i| std::array::from_fn(|j| flat[K * i + j]))
+}
+
+/// Fields solved together at most: the kernels are compiled for 1 to 8 interleaved fields.
+const MAX_FIELDS_TOGETHER: usize = 8;
 
 /// What every implicit step of a smoothing shares: the mesh-wide cell count and the volume outside the solved
 /// cells (for the residual's normalisation), and the solver's limits.
@@ -567,13 +744,13 @@ fn implicit_step<const K: usize>(op: &Operator, w: &mut Work, mesh: &MeshGraph, 
     Ok(result)
 }
 
-/// Solve M x_j = V phi_j for each of the k interleaved fields of `w.region_phi` by Jacobi-preconditioned
-/// conjugate gradients from x = phi, the fields in lockstep (one pass over the operator per iteration for all)
-/// and the vector updates fused into few passes over memory; a field stops where it has converged. `mean[j]` is
-/// the mesh-wide mean of field j, for OpenFOAM's residual normalisation: sum |Ax − A xRef| + |b − A xRef|, with
-/// A xRef = V xRef as L annihilates a uniform field; cells outside the region (x = b = 0) add 2 V |xRef| each,
-/// which the sum over the mesh's volume accounts for. Returns the iterations of the slowest field and the
-/// largest final residual.
+/// Solve M x_j = V phi_j for each of the K interleaved fields of `w.region_phi` by conjugate gradients from
+/// x = phi, preconditioned by the operator's [`Lines`], the fields in lockstep (one pass over the operator per
+/// iteration for all) and the vector updates fused into few passes over memory; a field stops where it has
+/// converged. `mean[j]` is the mesh-wide mean of field j, for OpenFOAM's residual normalisation:
+/// sum |Ax − A xRef| + |b − A xRef|, with A xRef = V xRef as L annihilates a uniform field; cells outside the
+/// region (x = b = 0) add 2 V |xRef| each, which the sum over the mesh's volume accounts for. Returns the
+/// iterations of the slowest field and the largest final residual.
 fn solve_step<const K: usize>(
     op: &Operator,
     w: &mut Work,
@@ -582,39 +759,40 @@ fn solve_step<const K: usize>(
     mean: &[f64; K],
     solve: &Solve,
 ) -> Result<(u32, f64)> {
-    let (n, k) = (op.n(), K);
+    let n = op.n();
     let (tolerance, max_iterations) = (solve.tolerance, solve.max_iterations);
     for buf in [&mut w.x, &mut w.r, &mut w.z, &mut w.p, &mut w.q] {
-        buf.resize(n * k, 0.0);
+        buf.resize(n * K, 0.0);
     }
-    w.x.copy_from_slice(&w.region_phi);
-    w.p.copy_from_slice(&w.region_phi);
-    for i in 0..n {
-        for j in 0..k {
-            w.q[k * i + j] = op.diag[i] * w.region_phi[k * i + j];
+    let Work { x, r, z, p, q, halo: bufs, region_phi: b, .. } = w;
+    x.copy_from_slice(b);
+    p.copy_from_slice(b);
+    let (x, r, z, p, q, b) = (
+        x.as_chunks_mut::<K>().0,
+        r.as_chunks_mut::<K>().0,
+        z.as_chunks_mut::<K>().0,
+        p.as_chunks_mut::<K>().0,
+        q.as_chunks_mut::<K>().0,
+        b.as_chunks::<K>().0,
+    );
+    for ((qc, bc), &d) in q.iter_mut().zip(b).zip(&op.diag) {
+        *qc = bc.map(|v| d * v);
+    }
+    add_faces::<K>(op, p.as_flattened(), q.as_flattened_mut(), bufs, mesh, halo);
+    // per field: normalisation, residual; r = V phi − M x
+    let (mut norm, mut res) = ([0.0; K], [0.0; K]);
+    for ((rc, qc), (bc, &v)) in r.iter_mut().zip(q.iter()).zip(b.iter().zip(&op.volume)) {
+        for j in 0..K {
+            let a_ref = v * mean[j];
+            let vb = v * bc[j];
+            norm[j] += (qc[j] - a_ref).abs() + (vb - a_ref).abs();
+            rc[j] = vb - qc[j];
+            res[j] += rc[j].abs();
         }
     }
-    let mut scratch = [0.0; K];
-    add_faces::<K>(op, w, mesh, halo, &mut scratch);
-    // per field: normalisation, residual, r·z
-    let (mut norm, mut res, mut rz) = ([0.0; K], [0.0; K], [0.0; K]);
-    for i in 0..n {
-        for j in 0..k {
-            let a = k * i + j;
-            let a_ref = op.volume[i] * mean[j];
-            let b = op.volume[i] * w.region_phi[a];
-            norm[j] += (w.q[a] - a_ref).abs() + (b - a_ref).abs();
-            let r = b - w.q[a];
-            w.r[a] = r;
-            w.z[a] = r * op.inv_diag[i];
-            res[j] += r.abs();
-            rz[j] += r * w.z[a];
-        }
-    }
-    halo.sum_many(&mut norm);
-    halo.sum_many(&mut res);
-    halo.sum_many(&mut rz);
-    for j in 0..k {
+    let rz = op.lines.apply::<K>(r, z);
+    let [mut norm, mut res, mut rz] = sum_over_ranks(halo, [norm, res, rz]);
+    for j in 0..K {
         norm[j] += 2.0 * solve.outside_volume * mean[j].abs() + 1e-300;
         res[j] /= norm[j];
     }
@@ -622,39 +800,36 @@ fn solve_step<const K: usize>(
     let mut beta = [0.0; K];
     let mut it = 0;
     while active.iter().any(|a| *a) && it < max_iterations {
+        // p = z + beta p (0 for a converged field), q = diag p
+        let gate: [f64; K] = std::array::from_fn(|j| if active[j] { 1.0 } else { 0.0 });
+        let gb: [f64; K] = std::array::from_fn(|j| gate[j] * beta[j]);
         let mut pq = [0.0; K];
-        for i in 0..n {
-            for j in 0..k {
-                let a = k * i + j;
-                let p = if active[j] { w.z[a] + beta[j] * w.p[a] } else { 0.0 };
-                w.p[a] = p;
-                w.q[a] = op.diag[i] * p;
-                pq[j] += op.diag[i] * p * p;
+        for ((pc, qc), (zc, &d)) in p.iter_mut().zip(q.iter_mut()).zip(z.iter().zip(&op.diag)) {
+            for j in 0..K {
+                let pj = gate[j] * zc[j] + gb[j] * pc[j];
+                pc[j] = pj;
+                qc[j] = d * pj;
+                pq[j] += qc[j] * pj;
             }
         }
-        add_faces::<K>(op, w, mesh, halo, &mut pq);
-        halo.sum_many(&mut pq);
+        let off = add_faces::<K>(op, p.as_flattened(), q.as_flattened_mut(), bufs, mesh, halo);
+        let [pq] = sum_over_ranks::<K, 1>(halo, [std::array::from_fn(|j| pq[j] - off[j])]);
         let alpha: [f64; K] = std::array::from_fn(|j| if active[j] { rz[j] / pq[j] } else { 0.0 });
-        let (mut res_local, mut rz_local) = ([0.0; K], [0.0; K]);
-        for i in 0..n {
-            for j in 0..k {
-                let a = k * i + j;
-                w.x[a] += alpha[j] * w.p[a];
-                let r = w.r[a] - alpha[j] * w.q[a];
-                w.r[a] = r;
-                let z = r * op.inv_diag[i];
-                w.z[a] = z;
-                res_local[j] += r.abs();
-                rz_local[j] += r * z;
+        let mut res_local = [0.0; K];
+        for ((xc, rc), (pc, qc)) in x.iter_mut().zip(r.iter_mut()).zip(p.iter().zip(q.iter())) {
+            for j in 0..K {
+                xc[j] += alpha[j] * pc[j];
+                rc[j] -= alpha[j] * qc[j];
+                res_local[j] += rc[j].abs();
             }
         }
-        halo.sum_many(&mut rz_local);
-        halo.sum_many(&mut res_local);
-        for j in 0..k {
+        let rz_local = op.lines.apply::<K>(r, z);
+        let [rz_new, res_new] = sum_over_ranks(halo, [rz_local, res_local]);
+        for j in 0..K {
             if active[j] {
-                res[j] = res_local[j] / norm[j];
-                beta[j] = rz_local[j] / rz[j];
-                rz[j] = rz_local[j];
+                res[j] = res_new[j] / norm[j];
+                beta[j] = rz_new[j] / rz[j];
+                rz[j] = rz_new[j];
                 active[j] = res[j] > tolerance;
             }
         }
@@ -671,59 +846,59 @@ fn solve_step<const K: usize>(
 
 /// phi_i += 1 / V_i sum_f dtau a_f (x_j − x_i) for each interleaved field: the step in conservative flux form.
 fn flux_update<const K: usize>(op: &Operator, w: &mut Work, mesh: &MeshGraph, halo: &dyn Halo) {
-    let k = K;
-    exchange(op, mesh, halo, &w.x, k, &mut w.send, &mut w.recv, &mut w.received);
-    w.q.iter_mut().for_each(|v| *v = 0.0);
-    for ([o, n], d) in op.faces.iter().zip(&op.da) {
-        let (o, n) = (k * *o as usize, k * *n as usize);
-        for j in 0..k {
-            let flux = d * (w.x[n + j] - w.x[o + j]);
-            w.q[o + j] += flux;
-            w.q[n + j] -= flux;
+    let Work { x, q, halo: bufs, region_phi: phi, .. } = w;
+    exchange::<K>(op, mesh, halo, x, bufs);
+    let (x, q, phi) = (x.as_chunks::<K>().0, q.as_chunks_mut::<K>().0, phi.as_chunks_mut::<K>().0);
+    q.iter_mut().for_each(|v| *v = [0.0; K]);
+    for ([o, n], &d) in op.faces.iter().zip(&op.da) {
+        let (o, n) = (*o as usize, *n as usize);
+        for j in 0..K {
+            let flux = d * (x[n][j] - x[o][j]);
+            q[o][j] += flux;
+            q[n][j] -= flux;
         }
     }
-    for (f, (c, d)) in op.proc_cell.iter().zip(&op.da_proc).enumerate() {
-        let c = k * *c as usize;
-        for j in 0..k {
-            w.q[c + j] += d * (w.recv[k * f + j] - w.x[c + j]);
+    for ((&c, &d), remote) in op.proc_cell.iter().zip(&op.da_proc).zip(bufs.recv.as_chunks::<K>().0) {
+        let c = c as usize;
+        for j in 0..K {
+            q[c][j] += d * (remote[j] - x[c][j]);
         }
     }
-    for i in 0..op.n() {
-        for j in 0..k {
-            w.region_phi[k * i + j] += w.q[k * i + j] / op.volume[i];
+    for ((pc, qc), &v) in phi.iter_mut().zip(q.iter()).zip(&op.volume) {
+        for j in 0..K {
+            pc[j] += qc[j] / v;
         }
     }
 }
 
-/// Send the k interleaved fields of `field` at the operator's processor-face cells (zero at the mesh's other
-/// processor faces) and receive the neighbours' values for those faces, interleaved the same way, one exchange
-/// per field. Every rank calls it, with or without processor faces, so that halos that synchronise all ranks
-/// (threads) work.
-#[allow(clippy::too_many_arguments)]
-fn exchange(
-    op: &Operator,
-    mesh: &MeshGraph,
-    halo: &dyn Halo,
-    field: &[f64],
-    k: usize,
-    send: &mut Vec<f64>,
-    recv: &mut Vec<f64>,
-    received: &mut Vec<f64>,
-) {
+/// The buffers of the exchanges across processor faces.
+#[derive(Default)]
+struct HaloBuffers {
+    send: Vec<f64>,
+    /// what the halo exchange receives at all of the mesh's processor faces
+    received: Vec<f64>,
+    /// the neighbours' values at the operator's processor faces, K interleaved fields
+    recv: Vec<f64>,
+}
+
+/// Send the K interleaved fields of `field` at the operator's processor-face cells (zero at the mesh's other
+/// processor faces) and receive the neighbours' values for those faces into `bufs.recv`, interleaved the same
+/// way, in one exchange. Every rank calls it, with or without processor faces, so that halos that synchronise
+/// all ranks (threads) work.
+fn exchange<const K: usize>(op: &Operator, mesh: &MeshGraph, halo: &dyn Halo, field: &[f64], bufs: &mut HaloBuffers) {
     let all = mesh.n_processor_faces();
-    recv.resize(op.proc_cell.len() * k, 0.0);
-    received.resize(all, 0.0);
-    for j in 0..k {
-        send.clear();
-        send.resize(all, 0.0);
-        for (&c, &slot) in op.proc_cell.iter().zip(&op.proc_slot) {
-            send[slot as usize] = field[k * c as usize + j];
-        }
-        halo.exchange(mesh, send, received);
-        for (f, &slot) in op.proc_slot.iter().enumerate() {
-            recv[k * f + j] = received[slot as usize];
-        }
+    let field = field.as_chunks::<K>().0;
+    bufs.send.clear();
+    bufs.send.resize(all * K, 0.0);
+    bufs.received.resize(all * K, 0.0);
+    let send = bufs.send.as_chunks_mut::<K>().0;
+    for (&c, &slot) in op.proc_cell.iter().zip(&op.proc_slot) {
+        send[slot as usize] = field[c as usize];
     }
+    halo.exchange(mesh, K, &bufs.send, &mut bufs.received);
+    let received = bufs.received.as_chunks::<K>().0;
+    bufs.recv.clear();
+    bufs.recv.extend(op.proc_slot.iter().flat_map(|&slot| received[slot as usize]));
 }
 
 #[cfg(test)]

@@ -634,8 +634,9 @@ impl Bridge {
         let smoother = self.smoother.as_mut().expect("built above");
         let halo = self.halo.as_ref();
         let volumes = mesh.volumes();
-        // Deposit extensive quantities per particle, turn them into densities and smooth them together.
-        let average = |smoother: &mut Smoother, amounts: &[Vec<f64>]| -> Result<Vec<Vec<f64>>> {
+        // Deposit extensive quantities per particle, turn them into densities and smooth them together, with
+        // the cell fields `alongside` sampled through the same kernels.
+        let average = |smoother: &mut Smoother, amounts: &[Vec<f64>], alongside: &mut [Vec<f64>]| -> Result<Vec<Vec<f64>>> {
             let mut fields: Vec<Vec<f64>> = amounts
                 .iter()
                 .map(|amount| {
@@ -648,12 +649,22 @@ impl Bridge {
                 })
                 .collect();
             let mut views: Vec<&mut [f64]> = fields.iter_mut().map(|f| f.as_mut_slice()).collect();
-            smoother.smooth_many(mesh, halo, &mut views)?;
+            let mut along: Vec<&mut [f64]> = alongside.iter_mut().map(|f| f.as_mut_slice()).collect();
+            smoother.smooth_alongside(mesh, halo, &mut views, &mut along)?;
             Ok(fields)
         };
 
         // Solid fraction first, with the solid momentum: the drag of each particle depends on eps_f at it.
+        // Alongside, the pressure gradient the particles feel, sampled through the same kernels: the smoothing
+        // is self-adjoint (volume-weighted), so sum_i V_p (S grad p)(cell_i) = integral of eps_s grad p, and the
+        // particles' pressure force is exactly the complement of the fluid's −eps_f grad p: the mixture carries
+        // the whole gradient (a fluidised bed's pressure drop is its weight).
         let particle_volume: Vec<f64> = p.d.iter().map(|d| sphere_volume(*d)).collect();
+        let mut grad_p: Vec<Vec<f64>> = if config.particle_pressure_grad {
+            (0..3).map(|k| flow.grad_p.iter().map(|g| g[k]).collect()).collect()
+        } else {
+            Vec::new()
+        };
         let mut phase = average(
             smoother,
             &[
@@ -662,6 +673,7 @@ impl Bridge {
                 (0..n).map(|i| particle_volume[i] * p.v[i][1]).collect(),
                 (0..n).map(|i| particle_volume[i] * p.v[i][2]).collect(),
             ],
+            &mut grad_p,
         )?
         .into_iter();
         let solid = phase.next().expect("four fields");
@@ -670,22 +682,11 @@ impl Bridge {
         // The smoothing's solution is exact to its tolerance, relative to the field: 100 times that is noise.
         let largest = solid.iter().cloned().fold(0.0, f64::max);
         fluid_fraction(&solid, config.max_possible_alpha, 100.0 * config.diffusion_tolerance * largest, &mut eps_f_cells)?;
-        // The pressure gradient the particles feel, sampled through the same kernel: the smoothing is
-        // self-adjoint (volume-weighted), so sum_i V_p (S grad p)(cell_i) = integral of eps_s grad p, and the
-        // particles' pressure force is exactly the complement of the fluid's −eps_f grad p: the mixture carries
-        // the whole gradient (a fluidised bed's pressure drop is its weight). Cells beyond the particles' reach
-        // (where the smoothed solid fraction is exactly zero) do not contribute.
-        let mut grad_p_seen = vec![[0.0; 3]; n_cells];
-        if config.particle_pressure_grad {
-            let mut g: [Vec<f64>; 3] = std::array::from_fn(|k| {
-                (0..n_cells).map(|c| if solid[c] != 0.0 { flow.grad_p[c][k] } else { 0.0 }).collect()
-            });
-            let [gx, gy, gz] = &mut g;
-            smoother.smooth_many(mesh, halo, &mut [gx, gy, gz])?;
-            for c in 0..n_cells {
-                grad_p_seen[c] = [g[0][c], g[1][c], g[2][c]];
-            }
-        }
+        let grad_p_seen: Vec<[f64; 3]> = if config.particle_pressure_grad {
+            (0..n_cells).map(|c| [grad_p[0][c], grad_p[1][c], grad_p[2][c]]).collect()
+        } else {
+            vec![[0.0; 3]; n_cells]
+        };
         self.timers.add(SediTimer::Averaging, clock.elapsed().as_secs_f64());
 
         // Forces on the particles: drag (implicit coefficient K), lift, buoyancy, the pressure gradient.
@@ -749,6 +750,7 @@ impl Bridge {
                 exchange.iter().map(|f| -f[1]).collect(),
                 exchange.iter().map(|f| -f[2]).collect(),
             ],
+            &mut [],
         )?
         .into_iter();
         let k_d = exchanged.next().expect("four fields");

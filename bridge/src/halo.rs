@@ -1,8 +1,9 @@
 //! Exchange across processor faces, and global reductions, behind one trait, so that the averaging runs the same
 //! way in a serial test, across threads standing in for ranks, and over MPI in production.
 //!
-//! Values are laid out one per processor face, patch after patch, in the order of
-//! [`MeshGraph::processor_patches`](crate::mesh::MeshGraph::processor_patches).
+//! Values are laid out `k` per processor face (k fields interleaved), face after face, patch after patch, in the
+//! order of [`MeshGraph::processor_patches`](crate::mesh::MeshGraph::processor_patches): one message per patch
+//! carries all k fields.
 
 use crate::mesh::MeshGraph;
 use mpi::topology::{Communicator, SimpleCommunicator};
@@ -11,8 +12,8 @@ use std::collections::HashMap;
 use std::sync::{Arc, Barrier, Mutex};
 
 pub trait Halo {
-    /// Send this rank's value at each processor face; receive the neighbour's value at each, in the same layout.
-    fn exchange(&self, mesh: &MeshGraph, send: &[f64], recv: &mut [f64]);
+    /// Send this rank's `k` values at each processor face; receive the neighbour's at each, in the same layout.
+    fn exchange(&self, mesh: &MeshGraph, k: usize, send: &[f64], recv: &mut [f64]);
     /// Sum of `local` over all ranks.
     fn sum(&self, local: f64) -> f64;
     /// Sum each entry over all ranks, in place.
@@ -40,7 +41,7 @@ fn patch_tags(mesh: &MeshGraph) -> Vec<i32> {
 pub struct SerialHalo;
 
 impl Halo for SerialHalo {
-    fn exchange(&self, mesh: &MeshGraph, _send: &[f64], _recv: &mut [f64]) {
+    fn exchange(&self, mesh: &MeshGraph, _k: usize, _send: &[f64], _recv: &mut [f64]) {
         assert_eq!(mesh.n_processor_faces(), 0, "a serial halo cannot serve a mesh with processor faces");
     }
     fn sum(&self, local: f64) -> f64 {
@@ -73,13 +74,13 @@ impl ThreadHalo {
 }
 
 impl Halo for ThreadHalo {
-    fn exchange(&self, mesh: &MeshGraph, send: &[f64], recv: &mut [f64]) {
+    fn exchange(&self, mesh: &MeshGraph, k: usize, send: &[f64], recv: &mut [f64]) {
         let tags = patch_tags(mesh);
         let mut offset = 0;
         {
             let mut mail = self.hub.mail.lock().unwrap();
             for (p, tag) in mesh.processor_patches().iter().zip(&tags) {
-                let n = p.faces.len();
+                let n = k * p.faces.len();
                 mail.insert((self.rank, p.neighbour_rank, *tag), send[offset..offset + n].to_vec());
                 offset += n;
             }
@@ -89,7 +90,7 @@ impl Halo for ThreadHalo {
         {
             let mut mail = self.hub.mail.lock().unwrap();
             for (p, tag) in mesh.processor_patches().iter().zip(&tags) {
-                let n = p.faces.len();
+                let n = k * p.faces.len();
                 let got = mail.remove(&(p.neighbour_rank, self.rank, *tag)).expect("the neighbour sent this patch");
                 assert_eq!(got.len(), n, "patch sizes differ between rank {} and {}", self.rank, p.neighbour_rank);
                 recv[offset..offset + n].copy_from_slice(&got);
@@ -121,14 +122,14 @@ impl MpiHalo {
 }
 
 impl Halo for MpiHalo {
-    fn exchange(&self, mesh: &MeshGraph, send: &[f64], recv: &mut [f64]) {
+    fn exchange(&self, mesh: &MeshGraph, k: usize, send: &[f64], recv: &mut [f64]) {
         let tags = patch_tags(mesh);
         mpi::request::scope(|scope| {
             let mut pending = Vec::new();
             let mut rest_recv: &mut [f64] = recv;
             let mut rest_send: &[f64] = send;
             for (p, tag) in mesh.processor_patches().iter().zip(&tags) {
-                let n = p.faces.len();
+                let n = k * p.faces.len();
                 let (r, rr) = std::mem::take(&mut rest_recv).split_at_mut(n);
                 let (s, rs) = rest_send.split_at(n);
                 rest_recv = rr;

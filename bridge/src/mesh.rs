@@ -116,21 +116,36 @@ impl MeshGraph {
 /// A uniform box of nx × ny × nz cells of spacing h (m), cell (i, j, k) at index i + nx (j + ny k), with the lower
 /// corner at `origin`. A periodic direction gets cyclic faces; the other sides are walls.
 pub fn structured_box(n: [usize; 3], h: f64, origin: [f64; 3], periodic: [bool; 3]) -> MeshGraph {
+    graded_box([vec![h; n[0]], vec![h; n[1]], vec![h; n[2]]], origin, periodic)
+}
+
+/// A box of cells whose widths along each axis are `widths[d]` (m), as blockMesh's graded blocks: cell (i, j, k)
+/// at index i + nx (j + ny k), the lower corner at `origin`. A periodic direction gets cyclic faces (their
+/// centre distance across the cycle is half the two end cells); the other sides are walls.
+pub fn graded_box(widths: [Vec<f64>; 3], origin: [f64; 3], periodic: [bool; 3]) -> MeshGraph {
+    let n = [widths[0].len(), widths[1].len(), widths[2].len()];
     let index = |i: usize, j: usize, k: usize| (i + n[0] * (j + n[1] * k)) as u32;
+    // cell centres along each axis
+    let mid: [Vec<f64>; 3] = std::array::from_fn(|d| {
+        let mut x = origin[d];
+        widths[d]
+            .iter()
+            .map(|w| {
+                x += w;
+                x - 0.5 * w
+            })
+            .collect()
+    });
     let mut centres = Vec::with_capacity(n[0] * n[1] * n[2]);
-    for k in 0..n[2] {
-        for j in 0..n[1] {
-            for i in 0..n[0] {
-                let ijk = [i, j, k];
-                centres.push(std::array::from_fn(|d| origin[d] + (ijk[d] as f64 + 0.5) * h));
-            }
-        }
-    }
+    let mut volumes = Vec::with_capacity(n[0] * n[1] * n[2]);
     let mut faces = Vec::new();
     for k in 0..n[2] {
         for j in 0..n[1] {
             for i in 0..n[0] {
                 let ijk = [i, j, k];
+                centres.push(std::array::from_fn(|d| mid[d][ijk[d]]));
+                let w: [f64; 3] = std::array::from_fn(|d| widths[d][ijk[d]]);
+                volumes.push(w[0] * w[1] * w[2]);
                 for d in 0..3 {
                     let last = ijk[d] + 1 == n[d];
                     if last && !(periodic[d] && n[d] > 1) {
@@ -140,18 +155,14 @@ pub fn structured_box(n: [usize; 3], h: f64, origin: [f64; 3], periodic: [bool; 
                     next[d] = (ijk[d] + 1) % n[d];
                     let mut normal = [0.0; 3];
                     normal[d] = 1.0;
-                    faces.push(Face {
-                        owner: index(i, j, k),
-                        neighbour: index(next[0], next[1], next[2]),
-                        coeff: h * h / h,
-                        normal,
-                    });
+                    let area = w[(d + 1) % 3] * w[(d + 2) % 3];
+                    let distance = 0.5 * (widths[d][ijk[d]] + widths[d][next[d]]);
+                    faces.push(Face { owner: index(i, j, k), neighbour: index(next[0], next[1], next[2]), coeff: area / distance, normal });
                 }
             }
         }
     }
-    let volumes = vec![h * h * h; centres.len()];
-    MeshGraph::new(volumes, centres, faces, Vec::new()).expect("a structured box is a valid mesh")
+    MeshGraph::new(volumes, centres, faces, Vec::new()).expect("a graded box is a valid mesh")
 }
 
 /// Split a mesh among ranks by `rank_of[cell]`, as decomposePar does: each part keeps its cells (in order) and
