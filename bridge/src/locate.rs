@@ -131,6 +131,9 @@ pub struct CellLocator {
     plane: Vec<[f32; 4]>,
     /// the cell across each face, −1 on a boundary
     across: Vec<i32>,
+    /// how far inside a face (in `outside`'s measure, negative) a point may still be in the cell across it: the
+    /// two cells' tolerances, with a margin for single precision
+    shared: Vec<f32>,
     tree: KdTree,
     max_walk: usize,
 }
@@ -201,16 +204,26 @@ impl CellLocator {
             })
             .collect();
         let mut plane = vec![[0.0f32; 4]; total];
+        let mut tolerance = vec![0.0; n_cells];
         for i in 0..n_cells {
             let faces = start[i] as usize..start[i + 1] as usize;
             let rel: Vec<f64> = faces.clone().map(|k| offset[k] - dot(normal[k], centres[i])).collect();
             let size = rel.iter().fold(0.0, |m: f64, r| m.max(r.abs()));
+            tolerance[i] = 1e-6 * size;
             for (k, r) in faces.zip(rel) {
-                plane[k] = [normal[k][0] as f32, normal[k][1] as f32, normal[k][2] as f32, (r + 1e-6 * size) as f32];
+                plane[k] = [normal[k][0] as f32, normal[k][1] as f32, normal[k][2] as f32, (r + tolerance[i]) as f32];
+            }
+        }
+        let mut shared = vec![f32::INFINITY; total];
+        for i in 0..n_cells {
+            for k in start[i] as usize..start[i + 1] as usize {
+                if across[k] >= 0 {
+                    shared[k] = (-2.0 * (tolerance[i] + tolerance[across[k] as usize])) as f32;
+                }
             }
         }
         let max_walk = 8 * (n_cells as f64).cbrt() as usize + 64;
-        Ok(CellLocator { start, plane, across, tree: KdTree::new(centres), max_walk })
+        Ok(CellLocator { start, plane, across, shared, tree: KdTree::new(centres), max_walk })
     }
 
     pub fn n_cells(&self) -> usize {
@@ -259,8 +272,35 @@ impl CellLocator {
     }
 
     /// The cell that holds `p`, starting from `hint` (the particle's last cell) if given; None if no cell of this
-    /// mesh holds it.
+    /// mesh holds it. A point on a face (within the cells' tolerance) is in the lowest-numbered of the cells
+    /// that hold it, whatever the search's start: a run restarted without the hints locates every particle as
+    /// the uninterrupted run did.
     pub fn locate(&self, p: [f64; 3], hint: Option<u32>) -> Option<u32> {
+        self.search(p, hint).map(|c| self.lowest_holding(c, p))
+    }
+
+    /// The lowest-numbered cell holding `p` among `cell` and the cells joined to it across faces that `p` is on.
+    fn lowest_holding(&self, cell: u32, p: [f64; 3]) -> u32 {
+        let mut holding = vec![cell];
+        let mut k = 0;
+        while k < holding.len() {
+            let c = holding[k] as usize;
+            let r = self.relative(c, p);
+            for f in self.start[c] as usize..self.start[c + 1] as usize {
+                let other = self.across[f];
+                if other >= 0 && outside(&self.plane[f], r) > self.shared[f] && !holding.contains(&(other as u32)) {
+                    if self.contains(other as u32, p) {
+                        holding.push(other as u32);
+                    }
+                }
+            }
+            k += 1;
+        }
+        holding.into_iter().min().expect("holds cell")
+    }
+
+    /// Some cell that holds `p` (see `locate`).
+    fn search(&self, p: [f64; 3], hint: Option<u32>) -> Option<u32> {
         if let Some(h) = hint.filter(|&h| (h as usize) < self.n_cells()) {
             if let Some(c) = self.walk(h, p) {
                 return Some(c);

@@ -186,3 +186,39 @@ fn bad_meshes_are_named() {
     let e = CellLocator::new(&mesh).err().unwrap().to_string();
     assert!(e.starts_with("mesh: point 4 is [NaN"), "{e}");
 }
+
+/// A point on a face, an edge or a vertex shared by several cells belongs to the lowest-numbered of them, found
+/// from any hint or none (the hexagonal beds put grains exactly on cell faces; a restarted run, which has no
+/// hints, must locate them as the uninterrupted run did).
+#[test]
+fn points_on_shared_faces_edges_and_vertices_go_to_the_lowest_cell() {
+    let n = [4, 5, 3];
+    let (mesh, vertices) = graded_sheared_hex_mesh(n);
+    let locator = CellLocator::new(&mesh).unwrap();
+    let cell = |i: usize, j: usize, k: usize| (i + n[0] * (j + n[1] * k)) as u32;
+    let centre = |c: u32, corners: &[usize]| -> [f64; 3] {
+        let v = &vertices[c as usize];
+        let mut x = [0.0; 3];
+        for &a in corners {
+            for d in 0..3 {
+                x[d] += mesh.points[v[a] as usize][d] / corners.len() as f64;
+            }
+        }
+        x
+    };
+    // the centre of cell (1,2,1)'s +x face; the middle of its +x+y edge; its +x+y+z vertex
+    let c = cell(1, 2, 1);
+    let cases = [
+        (centre(c, &[1, 2, 6, 5]), vec![c, cell(2, 2, 1)]),
+        (centre(c, &[2, 6]), vec![c, cell(2, 2, 1), cell(1, 3, 1), cell(2, 3, 1)]),
+        (centre(c, &[6]), (0..8).map(|b| cell(1 + (b & 1), 2 + ((b >> 1) & 1), 1 + (b >> 2))).collect()),
+    ];
+    for (p, holders) in cases {
+        let lowest = *holders.iter().min().unwrap();
+        assert!(holders.iter().all(|&h| locator.contains(h, p)), "{p:?} is on the faces of {holders:?}");
+        assert_eq!(locator.locate(p, None), Some(lowest));
+        for h in 0..locator.n_cells() as u32 {
+            assert_eq!(locator.locate(p, Some(h)), Some(lowest), "from cell {h}");
+        }
+    }
+}
