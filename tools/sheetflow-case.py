@@ -259,7 +259,8 @@ if [ "${{1:-}}" = "-results" ]; then
   cat <<MSG
   log.sediFoamRs                              the solver's log, with progress (simulated time, steps/s, time left)
   <time> folders (processor*/ on N ranks)     fields (binary): U, p, k, nut, epss, epsf, Us, Kd, fParticle
-  lammpsRestart/<time>                        LAMMPS's state at each write time (a run continues from the latest)
+  lammpsRestart/<time>                        LAMMPS's state at each write time (a run continues from the latest),
+  lammpsRestart/<time>.smoothing              with the averaging's, so that it continues exactly
   postProcessing/snapshots/0/snapshots.h5     grains, contacts and fluid fields at the write times (open
                                               snapshots.xmf in ParaView); bed.h5: the bed at t/T = 0
   postProcessing/timing/0/timing.dat          where the wall time went

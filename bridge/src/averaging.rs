@@ -96,12 +96,30 @@ impl Default for Smoothing {
     }
 }
 
+/// The mesh's diffusion graph in its own numbering, as the smoothing was set up: what regions are cut from.
+#[derive(Default)]
+struct MeshDiffusion {
+    volume: Vec<f64>,
+    /// (owner, neighbour) of the faces between cells of this rank, and their dtau a_f
+    faces: Vec<[u32; 2]>,
+    da: Vec<f64>,
+    /// each processor face's cell and dtau a_f, in the mesh's order of processor faces (the halo's)
+    proc_cell: Vec<u32>,
+    da_proc: Vec<f64>,
+    /// cell -> faces (indices into `faces`), for growing regions
+    cell_face_start: Vec<u32>,
+    cell_faces: Vec<u32>,
+}
+
 /// The implicit operator M = V + dtau L of one backward-Euler step on a set of cells (the whole mesh, or the
-/// region around the particles), in compact arrays: the solve is bound by memory traffic.
+/// region around the particles), in compact arrays numbered line after line of its preconditioner ([`Lines`]),
+/// so that the lines' sweeps run through memory in order: the solve is bound by memory traffic.
 #[derive(Default)]
 struct Operator {
+    /// the mesh cell of each of the operator's cells
+    cells: Vec<u32>,
     volume: Vec<f64>,
-    /// (owner, neighbour) of the faces between cells of the set, and their dtau a_f
+    /// (owner, neighbour) of the faces between cells of the set, and their dtau a_f, by their first cell
     faces: Vec<[u32; 2]>,
     da: Vec<f64>,
     /// the processor faces the operator couples: each one's cell, its dtau a_f, and its place among the mesh's
@@ -117,17 +135,72 @@ struct Operator {
 }
 
 impl Operator {
-    fn assemble(&mut self) {
+    /// The operator on the mesh cells `local` (in mesh order) of `mesh`, coupling the processor faces `f` for
+    /// which `coupled(f)`, renumbered along its lines.
+    fn restrict(&mut self, mesh: &MeshDiffusion, local: &[u32], coupled: impl Fn(usize) -> bool) {
+        const NONE: u32 = u32::MAX;
+        let mut index = vec![NONE; mesh.volume.len()];
+        for (i, &c) in local.iter().enumerate() {
+            index[c as usize] = i as u32;
+        }
+        // in the order of `local` first
+        let volume: Vec<f64> = local.iter().map(|&c| mesh.volume[c as usize]).collect();
+        let (mut faces, mut da) = (Vec::new(), Vec::new());
+        for ([o, nb], d) in mesh.faces.iter().zip(&mesh.da) {
+            let (lo, ln) = (index[*o as usize], index[*nb as usize]);
+            if lo != NONE && ln != NONE {
+                faces.push([lo, ln]);
+                da.push(*d);
+            }
+        }
+        let mut diag = volume.clone();
+        for ([o, n], d) in faces.iter().zip(&da) {
+            diag[*o as usize] += d;
+            diag[*n as usize] += d;
+        }
+        self.proc_cell.clear();
+        self.da_proc.clear();
+        self.proc_slot.clear();
+        for (f, (&c, &d)) in mesh.proc_cell.iter().zip(&mesh.da_proc).enumerate() {
+            if index[c as usize] != NONE && coupled(f) {
+                diag[index[c as usize] as usize] += d;
+                self.proc_cell.push(index[c as usize]);
+                self.da_proc.push(d);
+                self.proc_slot.push(f as u32);
+            }
+        }
+        // then line after line
+        let order = self.lines.build(&diag, &faces, &da);
+        let mut renumbered = vec![0u32; order.len()];
+        for (new, &old) in order.iter().enumerate() {
+            renumbered[old as usize] = new as u32;
+        }
+        self.cells.clear();
+        self.cells.extend(order.iter().map(|&i| local[i as usize]));
+        self.volume.clear();
+        self.volume.extend(order.iter().map(|&i| volume[i as usize]));
         self.diag.clear();
-        self.diag.extend_from_slice(&self.volume);
-        for ([o, n], d) in self.faces.iter().zip(&self.da) {
-            self.diag[*o as usize] += d;
-            self.diag[*n as usize] += d;
+        self.diag.extend(order.iter().map(|&i| diag[i as usize]));
+        // the faces by their first cell (a counting sort), so that the face loop runs through memory in order
+        let mut start = vec![0u32; order.len() + 1];
+        for [o, n] in &faces {
+            start[renumbered[*o as usize].min(renumbered[*n as usize]) as usize + 1] += 1;
         }
-        for (c, d) in self.proc_cell.iter().zip(&self.da_proc) {
-            self.diag[*c as usize] += d;
+        for i in 0..order.len() {
+            start[i + 1] += start[i];
         }
-        self.lines.build(&self.diag, &self.faces, &self.da);
+        self.faces.clear();
+        self.faces.resize(faces.len(), [0, 0]);
+        self.da.clear();
+        self.da.resize(faces.len(), 0.0);
+        for ([o, n], d) in faces.iter().zip(&da) {
+            let (o, n) = (renumbered[*o as usize], renumbered[*n as usize]);
+            let slot = &mut start[o.min(n) as usize];
+            self.faces[*slot as usize] = [o, n];
+            self.da[*slot as usize] = *d;
+            *slot += 1;
+        }
+        self.proc_cell.iter_mut().for_each(|c| *c = renumbered[*c as usize]);
     }
 
     fn n(&self) -> usize {
@@ -145,16 +218,16 @@ impl Operator {
 /// one: Jacobi. The blocks are diagonal blocks of M, so the preconditioner is symmetric positive definite as M is.
 #[derive(Default)]
 struct Lines {
-    /// the cells, line after line, in order along each line
-    order: Vec<u32>,
-    /// l_i = M(c_{i−1}, c_i) / d_{i−1} at each place of `order` (0 at the first cell of a line)
+    /// l_i = M(c_{i−1}, c_i) / d_{i−1} at each cell in line order (0 at the first cell of a line)
     lower: Vec<f64>,
     /// 1 / d_i, the inverse pivots d_i = M(c_i, c_i) − l_i M(c_{i−1}, c_i)
     inv_pivot: Vec<f64>,
 }
 
 impl Lines {
-    fn build(&mut self, diag: &[f64], faces: &[[u32; 2]], da: &[f64]) {
+    /// The lines of M given by its diagonal and faces; returns the cells line after line, in order along each,
+    /// the order in which `lower` and `inv_pivot` are kept.
+    fn build(&mut self, diag: &[f64], faces: &[[u32; 2]], da: &[f64]) -> Vec<u32> {
         let n = diag.len();
         const NONE: u32 = u32::MAX;
         // each cell's two most strongly coupled faces
@@ -189,7 +262,7 @@ impl Lines {
                 coupling[nb][sn] = -d;
             }
         }
-        self.order.clear();
+        let mut order = Vec::with_capacity(n);
         self.lower.clear();
         self.inv_pivot.clear();
         let mut placed = vec![false; n];
@@ -205,7 +278,7 @@ impl Lines {
                 placed[c] = true;
                 let l = if previous == NONE { 0.0 } else { a / pivot };
                 pivot = diag[c] - l * a;
-                self.order.push(c as u32);
+                order.push(c as u32);
                 self.lower.push(l);
                 self.inv_pivot.push(1.0 / pivot);
                 let step = (0..2).find(|&s| next[c][s] != NONE && next[c][s] != previous && !placed[next[c][s] as usize]);
@@ -219,30 +292,29 @@ impl Lines {
                 }
             }
         }
+        order
     }
 
     /// z = P^(−1) r for K interleaved fields; returns each field's r·z on this rank.
     fn apply<const K: usize>(&self, r: &[[f64; K]], z: &mut [[f64; K]]) -> [f64; K] {
         // forward: y_i = r_i − l_i y_(i−1), in z
         let mut y = [0.0; K];
-        for (&c, &l) in self.order.iter().zip(&self.lower) {
-            let c = c as usize;
+        for ((rc, zc), &l) in r.iter().zip(z.iter_mut()).zip(&self.lower) {
             for j in 0..K {
-                y[j] = r[c][j] - l * y[j];
+                y[j] = rc[j] - l * y[j];
             }
-            z[c] = y;
+            *zc = y;
         }
         // backward: z_i = y_i / d_i − l_(i+1) z_(i+1)
         let mut rz = [0.0; K];
         let mut after = [0.0; K];
         let mut l_after = 0.0;
-        for ((&c, &l), &inv) in self.order.iter().zip(&self.lower).zip(&self.inv_pivot).rev() {
-            let c = c as usize;
+        for (((rc, zc), &l), &inv) in r.iter().zip(z.iter_mut()).zip(&self.lower).zip(&self.inv_pivot).rev() {
             for j in 0..K {
-                after[j] = z[c][j] * inv - l_after * after[j];
-                rz[j] += r[c][j] * after[j];
+                after[j] = zc[j] * inv - l_after * after[j];
+                rz[j] += rc[j] * after[j];
             }
-            z[c] = after;
+            *zc = after;
             l_after = l;
         }
         rz
@@ -261,7 +333,6 @@ struct Work {
     /// the field on the region, and its cells' distance (in face layers) from the particles
     region_phi: Vec<f64>,
     layer: Vec<u32>,
-    local: Vec<u32>,
 }
 
 /// A smoothing on a region starts from the layers in which the last one's mass fell below this fraction of the
@@ -274,11 +345,11 @@ const LAYERS_MARGIN: f64 = 0.1;
 const REGION_MIN_CELLS: usize = 20_000;
 
 /// Mass a smoothing may leave beyond its region, relative to the total: the region around the particles grows
-/// until its outermost layer holds less than 1e-4 times the solver's tolerance of the total (1e-8 at the default
-/// `diffusionTolerance` 1e-4), four orders of magnitude below what the solution's own error may be, and never
+/// until its outermost layer holds less than 1e-3 times the solver's tolerance of the total (1e-7 at the default
+/// `diffusionTolerance` 1e-4), three orders of magnitude below what the solution's own error may be, and never
 /// less than 1e-14, near round-off.
 fn region_tail(tolerance: f64) -> f64 {
-    (1e-4 * tolerance).max(1e-14)
+    (1e-3 * tolerance).max(1e-14)
 }
 
 fn normal_coefficient(tensor: &[[f64; 3]; 3], n: &[f64; 3]) -> f64 {
@@ -289,7 +360,7 @@ fn normal_coefficient(tensor: &[[f64; 3]; 3], n: &[f64; 3]) -> f64 {
 /// decays by e^(−mu) per layer, cosh(mu) = 1 + 1 / (2 lambda), lambda = max over faces of dtau a_f / V (the
 /// one-dimensional resolvent, worst face); n steps convolve n such kernels, which leaves at most
 /// C(m + n − 1, n − 1) e^(−mu m) at m layers.
-fn region_layers(op: &Operator, steps: u32, tail: f64) -> u32 {
+fn region_layers(op: &MeshDiffusion, steps: u32, tail: f64) -> u32 {
     let lambda = op
         .faces
         .iter()
@@ -320,13 +391,11 @@ pub struct Smoother {
     tolerance: f64,
     max_iterations: u32,
     layers: u32,
+    mesh: MeshDiffusion,
     full: Operator,
     region: Operator,
-    /// cell -> faces (indices into the full operator's faces), for growing regions
-    cell_face_start: Vec<u32>,
-    cell_faces: Vec<u32>,
     /// the layers the last smoothing on a region needed: where its kernels' mass fell below LAYERS_MARGIN times
-    /// the tail (the bound `layers` is several times too many on anisotropic meshes)
+    /// the tail (the bound `layers` is about 1.5 times too many on the sheet-flow meshes)
     layers_needed: Option<u32>,
     /// the seeds and layers of the last region, and whether it was used (false: the whole mesh was solved)
     last_region: Option<(Vec<u32>, u32, bool)>,
@@ -372,19 +441,10 @@ impl Smoother {
             return Err(err("smoothDirection", format!("gives a negative diffusivity across face {k}: not positive semi-definite")));
         }
         let dtau = if s.bandwidth > 0.0 { s.bandwidth * s.bandwidth / 4.0 / s.steps as f64 } else { 0.0 };
-        let mut full = Operator {
-            volume: mesh.volumes().to_vec(),
-            faces: mesh.faces().iter().map(|f| [f.owner, f.neighbour]).collect(),
-            da: a.iter().map(|a| dtau * a).collect(),
-            proc_cell: mesh.processor_patches().iter().flat_map(|p| p.faces.iter().map(|f| f.cell)).collect(),
-            da_proc: a_proc.iter().map(|a| dtau * a).collect(),
-            proc_slot: (0..a_proc.len() as u32).collect(),
-            ..Operator::default()
-        };
-        full.assemble();
         let n = mesh.n_cells();
+        let faces: Vec<[u32; 2]> = mesh.faces().iter().map(|f| [f.owner, f.neighbour]).collect();
         let mut cell_face_start = vec![0u32; n + 1];
-        for [o, nb] in &full.faces {
+        for [o, nb] in &faces {
             cell_face_start[*o as usize + 1] += 1;
             cell_face_start[*nb as usize + 1] += 1;
         }
@@ -393,26 +453,48 @@ impl Smoother {
         }
         let mut fill = cell_face_start.clone();
         let mut cell_faces = vec![0u32; cell_face_start[n] as usize];
-        for (f, [o, nb]) in full.faces.iter().enumerate() {
+        for (f, [o, nb]) in faces.iter().enumerate() {
             for c in [*o, *nb] {
                 cell_faces[fill[c as usize] as usize] = f as u32;
                 fill[c as usize] += 1;
             }
         }
-        let layers = region_layers(&full, s.steps, region_tail(s.tolerance));
+        let diffusion = MeshDiffusion {
+            volume: mesh.volumes().to_vec(),
+            faces,
+            da: a.iter().map(|a| dtau * a).collect(),
+            proc_cell: mesh.processor_patches().iter().flat_map(|p| p.faces.iter().map(|f| f.cell)).collect(),
+            da_proc: a_proc.iter().map(|a| dtau * a).collect(),
+            cell_face_start,
+            cell_faces,
+        };
+        let mut full = Operator::default();
+        full.restrict(&diffusion, &(0..n as u32).collect::<Vec<_>>(), |_| true);
+        let layers = region_layers(&diffusion, s.steps, region_tail(s.tolerance));
         Ok(Smoother {
             steps: if dtau > 0.0 { s.steps } else { 0 },
             tolerance: s.tolerance,
             max_iterations: s.max_iterations,
             layers,
+            mesh: diffusion,
             full,
             region: Operator::default(),
-            cell_face_start,
-            cell_faces,
             layers_needed: None,
             last_region: None,
             work: Work::default(),
         })
+    }
+
+    /// The face layers the next smoothing on a region starts from, as the last one found them (None: the bound).
+    /// It is the smoothing's only state between calls: a restart that sets it back with
+    /// [`resume_layers`](Self::resume_layers) smooths exactly as the uninterrupted run.
+    pub fn layers_needed(&self) -> Option<u32> {
+        self.layers_needed
+    }
+
+    /// Start the next smoothing from these layers (see [`layers_needed`](Self::layers_needed)).
+    pub fn resume_layers(&mut self, layers: Option<u32>) {
+        self.layers_needed = layers.map(|l| l.clamp(1, self.layers.max(1)));
     }
 
     /// Smooth a cell field in place (an intensive quantity: per unit volume). Returns the iterations, residuals
@@ -465,7 +547,7 @@ impl Smoother {
             let op = if use_region { &self.region } else { &self.full };
             let w = &mut self.work;
             let m = op.n();
-            let cells: Vec<usize> = if use_region { w.local.iter().map(|&c| c as usize).collect() } else { (0..m).collect() };
+            let cells: Vec<usize> = op.cells.iter().map(|&c| c as usize).collect();
             // Every field on the solved cells.
             let mut solved: Vec<Vec<f64>> =
                 fields.iter().chain(alongside.iter()).map(|phi| cells.iter().map(|&c| phi[c]).collect()).collect();
@@ -594,16 +676,17 @@ impl Smoother {
         for &c in seeds.iter() {
             w.layer[c as usize] = 0;
         }
-        let n_proc = self.full.proc_cell.len();
+        let d = &self.mesh;
+        let n_proc = d.proc_cell.len();
         loop {
-            grow(&mut w.layer, seeds, layers, &self.full.faces, &self.cell_face_start, &self.cell_faces);
+            grow(&mut w.layer, seeds, layers, &d.faces, &d.cell_face_start, &d.cell_faces);
             // The neighbours' layers across the processor faces seed ours one further.
             w.halo.send.clear();
-            w.halo.send.extend(self.full.proc_cell.iter().map(|&c| f64::from(w.layer[c as usize])));
+            w.halo.send.extend(d.proc_cell.iter().map(|&c| f64::from(w.layer[c as usize])));
             w.halo.received.resize(n_proc, 0.0);
             halo.exchange(mesh, 1, &w.halo.send, &mut w.halo.received);
             seeds.clear();
-            for (&c, &remote) in self.full.proc_cell.iter().zip(&w.halo.received) {
+            for (&c, &remote) in d.proc_cell.iter().zip(&w.halo.received) {
                 let across = remote + 1.0;
                 if across <= f64::from(layers) && across < f64::from(w.layer[c as usize]) {
                     w.layer[c as usize] = across as u32;
@@ -618,42 +701,13 @@ impl Smoother {
         if halo.sum(if 4 * reached > 3 * n { 1.0 } else { 0.0 }) > 0.0 {
             return false;
         }
-        // Local numbering in mesh order, for locality.
-        w.local.clear();
-        let mut index = vec![u32::MAX; n];
-        for c in 0..n {
-            if w.layer[c] != u32::MAX {
-                index[c] = w.local.len() as u32;
-                w.local.push(c as u32);
-            }
-        }
-        let r = &mut self.region;
-        r.volume.clear();
-        r.volume.extend(w.local.iter().map(|&c| self.full.volume[c as usize]));
-        r.faces.clear();
-        r.da.clear();
-        for ([o, nb], d) in self.full.faces.iter().zip(&self.full.da) {
-            let (lo, ln) = (index[*o as usize], index[*nb as usize]);
-            if lo != u32::MAX && ln != u32::MAX {
-                r.faces.push([lo, ln]);
-                r.da.push(*d);
-            }
-        }
+        let local: Vec<u32> = (0..n as u32).filter(|&c| w.layer[c as usize] != u32::MAX).collect();
         // Which processor faces have their other side in the neighbour's region.
         w.halo.send.clear();
-        w.halo.send.extend(self.full.proc_cell.iter().map(|&c| if index[c as usize] != u32::MAX { 1.0 } else { 0.0 }));
+        w.halo.send.extend(d.proc_cell.iter().map(|&c| if w.layer[c as usize] != u32::MAX { 1.0 } else { 0.0 }));
         halo.exchange(mesh, 1, &w.halo.send, &mut w.halo.received);
-        r.proc_cell.clear();
-        r.da_proc.clear();
-        r.proc_slot.clear();
-        for (f, &c) in self.full.proc_cell.iter().enumerate() {
-            if index[c as usize] != u32::MAX && w.halo.received[f] == 1.0 {
-                r.proc_cell.push(index[c as usize]);
-                r.da_proc.push(self.full.da_proc[f]);
-                r.proc_slot.push(f as u32);
-            }
-        }
-        r.assemble();
+        let received = &w.halo.received;
+        self.region.restrict(d, &local, |f| received[f] == 1.0);
         true
     }
 }

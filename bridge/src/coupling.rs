@@ -30,7 +30,7 @@ use mpi::environment::Universe;
 use mpi::point_to_point::{Destination, Source};
 use mpi::topology::{Communicator, SimpleCommunicator};
 use mpi::traits::*;
-use std::collections::HashMap;
+use crate::tag_map::TagMap;
 use std::time::Instant;
 use std::path::{Path, PathBuf};
 
@@ -243,9 +243,11 @@ pub struct Bridge {
     mesh_bounds: Bounds,
     rank_boxes: Option<RankBoxes>,
     /// the cell of each particle this rank coupled at the last step, the start of the next step's search
-    last_cell: HashMap<i32, u32>,
+    last_cell: TagMap<u32>,
     /// built at the first coupling step (its default bandwidth depends on the particles)
     smoother: Option<Smoother>,
+    /// the smoothing's region layers read back with a restart, for the smoother when it is built
+    resumed_layers: Option<u32>,
     /// MPI across processor faces; on one rank, no MPI calls at all (the smoothing's reductions dominate
     /// small meshes otherwise)
     halo: Box<dyn Halo>,
@@ -263,6 +265,36 @@ pub struct Bridge {
     _universe: Option<Universe>,
 }
 
+/// The smoothing's state beside a LAMMPS restart `restart`: `<restart>.smoothing`.
+fn smoothing_state_file(restart: &Path) -> PathBuf {
+    let mut name = restart.as_os_str().to_owned();
+    name.push(".smoothing");
+    PathBuf::from(name)
+}
+
+/// Write the smoothing's region layers (see `Smoother::layers_needed`) as `regionLayers N;` (none: nothing to keep).
+fn write_smoothing_state(path: &Path, layers: Option<u32>) -> Result<()> {
+    let text = match layers {
+        Some(l) => format!("// sedibridge: where the averaging's regions start, for a restart to continue exactly\nregionLayers {l};\n"),
+        None => "// sedibridge: the averaging has used no region yet\n".to_string(),
+    };
+    std::fs::write(path, text).map_err(BridgeError::io(format!("write {}", path.display())))
+}
+
+/// Read what `write_smoothing_state` wrote; a restart without the file (written before it existed) starts the
+/// regions from their bound.
+fn read_smoothing_state(path: &Path) -> Result<Option<u32>> {
+    let Ok(text) = std::fs::read_to_string(path) else { return Ok(None) };
+    let entry = text.lines().map(str::trim).find(|l| l.starts_with("regionLayers"));
+    let Some(entry) = entry else { return Ok(None) };
+    let value = entry.trim_start_matches("regionLayers").trim().trim_end_matches(';').trim();
+    value.parse::<u32>().map(Some).map_err(|_| BridgeError::File {
+        what: "the averaging's state at the restart".into(),
+        path: path.to_path_buf(),
+        reason: format!("entry regionLayers: '{value}' is not a whole number of face layers"),
+    })
+}
+
 impl Bridge {
     /// Create the bridge of the case in `case_dir`, initialising MPI if the solver did not (serial run).
     pub fn new(case_dir: &Path) -> Result<Self> {
@@ -277,8 +309,9 @@ impl Bridge {
             cell_shapes: None,
             mesh_bounds: bounds_of(&[]),
             rank_boxes: None,
-            last_cell: HashMap::new(),
+            last_cell: TagMap::default(),
             smoother: None,
+            resumed_layers: None,
             halo: if comm.size() > 1 { Box::new(MpiHalo::new(comm.duplicate())) } else { Box::new(SerialHalo) },
             eps_s: Vec::new(),
             u_s: Vec::new(),
@@ -385,6 +418,9 @@ impl Bridge {
         }
         let input = self.lammps_input()?;
         let restart = self.lammps_restart_file(start_time)?;
+        if let Some(file) = &restart {
+            self.resumed_layers = read_smoothing_state(&smoothing_state_file(file))?;
+        }
         let log = self.case_dir.join("log.lammps");
         let mut args = vec!["-log".into(), log.to_string_lossy().into_owned(), "-nocite".into()];
         if let Some(file) = &restart {
@@ -577,21 +613,30 @@ impl Bridge {
         let particles = self.route(time)?;
         let coupled = self.couple_routed(time, &particles, flow, force_density)?;
 
-        // The forces back to the LAMMPS ranks that own the particles.
+        // The forces back to the LAMMPS ranks that own the particles; those this rank owns too stay here.
         let clock = Instant::now();
+        let me = self.comm.rank();
         let mut send = vec![Vec::new(); self.comm.size() as usize];
+        let mut kept = Vec::new();
         for (i, h) in coupled.held.iter().enumerate() {
-            let out = &mut send[particles.lammps_rank[i] as usize];
-            out.push(f64::from(particles.tag[i]));
-            h.to_doubles(out);
+            let owner = particles.lammps_rank[i];
+            if owner == me {
+                kept.push((particles.tag[i], *h));
+            } else {
+                let out = &mut send[owner as usize];
+                out.push(f64::from(particles.tag[i]));
+                h.to_doubles(out);
+            }
         }
         let received = all_to_all(&self.comm, &send);
         let run = self.run.as_mut().expect("routed above");
         run.table().publish(
-            received
-                .iter()
-                .flat_map(|r| r.chunks_exact(1 + SEDI_HELD_DOUBLES))
-                .map(|r| (r[0] as i32, SediHeldForce::from_doubles(&r[1..]))),
+            kept.into_iter().chain(
+                received
+                    .iter()
+                    .flat_map(|r| r.chunks_exact(1 + SEDI_HELD_DOUBLES))
+                    .map(|r| (r[0] as i32, SediHeldForce::from_doubles(&r[1..]))),
+            ),
         );
         self.timers.add(SediTimer::Routing, clock.elapsed().as_secs_f64());
         self.write_trajectory(time, &particles, &coupled)?;
@@ -629,7 +674,9 @@ impl Bridge {
                 }
             };
             let smoothing = config.smoothing(bandwidth);
-            self.smoother = Some(Smoother::new(mesh, &smoothing)?);
+            let mut smoother = Smoother::new(mesh, &smoothing)?;
+            smoother.resume_layers(self.resumed_layers);
+            self.smoother = Some(smoother);
         }
         let smoother = self.smoother.as_mut().expect("built above");
         let halo = self.halo.as_ref();
@@ -839,6 +886,10 @@ impl Bridge {
             let lammps = run.lammps.as_ref().expect("checked above");
             lammps.command(&format!("write_restart {}", dir.join(time_name).display()))?;
             run.needs_setup = true;
+            if self.comm.rank() == 0 {
+                let layers = self.smoother.as_ref().and_then(|s| s.layers_needed());
+                write_smoothing_state(&smoothing_state_file(&dir.join(time_name)), layers)?;
+            }
         }
         if self.config.snapshots {
             self.write_snapshot(time, u, p)?;
@@ -1049,6 +1100,26 @@ mod tests {
         assert_eq!(p.lammps_rank, vec![3, 3]);
         assert_eq!(p.d, vec![4e-4, 2e-4]);
         assert!((p.rho[0] - 1000.0).abs() < 1e-9 && (p.rho[1] - 2650.0).abs() < 1e-9);
+    }
+
+    /// The averaging's state beside a LAMMPS restart reads back as written; a bad entry names the file and the
+    /// entry; a restart without the file (older runs) starts from the bound.
+    #[test]
+    fn smoothing_state_beside_the_restart_round_trips() {
+        let dir = std::env::temp_dir().join(format!("sedi-state-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = smoothing_state_file(&dir.join("0.002"));
+        assert!(file.ends_with("0.002.smoothing"));
+        for layers in [Some(37), None] {
+            write_smoothing_state(&file, layers).unwrap();
+            assert_eq!(read_smoothing_state(&file).unwrap(), layers);
+        }
+        std::fs::write(&file, "regionLayers many;\n").unwrap();
+        let e = read_smoothing_state(&file).unwrap_err().to_string();
+        assert!(e.contains("0.002.smoothing") && e.contains("regionLayers") && e.contains("'many'"), "{e}");
+        std::fs::remove_file(&file).unwrap();
+        assert_eq!(read_smoothing_state(&file).unwrap(), None);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

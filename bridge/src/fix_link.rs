@@ -7,7 +7,7 @@
 
 use crate::error::{BridgeError, Result};
 use std::cell::{Cell, RefCell};
-use std::collections::HashMap;
+use crate::tag_map::TagMap;
 
 /// What `fix fluid/drag` holds for one atom over the sub-steps of a CFD step (the layout of `sedi_fix_forces`'s
 /// output, in doubles). With the fix's default, it applies `force` at every sub-step. With `substep yes` it
@@ -61,7 +61,7 @@ impl SediHeldForce {
 #[derive(Default)]
 pub struct ForceTable {
     generation: Cell<u64>,
-    forces: RefCell<HashMap<i32, SediHeldForce>>,
+    forces: RefCell<TagMap<SediHeldForce>>,
     fix_instances: Cell<u32>,
     /// the carrier density (kg/m^3) a fix was given for the added mass, checked against the fluid's
     carrier_density: Cell<Option<f64>>,

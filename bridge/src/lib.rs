@@ -27,6 +27,7 @@ pub mod mesh;
 pub mod output;
 pub mod probe;
 pub mod snapshot;
+pub mod tag_map;
 pub mod timing;
 pub mod vector3;
 #[doc(hidden)]

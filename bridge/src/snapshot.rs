@@ -25,7 +25,7 @@ use crate::closures::sphere_volume;
 use crate::error::{BridgeError, Result};
 use crate::exchange::SimulationBox;
 use crate::locate::PolyMesh;
-use std::collections::HashMap;
+use crate::tag_map::TagMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -70,7 +70,7 @@ impl ParticleSnapshot {
         self.density[i] * self.volume(i)
     }
     /// The index of each tag.
-    pub fn index_by_tag(&self) -> HashMap<i32, usize> {
+    pub fn index_by_tag(&self) -> TagMap<usize> {
         self.tag.iter().enumerate().map(|(i, &t)| (t, i)).collect()
     }
     /// Sort every column by tag.

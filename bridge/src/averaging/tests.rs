@@ -332,3 +332,32 @@ fn fluid_fraction_caps_the_solid_fraction() {
     let e = fluid_fraction(&[0.1], 1.0, 0.0, &mut eps_f).unwrap_err().to_string();
     assert!(e.contains("entry 'maxPossibleAlpha'"), "{e}");
 }
+
+
+/// The smoothing's regions start from the layers the last smoothing needed: fewer than the bound, and the only
+/// state carried from call to call. A smoother resumed with those layers (as a restart reads them back) smooths
+/// exactly as the one that went on.
+#[test]
+fn regions_learn_their_layers_and_resume_exactly() {
+    const NX: usize = 24;
+    const NZ: usize = 16;
+    let h = 0.4676e-3;
+    let s = Smoothing { bandwidth: 4.0 * 0.27e-3, steps: 6, tolerance: 1e-4, ..Smoothing::default() };
+    let mesh = structured_box([NX, 60, NZ], h, [0.0; 3], [true, false, true]);
+    let bed = |seed: u64| -> Vec<f64> {
+        let mut rnd = uniform(seed);
+        mesh.centres().iter().map(|x| if x[1] < 10.0 * h { rnd() } else { 0.0 }).collect()
+    };
+    let mut going_on = Smoother::new(&mesh, &s).unwrap();
+    let first = going_on.smooth(&mesh, &SerialHalo, &mut bed(1)).unwrap();
+    let learned = going_on.layers_needed().expect("a region was used");
+    assert!(learned < going_on.layers, "learned {learned} layers, bound {}", going_on.layers);
+    let mut resumed = Smoother::new(&mesh, &s).unwrap();
+    resumed.resume_layers(Some(learned));
+    let (mut a, mut b) = (bed(2), bed(2));
+    let ra = going_on.smooth(&mesh, &SerialHalo, &mut a).unwrap();
+    let rb = resumed.smooth(&mesh, &SerialHalo, &mut b).unwrap();
+    assert!(ra.cells_solved < first.cells_solved, "{} cells, then {}", first.cells_solved, ra.cells_solved);
+    assert_eq!(ra, rb);
+    assert_eq!(a, b);
+}
