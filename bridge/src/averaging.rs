@@ -341,8 +341,10 @@ struct Work {
 /// doubled and the smoothing redone, as from the bound.
 const LAYERS_MARGIN: f64 = 0.1;
 
-/// Meshes (this rank's part) below this many cells are always solved whole.
-const REGION_MIN_CELLS: usize = 20_000;
+/// Meshes (this rank's part) below this many cells are always solved whole: finding a region costs about one
+/// conjugate-gradient iteration. The reduced Case 1 (6,480 cells a rank, the bed in its lowest 40 of 180 layers)
+/// runs 18% more CFD steps per second with its regions than solved whole.
+const REGION_MIN_CELLS: usize = 2_000;
 
 /// Mass a smoothing may leave beyond its region, relative to the total: the region around the particles grows
 /// until its outermost layer holds less than 1e-3 times the solver's tolerance of the total (1e-7 at the default
@@ -384,8 +386,8 @@ fn region_layers(op: &MeshDiffusion, steps: u32, tail: f64) -> u32 {
 /// the processor faces, whose other side may hold particles), with zero flux at its border. K bounds the layers
 /// beyond which the steps leave less than [`region_tail`] of the mass ([`region_layers`]); if the
 /// region's outermost layer still holds more than that, K is doubled and the smoothing redone. Beyond the region
-/// the field stays exactly zero. When the region would cover more than three quarters of the mesh, or the mesh has fewer than 20,000
-/// cells, the whole mesh is solved.
+/// the field stays exactly zero. When the region would cover more than three quarters of the mesh, or the mesh has
+/// fewer than REGION_MIN_CELLS cells, the whole mesh is solved.
 pub struct Smoother {
     steps: u32,
     tolerance: f64,

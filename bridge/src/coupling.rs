@@ -258,6 +258,8 @@ pub struct Bridge {
     /// the drive's acceleration −grad(p_drive)/rho_f (m/s^2) of the current CFD step
     drive_acceleration: [f64; 3],
     timers: Timers,
+    /// the most grains this rank has coupled in a step
+    most_grains: usize,
     timing: Option<TimingWriter>,
     run: Option<CoupledRun>,
     comm: SimpleCommunicator,
@@ -318,6 +320,7 @@ impl Bridge {
             k_d: Vec::new(),
             drive_acceleration: [0.0; 3],
             timers: Timers::default(),
+            most_grains: 0,
             timing: None,
             run: None,
             comm,
@@ -584,6 +587,7 @@ impl Bridge {
                 }
             }
         }
+        self.most_grains = self.most_grains.max(particles.len());
         let counts = [local.tag.len() as u64, particles.len() as u64];
         let mut totals = [0u64; 2];
         self.comm.all_reduce_into(&counts[..], &mut totals[..], SystemOperation::sum());
@@ -1049,6 +1053,17 @@ impl Bridge {
     /// Add wall time measured by the solver (the fluid, the cell location).
     pub fn add_time(&mut self, part: SediTimer, seconds: f64) {
         self.timers.add(part, seconds);
+    }
+
+    /// The bridge's heap (collective): the most any rank's has held (B), and the most per grain on a rank (its peak
+    /// over the most grains it coupled in a step, B; 0 before any).
+    pub fn heap(&self) -> [f64; 2] {
+        let peak = crate::heap::bytes().1 as f64;
+        let per_grain = if self.most_grains > 0 { peak / self.most_grains as f64 } else { 0.0 };
+        let local = [peak, per_grain];
+        let mut most = [0.0; 2];
+        self.comm.all_reduce_into(&local[..], &mut most[..], SystemOperation::max());
+        most
     }
 
     /// The timing so far, the slowest rank's per part (collective): written as a row of the timing file at

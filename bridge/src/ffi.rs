@@ -355,6 +355,17 @@ pub unsafe extern "C" fn sedi_bridge_timing(b: *mut SediBridge, time: f64, secon
     })
 }
 
+/// The bridge's own heap (2 values, see `Bridge::heap`): the most any rank's has held, and the most per grain
+/// coupled on a rank (bytes). Collective.
+#[no_mangle]
+pub unsafe extern "C" fn sedi_bridge_heap(b: *mut SediBridge, bytes: *mut f64) -> SediStatus {
+    guard(|| {
+        let out = slice_mut(bytes, 2, "bytes")?;
+        out.copy_from_slice(&bridge(b)?.heap());
+        Ok(())
+    })
+}
+
 /// At a write time (collective): LAMMPS's restart and the snapshot (see `Bridge::write`), at simulated time
 /// `time` whose folder the solver names `time_name`, with the fluid velocity `u` (3 n_cells, m/s) and kinematic
 /// pressure `p` (n_cells, m^2/s^2) of this rank's cells.

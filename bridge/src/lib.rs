@@ -20,6 +20,7 @@ pub mod exchange;
 pub mod ffi;
 pub mod fix_link;
 pub mod halo;
+pub mod heap;
 pub mod interpolate;
 pub mod lammps;
 pub mod locate;
@@ -32,3 +33,6 @@ pub mod timing;
 pub mod vector3;
 #[doc(hidden)]
 pub mod testing;
+
+#[global_allocator]
+static HEAP: heap::Counting = heap::Counting;

@@ -431,7 +431,11 @@ void Foam::sediBridge::reportTiming(const scalar t)
         << coupling << " (" << pc(coupling) << "%: routing " << s[2]
         << ", location " << s[3] << ", averaging " << s[4]
         << ", closures " << s[5] << ", fix exchange " << s[6] << ")"
-        << nl << endl;
+        << nl;
+    double heap[2];
+    check(sedi_bridge_heap(handle_, heap), "heap");
+    Info<< "Bridge heap: peak " << heap[0]/1048576 << " MB on a rank, "
+        << label(heap[1] + 0.5) << " B per grain coupled there" << nl << endl;
 }
 
 

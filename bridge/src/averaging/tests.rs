@@ -264,7 +264,7 @@ fn bad_settings_and_fields_are_named() {
 /// the mesh and the whole mesh is solved. Beyond the region the mass is below 1e-14 of the total.
 #[test]
 fn region_smoothing_matches_the_whole_mesh() {
-    // above the size from which regions are used (the short box stays below it)
+    // big enough for regions; in the short box the region would cover more than 3/4 of it, which is then solved whole
     const NX: usize = 24;
     const NZ: usize = 16;
     let h = 0.4676e-3;
