@@ -1,7 +1,7 @@
-"""A dense case: 490 grains (d = 0.2 mm) poured in water onto the floor of a 2 x 4 x 2 mm box, with contacts and
-walls, Syamlal-O'Brien drag at the averaged eps_f, 0.4 s (the hindered settling is over by then), run for real on
-1 rank and on 2 ranks (OpenFOAM split along x,
-LAMMPS along y). The two runs keep the same grains at every step, and the beds they build agree."""
+"""A dense case: 4,410 grains (d = 0.2 mm) poured in water onto the floor of a 5.6 x 4 x 5.6 mm box, with contacts
+and walls, Syamlal-O'Brien drag at the averaged eps_f, 0.4 s (the hindered settling is over by then), run for real
+on 1 rank and on 2 ranks (OpenFOAM split along x, LAMMPS as it chooses). The two runs keep the same grains at every
+step, and the beds they build agree."""
 import glob
 
 import h5py
@@ -10,16 +10,18 @@ import pytest
 
 from conftest import copy_case, mpirun, particle_table, run, set_entry
 
+GRAINS = 21 * 10 * 21
+
 SCRIPT = """units           si
 atom_style      sphere
 atom_modify     map array
 boundary        f f f
 newton          off
 comm_modify     vel yes
-region          box block 0 0.002 0 0.004 0 0.002 units box
+region          box block 0 0.0056 0 0.004 0 0.0056 units box
 create_box      1 box
 lattice         sc 0.00025
-region          cloud block 0.0001 0.0019 0.0015 0.0039 0.0001 0.0019 units box
+region          cloud block 0.0001 0.0053 0.0015 0.0039 0.0001 0.0053 units box
 create_atoms    1 region cloud
 set             type 1 diameter 2e-4
 set             type 1 density 2650
@@ -33,8 +35,8 @@ timestep        2e-6
 fix             integrate all nve/sphere
 fix             weight all gravity 9.81 vector 0 -1 0
 fix             floor all wall/gran hooke/history 20 5.7143 9.0e4 4.5e4 0.4 1 yplane 0.0 0.004
-fix             sidesx all wall/gran hooke/history 20 5.7143 9.0e4 4.5e4 0.4 1 xplane 0.0 0.002
-fix             sidesz all wall/gran hooke/history 20 5.7143 9.0e4 4.5e4 0.4 1 zplane 0.0 0.002
+fix             sidesx all wall/gran hooke/history 20 5.7143 9.0e4 4.5e4 0.4 1 xplane 0.0 0.0056
+fix             sidesz all wall/gran hooke/history 20 5.7143 9.0e4 4.5e4 0.4 1 zplane 0.0 0.0056
 fix             fluid all fluid/drag
 compute         cn all contact/atom
 dump            bed all custom 200000 bed.*.dump id x y z c_cn
@@ -49,11 +51,14 @@ def dense_case(path, n_ranks):
     shutil.copytree(TOP / "cases" / "settling", case)
     mesh = (case / "system" / "blockMeshDict").read_text()
     mesh = mesh.replace("(0 0 0) (4 0 0) (4 8 0) (0 8 0)\n    (0 0 4) (4 0 4) (4 8 4) (0 8 4)",
-                        "(0 0 0) (2 0 0) (2 4 0) (0 4 0)\n    (0 0 2) (2 0 2) (2 4 2) (0 4 2)").replace("(8 16 8)", "(5 10 5)")
+                        "(0 0 0) (5.6 0 0) (5.6 4 0) (0 4 0)\n    (0 0 5.6) (5.6 0 5.6) (5.6 4 5.6) (0 4 5.6)")
+    mesh = mesh.replace("(8 16 8)", "(14 10 14)")
     (case / "system" / "blockMeshDict").write_text(mesh)
     set_entry(case / "system" / "controlDict", "endTime", "0.4")
     set_entry(case / "system" / "controlDict", "writeInterval", "4000")
     set_entry(case / "constant" / "cloudProperties", "dragModel", "SyamlalOBrien")
+    # the table every 100 CFD steps (the bridge itself checks the count at every step, and stops if it is off)
+    set_entry(case / "constant" / "cloudProperties", "trajectoryWriteInterval", "100")
     (case / "in.lammps").write_text(SCRIPT)
     run(["blockMesh"], case)
     if n_ranks > 1:
@@ -86,7 +91,7 @@ def runs(tmp_path_factory):
 
 def test_no_grain_lost_or_doubled(runs):
     for r in runs:
-        assert r["steps"] == 4000 and np.all(r["counts"] == 490)
+        assert r["steps"] == 40 and np.all(r["counts"] == GRAINS)
 
 
 def test_snapshot_holds_the_bed_with_lammps_own_contact_counts(runs):
@@ -112,10 +117,9 @@ def test_one_and_two_ranks_build_the_same_bed(runs):
     assert serial["height"] < 0.6e-3, "the grains, released from 1.5-3.9 mm, have built a bed on the floor"
     assert abs(parallel["height"] / serial["height"] - 1) < 0.02
     # Contacts make the two runs diverge chaotically (from round-off of the parallel solvers), so their beds are two
-    # realisations: with 490 grains the mean coordination number of each scatters by about 1.5%, their difference
-    # by about 2.2%. 8% (3.6 of those) keeps the check from failing by chance; the 2% asked of the coupling needs a
-    # bed some ten times larger.
+    # realisations: with 490 grains the mean coordination number of each scattered by about 1.5%, so with 4,410 by
+    # about 0.5%, and their difference by about 0.7%: 2% is three of those.
     assert 3.0 < serial["cn"] < 4.5
-    assert abs(parallel["cn"] / serial["cn"] - 1) < 0.08
+    assert abs(parallel["cn"] / serial["cn"] - 1) < 0.02
     # The bed is dense enough for eps_f to fall well below 1, and stays above 1 - maxPossibleAlpha.
     assert 0.36 <= serial["eps_f_min"] < 0.7
