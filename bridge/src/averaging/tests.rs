@@ -361,3 +361,19 @@ fn regions_learn_their_layers_and_resume_exactly() {
     assert_eq!(ra, rb);
     assert_eq!(a, b);
 }
+
+/// On a sheet-flow mesh, whose bed cells are 3.4 times flatter than wide (b = 4 d spans 8 of them vertically), the
+/// lines through the cells' top and bottom faces take up the stiff direction: each implicit step converges to
+/// 1e-4 in at most 6 iterations (Jacobi needed 11 to 15 on the Case 1 slab), and the integral stays exact.
+#[test]
+fn lines_take_up_the_flat_cells_stiff_direction() {
+    let mesh = crate::mesh::graded_box([vec![0.4677e-3; 20], vec![0.1389e-3; 60], vec![0.54e-3; 6]], [0.0; 3], [true, false, true]);
+    let mut rnd = uniform(9);
+    let mut phi: Vec<f64> = mesh.centres().iter().map(|x| if x[1] < 4.4e-3 { 0.6 * rnd() } else { 0.0 }).collect();
+    let before = total(&mesh, &phi);
+    let s = Smoothing { bandwidth: 4.0 * 0.27e-3, steps: 6, tolerance: 1e-4, ..Smoothing::default() };
+    let report = Smoother::new(&mesh, &s).unwrap().smooth(&mesh, &SerialHalo, &mut phi).unwrap();
+    println!("iterations per step {:?}", report.iterations);
+    assert!(report.iterations.iter().all(|&i| (1..=6).contains(&i)), "{:?}", report.iterations);
+    assert!((total(&mesh, &phi) - before).abs() < 1e-12 * before);
+}
