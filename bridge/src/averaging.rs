@@ -518,7 +518,7 @@ impl Smoother {
     /// An `alongside` field is so smoothed exactly where the kernels of `fields`' deposits reach (to the
     /// region's tail) and is meant to be read there only: sampling a cell field through the kernel at the
     /// deposits, as the particles' pressure gradient is. The smoothing is self-adjoint on the region as on the
-    /// mesh, so that sum_c V_c phi_c (S g)_c = sum_c V_c (S phi)_c g_c holds to round-off.
+    /// mesh, so that sum_c V_c phi_c (S g)_c = sum_c V_c (S phi)_c g_c holds to the solver's tolerance.
     pub fn smooth_alongside(
         &mut self,
         mesh: &MeshGraph,
