@@ -549,10 +549,10 @@ impl Smoother {
             let op = if use_region { &self.region } else { &self.full };
             let w = &mut self.work;
             let m = op.n();
-            let cells: Vec<usize> = op.cells.iter().map(|&c| c as usize).collect();
+            let cells = &op.cells;
             // Every field on the solved cells.
             let mut solved: Vec<Vec<f64>> =
-                fields.iter().chain(alongside.iter()).map(|phi| cells.iter().map(|&c| phi[c]).collect()).collect();
+                fields.iter().chain(alongside.iter()).map(|phi| cells.iter().map(|&c| phi[c as usize]).collect()).collect();
             let mut report = SmoothingReport { cells_solved: m, ..SmoothingReport::default() };
             let region_volume: f64 = op.volume.iter().sum();
             let solve = Solve {
@@ -601,7 +601,7 @@ impl Smoother {
             let n_layers = layers as usize + 1;
             let mut by_layer = vec![0.0; deposits * n_layers];
             for (i, &c) in cells.iter().enumerate() {
-                let l = if use_region { w.layer[c] as usize } else { 0 };
+                let l = if use_region { w.layer[c as usize] as usize } else { 0 };
                 for j in 0..deposits {
                     by_layer[j * n_layers + l] += (solved[j][i] * op.volume[i]).abs();
                 }
@@ -623,7 +623,7 @@ impl Smoother {
                         phi.iter_mut().for_each(|v| *v = 0.0);
                     }
                     for (&c, v) in cells.iter().zip(values) {
-                        phi[c] = *v;
+                        phi[c as usize] = *v;
                     }
                 };
                 let (of_fields, of_alongside) = solved.split_at(deposits);
