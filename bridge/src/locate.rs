@@ -281,6 +281,13 @@ impl CellLocator {
 
     /// The lowest-numbered cell holding `p` among `cell` and the cells joined to it across faces that `p` is on.
     fn lowest_holding(&self, cell: u32, p: [f64; 3]) -> u32 {
+        // nearly every point lies on none of its cell's faces: no search, no allocation
+        let c = cell as usize;
+        let r = self.relative(c, p);
+        let faces = self.start[c] as usize..self.start[c + 1] as usize;
+        if !faces.into_iter().any(|f| self.across[f] >= 0 && outside(&self.plane[f], r) > self.shared[f]) {
+            return cell;
+        }
         let mut holding = vec![cell];
         let mut k = 0;
         while k < holding.len() {
