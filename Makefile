@@ -18,13 +18,15 @@ HEADER     := $(BUILD)/include/sedibridge.h
 .PHONY: all bridge clean
 all: $(SOLVER) $(FIX_LIB) $(BUILD)/bin/sedi-lammps $(BUILD)/bin/sedi-post
 
-# cargo decides itself whether anything is out of date; copy only what changed.
+# cargo decides itself whether anything is out of date; copy only what changed, into a new file renamed over the
+# old one, so that a run using the old library or binary keeps it (copying over it in place crashes that run).
+replace = cmp -s $(1) $(2) || { cp $(1) $(2).new && mv -f $(2).new $(2); }
 bridge:
 	cargo build --release --quiet -p sedibridge -p sedipost
 	@mkdir -p $(BUILD)/lib $(BUILD)/bin
-	@cmp -s target/release/libsedibridge.so $(BRIDGE_LIB) || cp target/release/libsedibridge.so $(BRIDGE_LIB)
-	@cmp -s target/release/sedi-lammps $(BUILD)/bin/sedi-lammps || cp target/release/sedi-lammps $(BUILD)/bin/sedi-lammps
-	@cmp -s target/release/sedi-post $(BUILD)/bin/sedi-post || cp target/release/sedi-post $(BUILD)/bin/sedi-post
+	@$(call replace,target/release/libsedibridge.so,$(BRIDGE_LIB))
+	@$(call replace,target/release/sedi-lammps,$(BUILD)/bin/sedi-lammps)
+	@$(call replace,target/release/sedi-post,$(BUILD)/bin/sedi-post)
 
 $(BRIDGE_LIB) $(HEADER) $(BUILD)/bin/sedi-lammps $(BUILD)/bin/sedi-post: bridge
 

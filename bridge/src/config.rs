@@ -29,8 +29,8 @@ pub struct CouplingConfig {
     /// solved pressure (its gradient at the particle's cell) plus the drive's, grad(p_drive) = −rho_f a_drive
     /// (constant/driveProperties). Default `on`: the drag laws are written for this form.
     pub particle_pressure_grad: bool,
-    /// `particleLift`: Saffman lift on the particles (van Rijn's form, as SediFoam). Default `off`, as in the
-    /// paper's runs.
+    /// `particleLift`: Saffman lift on the particles (van Rijn's form, as SediFoam). Default `off`; the paper's
+    /// sheet-flow runs have it on with C_l = 1.6 (its Eq. for f^lift), and so do the sheet-flow cases.
     pub particle_lift: bool,
     /// `Cl`: the lift coefficient C_l. Default 1.6 (Saffman).
     pub lift_coefficient: f64,
@@ -52,7 +52,8 @@ pub struct CouplingConfig {
     /// `lammpsRestart/<time>` at the solver's write times, so that a run can continue from any of them. Default on.
     pub lammps_restart: bool,
     /// `diffusionBandWidth`: bandwidth b (m) of the diffusion-based averaging of the particle fields; 0 gives
-    /// PCM. Default (None): 4 times the largest particle diameter, the paper's choice.
+    /// PCM. Default (None): 4 times the largest particle diameter (the paper's bandwidth for its post-processing
+    /// kernel; it does not give the coupling's).
     pub diffusion_bandwidth: Option<f64>,
     /// `diffusionSteps`: backward-Euler steps of the averaging. Default 6, as SediFoam's example cases.
     pub diffusion_steps: u32,
@@ -73,6 +74,10 @@ pub struct CouplingConfig {
     /// `prescribedDiameter`: the diameter (m) of the prescribed bed's particles. Needed when
     /// `prescribedSolidFraction` is set.
     pub prescribed_diameter: f64,
+    /// `prescribedBedHeight`: the prescribed bed fills only the cells whose centre lies below this height (m),
+    /// measured against gravity (along −`g`) from the origin: a bed with clear fluid above it, as under a wave.
+    /// Default: none, the bed fills every cell.
+    pub prescribed_bed_height: Option<f64>,
 }
 
 impl Default for CouplingConfig {
@@ -98,6 +103,7 @@ impl Default for CouplingConfig {
             max_possible_alpha: 0.64,
             prescribed_solid_fraction: 0.0,
             prescribed_diameter: 0.0,
+            prescribed_bed_height: None,
         }
     }
 }
@@ -303,6 +309,14 @@ pub const KEYWORDS: &[Keyword] = &[
                 return Err(format!("{x} is not a positive length"));
             }
             c.prescribed_diameter = x;
+            Ok(())
+        },
+    },
+    Keyword {
+        name: "prescribedBedHeight",
+        doc: "height in m (along -g) below which the prescribed bed fills the cells (default: every cell)",
+        set: |c, v| {
+            c.prescribed_bed_height = Some(parse_scalar(v)?);
             Ok(())
         },
     },

@@ -24,7 +24,7 @@ use crate::output::{TrajectoryWriter, TRAJECTORY_NUMBERS};
 use crate::probe::SnapshotProbe;
 use crate::snapshot::{CellShapes, FluidMesh, FluidSnapshot, RunInfo, SnapshotWriter};
 use crate::timing::{SediTimer, Timers, TimingWriter};
-use crate::vector3::norm;
+use crate::vector3::{dot, norm};
 use mpi::collective::SystemOperation;
 use mpi::environment::Universe;
 use mpi::point_to_point::{Destination, Source};
@@ -414,6 +414,13 @@ impl Bridge {
                     file: CLOUD_PROPERTIES.into(),
                     entry: "prescribedDiameter".into(),
                     message: "is needed with prescribedSolidFraction (the particle diameter, m)".into(),
+                });
+            }
+            if self.config.prescribed_bed_height.is_some() && norm(self.config.g) == 0.0 {
+                return Err(BridgeError::Dictionary {
+                    file: CLOUD_PROPERTIES.into(),
+                    entry: "prescribedBedHeight".into(),
+                    message: "is measured against gravity, but g is zero: give g its direction".into(),
                 });
             }
             self.run = Some(CoupledRun::new(None));
@@ -1009,7 +1016,9 @@ impl Bridge {
     /// - LAMMPS's particles: the averages of the last `couple`, and u_d = u, the fluid velocity of the coupling:
     ///   the implicit part then only stabilises the explicit reaction of `couple`, and vanishes as U → u.
     /// - A prescribed bed of diameter d at solid fraction eps_s: u_s = u_d = 0 and
-    ///   k_d = eps_s / V_p K(d, 1 − eps_s, |U|) / rho_f, K the drag law's coefficient of one particle.
+    ///   k_d = eps_s / V_p K(d, 1 − eps_s, |U|) / rho_f, K the drag law's coefficient of one particle, in every
+    ///   cell or, with `prescribedBedHeight` h, in the cells whose centre x has −x·g/|g| < h (clear fluid above:
+    ///   eps_s = k_d = 0).
     pub fn cell_fields(
         &self,
         u: &[[f64; 3]],
@@ -1042,10 +1051,17 @@ impl Bridge {
         let per_volume = alpha / sphere_volume(d) / fluid.rho;
         u_s.iter_mut().for_each(|v| *v = [0.0; 3]);
         u_d.iter_mut().for_each(|v| *v = [0.0; 3]);
+        let up = self.config.g.map(|c| -c / norm(self.config.g));
+        let centres = self.mesh()?.centres();
         for i in 0..n {
-            let slip = norm(u[i]);
-            eps_s[i] = alpha;
-            k_d[i] = per_volume * self.config.drag_model.coefficient(&fluid, d, 1.0 - alpha, slip);
+            let in_bed = self.config.prescribed_bed_height.is_none_or(|h| dot(centres[i], up) < h);
+            if in_bed {
+                eps_s[i] = alpha;
+                k_d[i] = per_volume * self.config.drag_model.coefficient(&fluid, d, 1.0 - alpha, norm(u[i]));
+            } else {
+                eps_s[i] = 0.0;
+                k_d[i] = 0.0;
+            }
         }
         Ok(())
     }
