@@ -1,8 +1,11 @@
 """sedi-post on LAMMPS-only beds written by `sedi-lammps --snapshot` (real LAMMPS runs), and on synthetic files
 written here with h5py in the snapshot format: Voronoi fractions of lattices against their closed forms, a
-poured bed against the packing and coordination numbers of random packings, the bed's weight on its fixed layer,
-the kernel profiles' conservation of the grain count, the transport rate of a flux field with a known integral,
-and the errors on bad input."""
+poured bed against the packing and coordination numbers of random packings, the bed at rest (each grain's
+resultant contact force and the fixed layer's load against the submerged weight), no fixed-fixed contacts, the
+kernel profiles' conservation of the grain count, the transport rate of a flux field with a known integral, the
+Eq. 9 cut-off, a still bed's fluxes, several snapshot files of a restarted run with known period means, and the
+errors on bad input."""
+import json
 import math
 import shutil
 
@@ -48,8 +51,8 @@ def test_touching_fcc_and_simple_cubic_packings_have_their_closed_form_voronoi_f
         folder = tmp_path / style
         folder.mkdir()
         _, t = micro(folder, lattice_snapshot(folder, style, a, d))
-        print(f"{style}: Voronoi fraction {t[:, 6].min():.9f} .. {t[:, 6].max():.9f} (exact {exact:.9f})")
-        assert np.abs(t[:, 6] - exact).max() < 1e-6
+        print(f"{style}: Voronoi fraction {t[:, 7].min():.9f} .. {t[:, 7].max():.9f} (exact {exact:.9f})")
+        assert np.abs(t[:, 7] - exact).max() < 1e-6
 
 
 def test_overlapping_lattices_have_their_coordination_numbers(tmp_path):
@@ -58,10 +61,10 @@ def test_overlapping_lattices_have_their_coordination_numbers(tmp_path):
         folder = tmp_path / style
         folder.mkdir()
         summary, t = micro(folder, lattice_snapshot(folder, style, a, d))
-        assert np.all(t[:, 7] == cn), f"{style}: {np.unique(t[:, 7])}"
+        assert np.all(t[:, 8] == cn), f"{style}: {np.unique(t[:, 8])}"
         # the overlap's volume fraction: the sphere over the lattice's volume per grain
         per_grain = a**3 / (4 if style == "fcc" else 1)
-        assert np.abs(t[:, 6] - math.pi / 6 * d**3 / per_grain).max() < 1e-6
+        assert np.abs(t[:, 7] - math.pi / 6 * d**3 / per_grain).max() < 1e-6
 
 
 def test_voronoi_cells_are_bounded_by_a_non_periodic_bottom(tmp_path):
@@ -69,31 +72,37 @@ def test_voronoi_cells_are_bounded_by_a_non_periodic_bottom(tmp_path):
     # cells are cut at y = 0, half the height of the others, so their fraction is twice pi/6 (as far as the
     # lattice's own box ends above) -- the volume LAMMPS's box gives them, not a periodic image
     _, t = micro(tmp_path, lattice_snapshot(tmp_path, "sc", 1e-3, 1e-3, n=6, yb="f"))
-    y = t[:, 4]
-    bottom, inner = t[y < 1e-9, 6], t[(y > 1e-4) & (y < 4.5e-3), 6]
+    y = t[:, 5]
+    bottom, inner = t[y < 1e-9, 7], t[(y > 1e-4) & (y < 4.5e-3), 7]
     assert np.abs(inner - math.pi / 6).max() < 1e-6
     assert np.abs(bottom - math.pi / 3).max() < 1e-6
 
 
+RHO_F, RHO_S, G = 1000.0, 2650.0, 9.81
+BUOYANT = 1 - RHO_F / RHO_S  # the submerged weight over the weight
+
+
 @pytest.fixture(scope="module")
 def poured(tmp_path_factory):
-    """A real LAMMPS pour: 1,872 grains (d = 1 mm) on a fixed hexagonal layer of 120, periodic in x and z, friction
-    0.15."""
+    """A real LAMMPS pour: 1,872 grains (d = 1 mm, 2650 kg/m^3) on a fixed hexagonal layer of 120, periodic in x
+    and z, friction 0.15, as the sheet-flow cases pour theirs: under the buoyant gravity g (1 - rho_f / rho_s) of
+    quartz in water, the file recording the true gravity (by which sedi-post normalises)."""
     folder = tmp_path_factory.mktemp("poured")
     run([str(TOP / "tools" / "hexbed.py"), "--d", "0.001", "--rows", "12", "--per-row", "10", "--layers", "1",
          "--fixed", "1", "--loose", "1872", "--height", "0.04", "--out", "bed.data"], folder)
     # friction 0.15 while pouring: the bed packs between random loose and random close packing (0.3 gives 0.598)
     run(["sedi-lammps", "-in", str(TOP / "tools" / "pour-bed.lammps"), "-var", "data", "bed.data", "-var", "mu", "0.15",
-         "--snapshot", "bed.h5", "-log", "log.pour", "-screen", "none"], folder, timeout=900)
+         "-var", "g", str(G * BUOYANT), "--snapshot", "bed.h5", "--gravity", "0", str(-G), "0", "-log", "log.pour",
+         "-screen", "none"], folder, timeout=900)
     return folder, folder / "bed.h5"
 
 
 def test_poured_bed_interior_packs_and_touches_as_random_packings(poured):
     folder, h5 = poured
-    s, t = micro(folder, h5, "--support-types", "2")
+    s, t = micro(folder, h5, "--fixed-types", "2")
     vor, cn = float(s["interior_mean_voronoi"]), float(s["interior_mean_cn"])
     print(f"interior ({s['interior_particles']} grains): Voronoi fraction {vor:.4f}, coordination number {cn:.3f}")
-    assert int(s["particles"]) == 1992 and int(s["interior_particles"]) > 1000
+    assert int(s["particles"]) == 1992 and int(s["mobile_particles"]) == 1872 and int(s["interior_particles"]) > 1000
     assert 0.60 <= vor <= 0.64
     assert 4.5 <= cn <= 5.5
     # the coordination numbers are the overlapping neighbours found here from the positions alone (minimum image
@@ -105,27 +114,89 @@ def test_poured_bed_interior_packs_and_touches_as_random_packings(poured):
     r = x[:, None, :] - x[None, :, :]
     for axis in (0, 2):
         r[..., axis] -= length[axis] * np.round(r[..., axis] / length[axis])
-    overlapping = (np.einsum("ijk,ijk->ij", r, r) < (0.5 * (d[:, None] + d[None, :])) ** 2).sum(axis=1) - 1
-    assert np.array_equal(overlapping, t[:, 7].astype(int)) and np.array_equal(counts, t[:, 7].astype(int))
+    close = np.einsum("ijk,ijk->ij", r, r) < (0.5 * (d[:, None] + d[None, :])) ** 2
+    np.fill_diagonal(close, False)
+    # pairs of fixed grains are no contacts (the pour excludes them in LAMMPS, sedi-post leaves out any it finds)
+    fixed = t[:, 1] == 2
+    expected = (close & ~(fixed[:, None] & fixed[None, :])).sum(axis=1)
+    assert np.array_equal(expected, t[:, 8].astype(int)) and np.array_equal(counts, expected)
 
 
-def test_settled_bed_rests_its_weight_on_the_fixed_layer(poured):
+def test_settled_bed_rests_its_submerged_weight_on_the_fixed_layer(poured):
+    """At rest each grain's contacts carry its weight under LAMMPS's gravity, the buoyant one: the median
+    resultant contact force over the mobile grains is m g (1 - rho_f / rho_s) within 2%, and the fixed layer
+    carries the mobile grains' submerged weight within 0.1%."""
     folder, h5 = poured
-    s, _ = micro(folder, h5, "--support-types", "2")
+    s, t = micro(folder, h5, "--fixed-types", "2", "--fluid-density", str(RHO_F))
     fx, fy, fz = map(float, s["support_force"].split())
-    weight = float(s["supported_weight"])
-    # 1,872 grains of d = 1 mm, 2650 kg/m^3 under 9.81 m/s^2
-    assert abs(weight - 1872 * 2650 * math.pi / 6 * 1e-9 * 9.81) < 1e-12
-    print(f"force on the fixed layer ({fx:.3e}, {fy:.4e}, {fz:.3e}) N, weight of the mobile bed {weight:.4e} N")
-    assert abs(-fy / weight - 1) < 0.01
-    assert math.hypot(fx, fz) < 0.01 * weight
+    weight, submerged = float(s["supported_weight"]), float(s["supported_submerged_weight"])
+    # 1,872 grains of d = 1 mm, 2650 kg/m^3 under 9.81 m/s^2, less the water's 1000 kg/m^3
+    assert abs(weight / (1872 * RHO_S * math.pi / 6 * 1e-9 * G) - 1) < 1e-12
+    assert abs(submerged / (weight * BUOYANT) - 1) < 1e-12
+    resultant = float(s["median_resultant"])
+    mobile = t[t[:, 2] == 1]
+    assert abs(np.median(mobile[:, 9]) - resultant) < 1e-12
+    print(f"force on the fixed layer ({fx:.3e}, {fy:.5e}, {fz:.3e}) N, submerged weight of the mobile bed "
+          f"{submerged:.5e} N; median resultant {resultant:.5f} m g (submerged: {BUOYANT:.5f} m g)")
+    assert abs(resultant / BUOYANT - 1) < 0.02
+    assert abs(float(s["median_resultant_over_submerged_weight"]) - 1) < 0.02
+    assert abs(-fy / submerged - 1) < 1e-3
+    assert math.hypot(fx, fz) < 1e-3 * submerged
+
+
+def test_no_contact_between_fixed_grains_is_counted(poured, tmp_path):
+    """Touching lattice neighbours of the fixed layer, whose distance rounds below d (as files written before the
+    pour excluded them in LAMMPS hold them, with forces of 1e-17 N), are not contacts: counted apart, and in no
+    count, force or density."""
+    folder, h5 = poured
+    shutil.copy(h5, tmp_path / "bed.h5")
+    with h5py.File(tmp_path / "bed.h5", "a") as f:
+        s = f["snapshots/000000"]
+        tags, kinds, x = s["particles/tag"][:], s["particles/type"][:], s["particles/x"][:]
+        length = f.attrs["box_hi"] - f.attrs["box_lo"]
+        c = s["contacts"]
+        old = {name: c[name][:] for name in ("ids", "normal_force", "tangential_force", "branch")}
+        fixed = np.nonzero(kinds == 2)[0]
+        r = x[fixed][:, None, :] - x[fixed][None, :, :]
+        for axis in (0, 2):
+            r[..., axis] -= length[axis] * np.round(r[..., axis] / length[axis])
+        i, j = np.nonzero(np.triu(np.linalg.norm(r, axis=2) < 1.0001e-3, 1))
+        assert len(i) > 100, "the fixed layer's lattice neighbours"
+        branch = r[i, j]
+        new = {"ids": np.stack([tags[fixed[i]], tags[fixed[j]]], axis=1).astype(np.int32),
+               "normal_force": 1e-17 * branch / np.linalg.norm(branch, axis=1)[:, None],
+               "tangential_force": np.zeros((len(i), 3)), "branch": branch}
+        for name in old:
+            del c[name]
+            c[name] = np.concatenate([old[name], new[name]])
+    injected, real = len(i), len(old["ids"])
+    print(f"{injected} fixed-fixed pairs added to the {real} contacts of the poured bed")
+    for folder_, file in [(folder, h5), (tmp_path, tmp_path / "bed.h5")]:
+        run(["sedi-post", "pdf", str(file), "--period", "1", "--phases", "0.24", "--fixed-types", "2", "--out",
+             "post-ff"], folder_)
+    a, b = (dict(line.split(" ", 1) for line in (f / "post-ff" / "pdf_summary_phase_0.24.txt").read_text().splitlines())
+            for f in (folder, tmp_path))
+    assert int(b["contacts"]) == real + injected and int(b["contacts_fixed_fixed"]) == injected
+    assert int(a["contacts_fixed_fixed"]) == 0 and int(b["contacts_counted"]) == real
+    assert int(b["contacts_compressive"]) + int(b["contacts_tensile"]) + int(b["contacts_zero"]) == real
+    for key in ["mobile_grains", "contacts_compressive", "voronoi_peak", "cn_peak", "contact_force_peak_log",
+                "contact_force_median", "resultant_median"]:
+        assert a[key] == b[key], key
+    for name in ["pdf_cn", "pdf_contact_force_log", "pdf_resultant", "pdf_normal_sum"]:
+        assert np.array_equal(np.loadtxt(folder / "post-ff" / f"{name}_phase_0.24.dat"),
+                              np.loadtxt(tmp_path / "post-ff" / f"{name}_phase_0.24.dat")), name
+    s, t = micro(tmp_path, tmp_path / "bed.h5", "--fixed-types", "2")
+    assert int(s["contacts_fixed_fixed"]) == injected and t[:, 8].sum() == 2 * real
+    code, out = run(["sedi-post", "network", "bed.h5", "--fixed-types", "2", "--out", "mobile.vtp"], tmp_path)
+    assert f"({injected} between fixed grains left out)" in out
+    assert f'NumberOfLines="{real}"' in (tmp_path / "mobile.vtp").read_text()
 
 
 def test_kernel_profiles_conserve_the_grain_count(poured):
     folder, h5 = poured
-    run(["sedi-post", "kernel", str(h5), "--out", "post"], folder)
+    run(["sedi-post", "kernel", str(h5), "--fixed-types", "2", "--out", "post"], folder)
     k = np.loadtxt(folder / "post" / "kernel_0.dat")
-    y, n = k[:, 0], k[:, 1]
+    y, n = k[:, 0], k[:, 2]
     with h5py.File(h5) as f:
         ys = f["snapshots/000000/particles/x"][:, 1]
         lo, hi = f.attrs["box_lo"], f.attrs["box_hi"]
@@ -136,7 +207,7 @@ def test_kernel_profiles_conserve_the_grain_count(poured):
     print(f"integral of the number density: {count:.9f} for {len(ys)} grains")
     assert abs(count / len(ys) - 1) < 1e-6
     # inside the bed the kernel solid fraction is that of the packing
-    assert 0.5 < k[8, 2] < 0.66
+    assert 0.5 < k[8, 3] < 0.66
 
 
 def test_force_network_lines_carry_the_contacts(poured):
@@ -165,89 +236,241 @@ def test_force_network_lines_carry_the_contacts(poured):
 
 def test_densities_of_the_poured_bed_and_their_plots(poured):
     """The probability densities integrate to one; the coordination number's peaks at 5, as the paper's bed at
-    t/T = 0; denser Voronoi cells have more contacts (the correlation the paper draws); sedi-plot draws them."""
+    t/T = 0; denser Voronoi cells have more contacts (the correlation the paper draws); the per-contact forces'
+    densities on linear and log10 bins, with their summary; sedi-plot draws them."""
     folder, h5 = poured
     with h5py.File(h5) as f:
         t = f["snapshots/000000"].attrs["time"]
-    run(["sedi-post", "pdf", str(h5), "--period", str(4 * t), "--phases", "0.25", "--out", "post"], folder)
+    run(["sedi-post", "pdf", str(h5), "--period", str(4 * t), "--phases", "0.25", "--fixed-types", "2", "--out",
+         "post"], folder)
     cn = np.loadtxt(folder / "post" / "pdf_cn_phase_0.25.dat")
     vor = np.loadtxt(folder / "post" / "pdf_voronoi_phase_0.25.dat")
-    assert abs(cn[:, 1].sum() - 1) < 1e-12 and abs(vor[:, 1].sum() * 0.02 - 1) < 1e-12
+    for col in (1, 2):
+        assert abs(cn[:, col].sum() - 1) < 1e-12 and abs(vor[:, col].sum() * 0.005 - 1) < 1e-12
     assert cn[np.argmax(cn[:, 1]), 0] == 5
+    summary = dict(line.split(" ", 1) for line in (folder / "post" / "pdf_summary_phase_0.25.txt").read_text()
+                   .splitlines())
+    assert float(summary["cn_peak"]) == 5 and abs(float(summary["voronoi_peak"]) - vor[np.argmax(vor[:, 1]), 0]) < 1e-12
+    linear = np.loadtxt(folder / "post" / "pdf_contact_force_phase_0.25.dat")
+    log = np.loadtxt(folder / "post" / "pdf_contact_force_log_phase_0.25.dat")
+    assert abs(linear[:, 1].sum() * 0.5 - 1) < 1e-12 and abs(log[:, 2].sum() * 0.05 - 1) < 1e-12
+    assert abs(float(summary["contact_force_peak_log"]) - log[np.argmax(log[:, 2]), 1]) < 1e-9
+    print(f"per-contact F_n / m g: median {float(summary['contact_force_median']):.3f}, log-binned peak "
+          f"{float(summary['contact_force_peak_log']):.3f}")
     corr = np.loadtxt(folder / "post" / "cn_vs_voronoi_phase_0.25.dat")
     loose, dense = corr[(corr[:, 0] > 0.5) & (corr[:, 0] < 0.56)], corr[(corr[:, 0] > 0.6) & (corr[:, 0] < 0.66)]
     mean = lambda rows: (rows[:, 1] * rows[:, 2]).sum() / rows[:, 2].sum()
     print(f"mean coordination number at Voronoi 0.50-0.56: {mean(loose):.2f}, at 0.60-0.66: {mean(dense):.2f}")
     assert mean(dense) > mean(loose) + 0.5
     code, out = run([str(TOP / "tools" / "sedi-plot.py"), "post", "--d", "0.001"], folder)
-    for name in ["pdf", "cn_vs_voronoi"]:
+    for name in ["pdf", "contact_force", "cn_vs_voronoi"]:
         for ext in ("png", "pdf"):
             assert (folder / "post" / f"{name}.{ext}").stat().st_size > 10000
 
 
-def synthetic_run(path, period=2.0, samples=40, periods=2.25, u0=0.3, u1=1.2, bed=7, cells_y=20, dy=1e-3):
-    """A snapshot file of a 'run' whose flux is known: eps_s = 0.5 in the lowest `bed` layers and 0 above, the
-    streamwise fluid velocity u0 + u1 sin(2 pi t / T) everywhere, on a mesh of 2 x cells_y x 2 cells; so
-    q_sf(t) = 0.5 (u0 + u1 sin) bed dy and the net rate 0.5 u0 bed dy."""
+def synthetic_run(path, period=2.0, samples=40, periods=2.25, u0=0.3, u1=1.2, bed=7, cells_y=20, dy=1e-3,
+                  times=None, offset=lambda t: 0.0, eps=None, grain_factor=1.0, lx=None, lz=None):
+    """A snapshot file of a 'run' whose flux is known: eps_s = 0.5 in the lowest `bed` layers and 0 above (or the
+    layer profile `eps`), the streamwise fluid velocity u(t) = u0 + u1 sin(2 pi t / T) + offset(t) everywhere and
+    the solid velocity grain_factor u(t), on a mesh of 2 x cells_y x 2 cells over a box lx x cells_y dy x lz
+    (default 2 dy wide); one grain (d = dy) per layer of the bed, each moving at the solid velocity. So
+    q_sf(t) = 0.5 u(t) bed dy and the net rate 0.5 u0 bed dy. Snapshots at `times`, default every T / samples
+    from 0 over `periods` periods."""
     nx = nz = 2
+    lx, lz = lx or nx * dy, lz or nz * dy
     ys = (np.arange(cells_y) + 0.5) * dy
-    centre = np.array([[(i + 0.5) * dy, y, (k + 0.5) * dy] for y in ys for i in range(nx) for k in range(nz)])
+    centre = np.array([[(i + 0.5) * lx / nx, y, (k + 0.5) * lz / nz] for y in ys for i in range(nx) for k in range(nz)])
     n = len(centre)
+    eps = np.where(np.arange(cells_y) < bed, 0.5, 0.0) if eps is None else np.asarray(eps)
+    grains = max(bed, 1)
+    if times is None:
+        times = np.arange(int(samples * periods) + 1) * period / samples
     with h5py.File(path, "w") as f:
         f.attrs["format"] = "sediFoamRs snapshots 1"
         f.attrs["box_lo"] = [0.0, 0.0, 0.0]
-        f.attrs["box_hi"] = [nx * dy, cells_y * dy, nz * dy]
+        f.attrs["box_hi"] = [lx, cells_y * dy, lz]
         f.attrs["periodic"] = np.array([1, 0, 1], dtype=np.int32)
         f.attrs["gravity"] = [0.0, -9.81, 0.0]
         f["mesh/centre"] = centre
-        f["mesh/volume"] = np.full(n, dy**3)
+        f["mesh/volume"] = np.full(n, dy * lx * lz / (nx * nz))
         f["mesh/height"] = np.full(n, dy)
-        times = np.arange(int(samples * periods) + 1) * period / samples
         for i, t in enumerate(times):
+            u_t = u0 + u1 * math.sin(2 * math.pi * t / period) + offset(t)
             g = f.create_group(f"snapshots/{i:06d}")
             g.attrs["time"] = t
             g.attrs["step"] = np.uint64(i)
             p = g.create_group("particles")
-            p["tag"] = np.array([1], np.int32)
-            p["type"] = np.array([1], np.int32)
-            p["d"] = [dy]
-            p["density"] = [2650.0]
-            p["x"] = [[dy, dy, dy]]
-            p["v"] = [[0.0, 0.0, 0.0]]
-            p["fluid_force"] = [[0.0, 0.0, 0.0]]
-            p["contacts"] = np.array([0], np.int32)
+            p["tag"] = np.arange(1, grains + 1, dtype=np.int32)
+            p["type"] = np.ones(grains, np.int32)
+            p["d"] = np.full(grains, dy)
+            p["density"] = np.full(grains, 2650.0)
+            p["x"] = [[dy, (k + 0.5) * dy, dy] for k in range(grains)]
+            p["v"] = [[grain_factor * u_t, 0.0, 0.0]] * grains
+            p["fluid_force"] = np.zeros((grains, 3))
+            p["contacts"] = np.zeros(grains, np.int32)
             fl = g.create_group("fluid")
-            fl["eps_s"] = np.where(centre[:, 1] < bed * dy, 0.5, 0.0)
+            fl["eps_s"] = eps[np.searchsorted(ys, centre[:, 1])]
             u = np.zeros((n, 3))
-            u[:, 0] = u0 + u1 * math.sin(2 * math.pi * t / period)
+            u[:, 0] = u_t
             fl["U"] = u
-            fl["Us"] = u
+            fl["Us"] = grain_factor * u
             fl["p"] = np.zeros(n)
-    return times
+    return np.asarray(times)
+
+
+def transport(folder, *args):
+    """sedi-post transport: the table (a dict of columns), the summary (a dict of lines) and the periods' table."""
+    code, out = run(["sedi-post", "transport", *map(str, args), "--out", "post"], folder)
+    path = folder / "post" / "transport.dat"
+    names = path.read_text().splitlines()[3].lstrip("# ").split()
+    table = dict(zip(names, np.loadtxt(path, ndmin=2).T))
+    summary = dict(line.split(" ", 1) for line in out.strip().splitlines())
+    periods = folder / "post" / "transport_periods.dat"
+    return table, summary, (np.loadtxt(periods, ndmin=2) if "--period" in args else None)
 
 
 def test_transport_rate_and_net_rate_of_a_known_flux(tmp_path):
     times = synthetic_run(tmp_path / "run.h5")
-    code, out = run(["sedi-post", "transport", "run.h5", "--period", "2.0", "--out", "post"], tmp_path)
-    t = np.loadtxt(tmp_path / "post" / "transport.dat")
+    t, s, periods = transport(tmp_path, "run.h5", "--period", "2.0", "--spinup", "0")
     expected = 0.5 * (0.3 + 1.2 * np.sin(2 * np.pi * times / 2.0)) * 7e-3
-    assert np.allclose(t[:, 0], times) and np.abs(t[:, 2] - expected).max() < 1e-15
-    net = float(out.split("net_rate ")[1].split()[0])
-    print(f"net transport rate {net:.12e} m^2/s (exact {0.5 * 0.3 * 7e-3:.12e}) over 2 periods")
-    assert abs(net - 0.5 * 0.3 * 7e-3) < 1e-14
-    assert "over 2 period(s)" in out
+    assert np.allclose(t["t"], times) and np.abs(t["q_sf"] - expected).max() < 1e-15
+    net, err = map(float, s["net_q_sf"].split())
+    print(f"net transport rate {net:.12e} m^2/s (exact {0.5 * 0.3 * 7e-3:.12e}) over 2 periods, stderr {err:.1e}")
+    assert abs(net - 0.5 * 0.3 * 7e-3) < 1e-14 and err < 1e-15
+    assert s["periods_measured"] == "2" and s["whole_periods"] == "2" and s["spinup_periods"] == "0 given"
+    assert periods.shape == (2, 10) and np.all(periods[:, 3] == 40)
+    # the bed top: eps_s 0.5 up to 7 layers, half of it at 7 mm
+    assert abs(float(s["y0"]) - 7e-3) < 1e-15 and np.allclose(t["y_s_rel"], 0.34e-3)
     run([str(TOP / "tools" / "sedi-plot.py"), "post"], tmp_path)
     assert (tmp_path / "post" / "transport.png").stat().st_size > 10000
+
+
+def test_eq9_integrates_to_the_first_fall_below_the_threshold(tmp_path):
+    """eps_s 0.5 in 5 layers of 1 mm, then 0.1, 0.05 and a cloud of 0.2 above: Eq. 9 stops 0.4 mm above the
+    centre of the 0.1 layer, so q_sf = u (5 x 0.5 + 0.9 x 0.1) mm; the total load takes the cloud too,
+    u (2.5 + 0.1 + 0.05 + 0.2) mm; the grains, at 0.4 u, give 0.4 q_sf."""
+    eps = [0.5] * 5 + [0.1, 0.05, 0.2] + [0.0] * 12
+    times = synthetic_run(tmp_path / "run.h5", eps=eps, periods=0.5, grain_factor=0.4)
+    t, s, _ = transport(tmp_path, "run.h5")
+    u = 0.3 + 1.2 * np.sin(np.pi * times)
+    assert np.allclose(t["y_s"], 5.9e-3, rtol=0, atol=1e-15)
+    assert np.abs(t["q_sf"] - u * 2.59e-3).max() < 1e-15
+    assert np.abs(t["total_load"] - u * 2.85e-3).max() < 1e-15
+    assert np.abs(t["q_sf_grain_velocity"] - 0.4 * t["q_sf"]).max() < 1e-15
+
+
+def test_a_still_bed_moves_nothing_and_its_floor_is_its_flux(tmp_path):
+    """Grains at rest under a moving fluid: their own flux and the solid velocity's flux are exactly zero, and the
+    still-bed floor (the first snapshot's eps_s under each time's fluid velocity) equals q_sf; grains moving at
+    u(t) give 7 grains' volume times u over the bed's area."""
+    synthetic_run(tmp_path / "still.h5", grain_factor=0.0, periods=0.5)
+    t, _, _ = transport(tmp_path, "still.h5")
+    assert np.all(t["grain_flux"] == 0) and np.all(t["q_sf_grain_velocity"] == 0)
+    assert np.abs(t["still_bed_floor"] - t["q_sf"]).max() <= 1e-15 * np.abs(t["q_sf"]).max()
+    times = synthetic_run(tmp_path / "moving.h5", periods=0.5)
+    t, _, _ = transport(tmp_path, "moving.h5")
+    u = 0.3 + 1.2 * np.sin(np.pi * times)
+    assert np.allclose(t["grain_flux"], 7 * math.pi / 6 * 1e-9 * u / 4e-6, rtol=1e-12)
+
+
+def test_restarted_runs_are_read_once_in_time_order_with_their_period_means(tmp_path):
+    """Three snapshot files as a run restarted twice writes them: postProcessing/snapshots/0 to t = 1.5 T,
+    /2 from the write time T (its first snapshot repeats T; what /0 wrote after T was undone), /6 from 3 T to 4 T.
+    The fluid velocity's mean is a_k in period k: the series holds each time once, the period means are a_k, the
+    automatic spin-up ends after period 0 (2 -> 2.1 is within 10%), and the net rate is the mean of a_1..a_3 with
+    its standard error."""
+    T, a = 2.0, [4.0, 2.0, 2.1, 2.05]
+    level = lambda t: a[min(int(math.ceil(t / T - 1e-9)) - 1, 3)] - 0.3
+    root = tmp_path / "run" / "postProcessing" / "snapshots"
+    for start in ("0", "2", "6"):
+        (root / start).mkdir(parents=True)
+    step = T / 40
+    synthetic_run(root / "0" / "snapshots.h5", times=np.arange(1, 61) * step,
+                  offset=lambda t: level(t) if t <= T + 1e-9 else 100.0)
+    synthetic_run(root / "2" / "snapshots.h5", times=np.arange(40, 121) * step, offset=level)
+    synthetic_run(root / "6" / "snapshots.h5", times=np.arange(120, 161) * step, offset=level)
+    code, out = run(["sedi-post", "info", "run"], tmp_path)
+    # counted of held: /0 up to before T (its T is the restart's first), /2 from T to before 3 T, /6 all
+    assert "0 39 60" in out and "1 80 81" in out and "2 41 41" in out, out
+    t, s, periods = transport(tmp_path, "run", "--period", T)
+    assert np.allclose(t["t"], np.arange(1, 161) * step, rtol=0, atol=1e-12)
+    flux = 0.5 * 7e-3
+    assert np.abs(periods[:, 5] / flux - a).max() < 1e-12, periods[:, 5] / flux
+    assert s["spinup_periods"].startswith("1 automatic") and s["periods_measured"] == "3"
+    net, err = map(float, s["net_q_sf"].split())
+    assert abs(net / flux - np.mean(a[1:])) < 1e-12
+    assert abs(err / flux - np.std(a[1:], ddof=1) / math.sqrt(3)) < 1e-12
+    # a quoted pattern reads the same series; --spinup 2 measures the last two periods
+    t2, s2, _ = transport(tmp_path, "run/postProcessing/snapshots/*/snapshots.h5", "--period", T, "--spinup", 2)
+    assert np.array_equal(t2["q_sf"], t["q_sf"]) and s2["periods_measured"] == "2"
+    assert abs(float(s2["net_q_sf"].split()[0]) / flux - np.mean(a[2:])) < 1e-12
+
+
+def test_validate_reports_a_restarted_run_from_its_snapshot_files(poured, tmp_path):
+    """scripts/validate -post-only on a run folder as a restarted run leaves it (two starts), with the poured bed:
+    report.md and summary.json with every figure issue 13 names; the net rate, its standard error and the peak
+    are the synthetic flux's, q_sf = 8e-3 m x u(t) with period means a_k; the cost is the timing files'."""
+    folder, h5 = poured
+    case = tmp_path / "run"
+    case.mkdir()
+    shutil.copy(h5, case / "bed.h5")
+    with h5py.File(h5) as f:
+        lx, _, lz = f.attrs["box_hi"] - f.attrs["box_lo"]
+    T, a, samples = 5.0, [4.0, 2.0, 2.1, 2.05], 20
+    level = lambda t: a[min(int(math.ceil(t / T - 1e-9)) - 1, 3)] - 0.3
+    step = T / samples
+    for start, first, last in [("0", 1, 45), ("11.25", 45, 80)]:
+        (case / "postProcessing" / "snapshots" / start).mkdir(parents=True)
+        synthetic_run(case / "postProcessing" / "snapshots" / start / "snapshots.h5", period=T, bed=16, cells_y=40,
+                      times=np.arange(first, last + 1) * step, offset=level, lx=lx, lz=lz)
+        # a second of fluid and half a second of DEM per write interval, from the start's first write on
+        timing = case / "postProcessing" / "timing" / start / "timing.dat"
+        timing.parent.mkdir(parents=True)
+        k0 = round(float(start) / step)
+        rows = [[k * step, k, (k - k0) * 1.0, (k - k0) * 0.5] + [0.0] * 5 for k in range(k0 + 1, last + 1)]
+        np.savetxt(timing, rows, header="sedibridge timing\ntime steps cfd dem routing location averaging closures "
+                   "fix_exchange", comments="# ")
+    report = tmp_path / "report"
+    run([str(TOP / "scripts" / "validate"), "sheetflow-case1-reduced", "-post-only", "-dir", str(case), "-report",
+         str(report)], tmp_path)
+    summary = json.loads((report / "summary.json").read_text())
+    keys = ["net_transport_mm2_s", "net_transport_stderr_mm2_s", "periods_measured", "spinup_periods",
+            "qsf_peak_phase", "qsf_peak_mm2_s", "grain_flux_at_peak_mm2_s", "grain_flux_peak_phase",
+            "still_bed_floor_mm2_s", "crest_bed_shear_pa", "bed_shear_phase_lead_deg", "bl_height_mm", "voronoi_peak",
+            "cn_peak", "contact_force_peak_log", "wall_s_per_period", "wall_split"]
+    assert all(k in summary for k in keys), [k for k in keys if k not in summary]
+    print({k: summary[k] for k in keys})
+    assert summary["spinup_periods"] == 1 and summary["periods_measured"] == 3
+    assert abs(summary["net_transport_mm2_s"] / (8e3 * np.mean(a[1:])) - 1) < 1e-9
+    assert abs(summary["net_transport_stderr_mm2_s"] / (8e3 * np.std(a[1:], ddof=1) / math.sqrt(3)) - 1) < 1e-9
+    # the phase average over periods 1-3: 8e-3 m (mean a + u1 sin), peak at t/T = 0.25, where the still bed's
+    # floor is q_sf itself
+    assert summary["qsf_peak_phase"] == 0.25 and summary["grain_flux_peak_phase"] == 0.25
+    assert abs(summary["qsf_peak_mm2_s"] / (8e3 * (np.mean(a[1:]) + 1.2)) - 1) < 1e-9
+    assert abs(summary["still_bed_floor_mm2_s"] / summary["qsf_peak_mm2_s"] - 1) < 1e-9
+    assert 0.55 < summary["voronoi_peak"] < 0.68 and 4 <= summary["cn_peak"] <= 6
+    assert summary["contact_force_peak_log"] > 0
+    assert all(summary[k] is not None for k in ["crest_bed_shear_pa", "bed_shear_phase_lead_deg", "bl_height_mm"])
+    assert abs(summary["wall_s_per_period"] - 1.5 * samples) < 1e-9 and abs(summary["wall_split"]["cfd"] - 2 / 3) < 1e-9
+    text = (report / "report.md").read_text()
+    assert "| net transport rate | 53 mm^2/s | 56 mm^2/s | 16400.0 mm^2/s" in text
+    for name in ["transport.png", "pdf.png", "contact_force.png", "profiles.png", "kernel_0.png"]:
+        assert (report / name).stat().st_size > 10000, name
 
 
 def test_phase_profiles_average_the_periods(tmp_path):
     synthetic_run(tmp_path / "run.h5")
     run(["sedi-post", "profiles", "run.h5", "--period", "2.0", "--phases", "0.25,0.5", "--out", "post"], tmp_path)
     p = np.loadtxt(tmp_path / "post" / "profiles_phase_0.25.dat")
-    assert p.shape == (20, 6)
-    assert np.allclose(p[:7, 2], 0.5) and np.all(p[7:, 2] == 0)
-    assert np.allclose(p[:, 3], 0.3 + 1.2)  # U_f,x at t/T = 0.25 of both periods
-    assert np.allclose(p[:7, 5], 0.5 * 1.5)
+    assert p.shape == (20, 7)
+    assert np.allclose(p[:, 1], p[:, 0] - 7e-3)  # heights above the bed top
+    assert np.allclose(p[:7, 3], 0.5) and np.all(p[7:, 3] == 0)
+    assert np.allclose(p[:, 4], 0.3 + 1.2)  # U_f,x at t/T = 0.25 of both periods
+    assert np.allclose(p[:7, 6], 0.5 * 1.5)
+    # from the second period on: the same, of the later snapshots
+    run(["sedi-post", "profiles", "run.h5", "--period", "2.0", "--phases", "0.25", "--spinup", "1", "--out", "late"],
+        tmp_path)
+    assert "mean of 2 snapshots at t = [2.5, 4.5] s" in (tmp_path / "late" / "profiles_phase_0.25.dat").read_text()
     run([str(TOP / "tools" / "sedi-plot.py"), "post"], tmp_path)
     assert (tmp_path / "post" / "profiles.pdf").stat().st_size > 5000
 
@@ -287,7 +510,7 @@ def test_bad_input_is_named(tmp_path):
 
 def test_help_names_every_command(tmp_path):
     code, out = run(["sedi-post", "--help"], tmp_path)
-    for command in ["info", "micro", "kernel", "profiles", "transport", "pdf", "network"]:
+    for command in ["info", "micro", "kernel", "layers", "profiles", "transport", "pdf", "network"]:
         assert f"  {command}" in out
     code, out = run(["sedi-post", "kernel", "--help"], tmp_path)
     assert "--bandwidth" in out and "--cells" in out

@@ -1,16 +1,43 @@
 #!/usr/bin/python3
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Write the validation report (Markdown with figures) of a sheet-flow run against the paper's numbers, from the
-tables sedi-post wrote into POST and the run's timing file. scripts/validate runs the case, sedi-post and this.
+"""Write the validation report of a sheet-flow run against the paper's numbers: report.md (Markdown with the
+figures of tools/sedi-plot.py beside it) and summary.json (the figures in machine-readable form), from the tables
+that sedi-post wrote into POST (transport, layers, profiles, densities) and the run's timing files.
+scripts/validate runs the case, sedi-post, sedi-plot and this.
 
-Usage: tools/validation-report.py CASE_DIR POST_DIR --case 1|2 [--out report.md]
+Usage: tools/validation-report.py CASE_DIR POST_DIR --case 1|2 [--out DIR]   (default DIR: POST_DIR)
+
+summary.json holds, in the units its keys name (null where the run cannot give a value; the report and
+"null_reasons" say why):
+  net_transport_mm2_s, net_transport_stderr_mm2_s  the mean of the measured periods' mean q_sf, std / sqrt(n)
+  periods_measured, spinup_periods                  from sedi-post transport (given, or its automatic spin-up)
+  qsf_peak_phase, qsf_peak_mm2_s                    the peak of the phase-averaged q_sf (Eq. 9)
+  grain_flux_at_peak_mm2_s, grain_flux_peak_phase   the grains' own flux at q_sf's peak, and where it peaks
+  still_bed_floor_mm2_s                             the still-bed floor at q_sf's peak
+  crest_bed_shear_pa                                the peak of the phase-averaged bed shear stress (wave_bl)
+  bed_shear_phase_lead_deg                          its first harmonic's lead over u1 sin(wt) (whole periods)
+  bl_height_mm                                      the first maximum of U_f,x at t/T = 0.25 above the bed top
+  voronoi_peak, cn_peak                             peaks of the interior mobile grains' densities at phase 0
+                                                    (Voronoi bins of 0.005)
+  contact_force_peak_log                            F_n / m g at the peak of the per-contact density on log10
+                                                    bins, phase 0
+  wall_s_per_period, wall_split                     the run's cost: wall seconds per simulated period, and the
+                                                    fractions of its parts
+Phase averages are over the measured periods (after the spin-up) when there are any, else over all snapshots
+(the report says which).
 """
 import argparse
 import glob
+import json
+import math
 import os
 import re
+import sys
 
 import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import wave_bl  # noqa: E402
 
 PERIOD = 5.0
 # The paper's numbers (Sun & Xiao, sheet flow, section 4) and the experiments it cites (O'Donoghue & Wright).
@@ -18,22 +45,104 @@ PAPER = {
     1: {"net": 53.0, "experiment": 56.0, "d": 0.27e-3},
     2: {"net": 44.0, "experiment": 45.0, "d": 0.46e-3},
 }
-PAPER_MICRO = {"voronoi": 0.62, "cn": 5, "load": 10}
+# The gates of issue 13 for the boundary layer (a turbulent wave boundary layer passes them, a laminar one not).
+GATES = {"crest_bed_shear_pa": "at least 3 Pa (laminar about 1.5)", "bed_shear_phase_lead_deg": "10-28 (laminar 45)",
+         "bl_height_mm": "at least 8 mm (laminar about 3)"}
 
 
 def table(path):
+    """A sedi-post table: (column names, data, comment lines)."""
     lines = open(path).read().splitlines()
     comments = [line[2:] for line in lines if line.startswith("# ")]
     return comments[-1].split(), np.loadtxt(path, ndmin=2), comments[:-1]
 
 
-def mode(path):
+def columns(path):
     names, t, _ = table(path)
-    return t[np.argmax(t[:, 1]), 0]
+    return {n: t[:, k] for k, n in enumerate(names)}
+
+
+def summary(path):
+    """A sedi-post summary (key value lines) as a dict of strings."""
+    return dict(line.split(" ", 1) for line in open(path).read().splitlines() if " " in line)
 
 
 def phase_of(path):
-    return float(re.search(r"phase_([0-9.]+)\.dat$", path).group(1))
+    return float(re.search(r"phase_([0-9.]+)\.(dat|txt)$", path).group(1))
+
+
+class Basis:
+    """Which samples the phase averages take: those in the measured periods (k T < t <= (k + 1) T for the periods
+    after the spin-up), or all when there are none; and the phase bins, one per write interval."""
+
+    def __init__(self, t, measured_periods):
+        self.periods = measured_periods
+        gaps = np.diff(t)
+        self.dt = float(np.median(gaps[gaps > 0])) if len(t) > 1 else PERIOD / 100
+        self.bins = max(1, int(round(PERIOD / self.dt)))
+        if measured_periods:
+            lo, hi = min(measured_periods) * PERIOD, (max(measured_periods) + 1) * PERIOD
+            self.text = (f"the measured periods {min(measured_periods)}-{max(measured_periods)} "
+                         f"(t = {lo:g}-{hi:g} s)")
+            self.window = (lo, hi)
+        else:
+            self.text = "all of the run's snapshots (no measured period)"
+            self.window = (-np.inf, np.inf)
+
+    def select(self, t):
+        lo, hi = self.window
+        tol = 1e-6 * PERIOD
+        return (t > lo + tol) & (t <= hi + tol) if np.isfinite(lo) else np.ones(len(t), bool)
+
+    def bin_of(self, t):
+        return np.round((np.asarray(t) % PERIOD) / PERIOD * self.bins).astype(int) % self.bins
+
+    def average(self, t, values):
+        """The phase average of values (n, ...) sampled at t: (phases t/T, means) of the bins that hold samples."""
+        keep = self.select(t)
+        b = self.bin_of(t[keep])
+        v = np.asarray(values)[keep]
+        used = np.unique(b)
+        return used / self.bins, np.array([v[b == k].mean(axis=0) for k in used])
+
+
+def timing(case_dir):
+    """The run's cost from postProcessing/timing/*/timing.dat (cumulative wall seconds per part at each write
+    time, one file per start): the wall seconds actually spent (reruns of a restart included), per part, and
+    per simulated period."""
+    files = sorted(glob.glob(os.path.join(case_dir, "postProcessing", "timing", "*", "timing.dat")))
+    if not files:
+        return None
+    names = open(files[0]).read().splitlines()[1].lstrip("# ").split()[2:]
+    rows = []  # (end time, simulated seconds, wall seconds per part) of each interval between rows
+    for path in files:
+        t = np.loadtxt(path, ndmin=2)
+        if not len(t):
+            continue
+        start = float(os.path.basename(os.path.dirname(path)))
+        previous_time, previous = start, np.zeros(len(names))
+        for row in t:
+            rows.append((row[0], row[0] - previous_time, row[2:] - previous))
+            previous_time, previous = row[0], row[2:]
+    if not rows:
+        return None
+    ends = np.array([r[0] for r in rows])
+    simulated = sum(r[1] for r in rows)
+    parts = np.sum([r[2] for r in rows], axis=0)
+    per_period = {}
+    for end, _, wall in rows:
+        per_period.setdefault(int(math.ceil(end / PERIOD - 1e-6)) - 1, []).append(wall.sum())
+    last = ends.max()
+    whole = {k: float(np.sum(v)) for k, v in per_period.items() if (k + 1) * PERIOD <= last + 1e-6 * PERIOD}
+    total = float(parts.sum())
+    if whole:
+        per = float(np.mean(list(whole.values())))
+        basis = f"the mean of {len(whole)} whole period(s) simulated"
+    else:
+        per = total / simulated * PERIOD if simulated > 0 else None
+        basis = f"extrapolated from {simulated:.4g} s simulated (less than a period)"
+    return {"files": len(files), "total": total, "simulated": simulated, "parts": dict(zip(names, parts)),
+            "per_period": per, "basis": basis, "whole": whole, "end": float(last)}
 
 
 def main():
@@ -41,83 +150,239 @@ def main():
     p.add_argument("case_dir")
     p.add_argument("post")
     p.add_argument("--case", type=int, choices=(1, 2), required=True)
-    p.add_argument("--out", default=None)
+    p.add_argument("--name", default=None, help="the case's name for the title (default: CASE_DIR's folder name)")
+    p.add_argument("--command", default=None, help="the command that reproduces the run, for the report")
+    p.add_argument("--out", default=None, help="folder of report.md and summary.json (default: POST)")
     a = p.parse_args()
     paper = PAPER[a.case]
-    d = paper["d"]
-    out = a.out or os.path.join(a.post, "report.md")
-    lines = [f"# Validation: {os.path.basename(os.path.abspath(a.case_dir))} against the paper (Case {a.case})", ""]
+    out = a.out or a.post
+    os.makedirs(out, exist_ok=True)
+    values, reasons = {}, {}
 
-    timing = sorted(glob.glob(os.path.join(a.case_dir, "postProcessing", "timing", "*", "timing.dat")))
-    if timing:
-        names = open(timing[0]).read().splitlines()[1].lstrip("# ").split()
-        rows = np.vstack([np.loadtxt(t, ndmin=2) for t in timing])
-        last = rows[-1]
-        parts = dict(zip(names[2:], last[2:]))
-        total = sum(parts.values())
-        lines += [f"Simulated up to t = {last[0]:.4g} s (t/T = {last[0] / PERIOD:.3f}) in {int(last[1])} CFD steps of "
-                  f"this run; wall time {total:.0f} s ({total / 60:.1f} min; summed over restarts: "
-                  f"{len(timing)} run(s)), split (slowest rank): "
-                  + ", ".join(f"{k} {v / total:.1%}" for k, v in parts.items()) + ".", ""]
+    def give(key, value, reason=None):
+        values[key] = value if (value is None or not isinstance(value, float) or math.isfinite(value)) else None
+        if values[key] is None:
+            reasons[key] = reason or "not computed"
 
-    lines += ["## Transport rate", ""]
-    tpath = os.path.join(a.post, "transport.dat")
-    if os.path.exists(tpath):
-        names, t, comments = table(tpath)
-        q = t[:, names.index("q_sf")] * 1e6
-        phase = t[:, names.index("t_over_T")]
-        k = int(np.argmax(q))
-        net = [c for c in comments if c.startswith("net_rate ")]
-        ours = (f"{float(net[0].split()[1]) * 1e6:.1f} mm^2/s" if net and "not available" not in net[0]
-                else "not available: the run covers less than one period")
-        lines += ["| | paper (CFD-DEM) | experiment | this run |", "| --- | --- | --- | --- |",
-                  f"| net transport rate | {paper['net']:g} mm^2/s | {paper['experiment']:g} mm^2/s | {ours} |",
-                  f"| peak of q_sf(t) | at t/T = 0.21 (onshore) | | {q[k]:.1f} mm^2/s at t/T = {phase[k]:.3f} |",
-                  "", "![q_sf(t)](transport.png)", ""]
-    lines += ["## Profiles at the phases", ""]
+    name = a.name or os.path.basename(os.path.abspath(a.case_dir))
+    lines = [f"# Validation: {name} against the paper (Case {a.case})", ""]
+    if a.command:
+        lines += [f"Rerun: `{a.command}`", ""]
+
+    # ---- the run's cost
+    cost = timing(a.case_dir)
+    if cost:
+        split = {k: v / cost["total"] for k, v in cost["parts"].items()} if cost["total"] > 0 else {}
+        give("wall_s_per_period", cost["per_period"], "no timing")
+        values["wall_split"] = split
+        lines += [f"Simulated up to t = {cost['end']:.4g} s (t/T = {cost['end'] / PERIOD:.3f}) in {cost['files']} "
+                  f"start(s); wall time {cost['total']:.0f} s ({cost['total'] / 3600:.2f} h: what the starts spent, "
+                  f"reruns included), {cost['per_period'] / 60:.1f} min per period ({cost['basis']}), split "
+                  "(slowest rank): " + ", ".join(f"{k} {v:.1%}" for k, v in split.items()) + ".", ""]
+        if cost["whole"]:
+            lines += ["| period | wall time (min) |", "| --- | --- |"]
+            lines += [f"| {k} | {w / 60:.1f} |" for k, w in sorted(cost["whole"].items())] + [""]
+    else:
+        give("wall_s_per_period", None, "no timing file (postProcessing/timing/*/timing.dat)")
+        values["wall_split"] = None
+
+    # ---- transport
+    s = summary(os.path.join(a.post, "transport_summary.txt"))
+    tr = columns(os.path.join(a.post, "transport.dat"))
+    d = float(s["d"])
+    y0 = float(s["y0"])
+    periods_path = os.path.join(a.post, "transport_periods.dat")
+    has_rows = os.path.exists(periods_path) and any(
+        line.strip() and not line.startswith("#") for line in open(periods_path))
+    per = columns(periods_path) if has_rows else {}
+    measured = [int(k) for k, m in zip(per.get("period", []), per.get("measured", [])) if m]
+    spin = s.get("spinup_periods", "none").split()
+    values["spinup_periods"] = int(spin[0]) if spin[0] != "none" else None
+    if values["spinup_periods"] is None:
+        reasons["spinup_periods"] = ("the automatic spin-up did not settle: " + " ".join(spin[2:]) if len(spin) > 2
+                                     else "no whole period")
+    values["periods_measured"] = len(measured)
+    net, err = (float(x) for x in s.get("net_q_sf", "nan nan").split())
+    why_net = ("the run covers less than one period" if not per else
+               "no measured period: " + reasons.get("spinup_periods", "spin-up"))
+    give("net_transport_mm2_s", net * 1e6 if measured else None, why_net)
+    give("net_transport_stderr_mm2_s", err * 1e6 if len(measured) > 1 else None,
+         why_net if not measured else "one measured period: no standard error")
+    basis = Basis(tr["t"], measured)
+    phases, avg = basis.average(tr["t"], np.stack([tr[k] for k in ("q_sf", "q_sf_grain_velocity", "grain_flux",
+                                                                   "total_load", "still_bed_floor")], axis=1))
+    k = int(np.argmax(avg[:, 0]))
+    kg = int(np.argmax(avg[:, 2]))
+    give("qsf_peak_phase", float(phases[k]))
+    give("qsf_peak_mm2_s", float(avg[k, 0] * 1e6))
+    give("grain_flux_at_peak_mm2_s", float(avg[k, 2] * 1e6))
+    give("grain_flux_peak_phase", float(phases[kg]))
+    give("still_bed_floor_mm2_s", float(avg[k, 4] * 1e6))
+
+    lines += ["## Transport rate", "",
+              f"y = 0 is the initial bed top y0 = {y0 * 1e3:.3f} mm of the mesh ({y0 / d:.2f} d, d = "
+              f"{d * 1e3:.3g} mm): where the poured bed's horizontally averaged eps_s falls to half its interior "
+              "value (the mean over the middle third of the bed).", "",
+              f"Spin-up: {s.get('spinup_periods', 'none')}; {len(measured)} period(s) measured. Phase averages "
+              f"below are over {basis.text}.", ""]
+    ours = (f"{values['net_transport_mm2_s']:.1f} mm^2/s" if values["net_transport_mm2_s"] is not None
+            else f"not available: {reasons['net_transport_mm2_s']}")
+    if values["net_transport_stderr_mm2_s"] is not None:
+        ours += f" +- {values['net_transport_stderr_mm2_s']:.1f} (standard error, {len(measured)} periods)"
+    lines += ["| | paper (CFD-DEM) | experiment | this run |", "| --- | --- | --- | --- |",
+              f"| net transport rate | {paper['net']:g} mm^2/s | {paper['experiment']:g} mm^2/s | {ours} |",
+              f"| peak of q_sf(t) (Eq. 9) | at t/T = 0.21 (onshore) | | {values['qsf_peak_mm2_s']:.1f} mm^2/s at "
+              f"t/T = {values['qsf_peak_phase']:.3f} |",
+              f"| grains' own flux (sum of V_p u_x / area) | | | {values['grain_flux_at_peak_mm2_s']:.1f} mm^2/s at "
+              f"q_sf's peak; peaks at t/T = {values['grain_flux_peak_phase']:.3f} |",
+              f"| still-bed floor at q_sf's peak | | | {values['still_bed_floor_mm2_s']:.1f} mm^2/s "
+              f"({values['still_bed_floor_mm2_s'] / values['qsf_peak_mm2_s']:.0%} of the peak; gate: at most 15%) |",
+              ""]
+    if per:
+        lines += ["Each whole period's means (mm^2/s; measured: after the spin-up):", "",
+                  "| period | q_sf (Eq. 9) | with U_s,x | grains' own flux | total load | still-bed floor | measured |",
+                  "| --- | --- | --- | --- | --- | --- | --- |"]
+        for j in range(len(per["period"])):
+            means = " | ".join(f"{per[c][j] * 1e6:.1f}" for c in ("q_sf", "q_sf_grain_velocity", "grain_flux",
+                                                                  "total_load", "still_bed_floor"))
+            lines.append(f"| {int(per['period'][j])} | {means} | {'yes' if per['measured'][j] else 'no'} |")
+        nets = ", ".join(f"{c} {float(s[f'net_{c}'].split()[0]) * 1e6:.1f}" for c in
+                         ("q_sf_grain_velocity", "grain_flux", "total_load", "still_bed_floor")
+                         if f"net_{c}" in s and measured)
+        lines += ["", f"Net rates over the measured periods (mm^2/s): {nets}." if nets else "", ""]
+    lines += ["q_sf is the paper's Eq. 9: phi = eps_s U_f,x integrated from the bottom to the first height where "
+              "eps_s < 0.08. Beside it: the same with the grains' velocity U_s,x, the grains' own flux (their "
+              "volume times velocity over the bed's area, the whole column), the total load (phi over the whole "
+              "column: what the experiments measure), and the still-bed floor (Eq. 9 of the first snapshot's eps_s "
+              "under each time's fluid velocity: what the averaging's smear of a bed that does not move gives).",
+              "", "![fluxes against t/T](transport.png)", ""]
+
+    # ---- the boundary layer
+    lay = columns(os.path.join(a.post, "layers.dat"))
+    times = np.unique(lay["t"])
+    m = len(lay["t"]) // len(times)
+    grid = lambda c: lay[c].reshape(len(times), m)  # noqa: E731
+    y, dy = grid("y")[0], grid("dy")[0]
+    eps_f, u = grid("eps_f"), grid("U_fx")
+    if len(times) >= 3:
+        t_mid, tau = wave_bl.bed_shear(times, y, dy, eps_f, u, y0)
+        ph_tau, tau_avg = basis.average(t_mid, tau)
+        kt = int(np.argmax(tau_avg))
+        give("crest_bed_shear_pa", float(tau_avg[kt]))
+        keep = basis.select(t_mid)
+        try:
+            give("bed_shear_phase_lead_deg", float(wave_bl.harmonic_lead_deg(t_mid[keep], tau[keep])))
+        except ValueError as e:
+            give("bed_shear_phase_lead_deg", None, str(e))
+        crest_phase = float(ph_tau[kt])
+    else:
+        give("crest_bed_shear_pa", None, f"the bed shear stress needs 3 snapshots, the run has {len(times)}")
+        give("bed_shear_phase_lead_deg", None, reasons["crest_bed_shear_pa"])
+        crest_phase = None
+    ph_u, u_avg = basis.average(times, u)
+    near = int(np.argmin(np.abs(ph_u - 0.25)))
+    if len(ph_u) and abs(ph_u[near] - 0.25) <= 0.5 / basis.bins + 1e-9:
+        height = wave_bl.bl_height(y, u_avg[near], y0)
+        if height is None:
+            give("bl_height_mm", None, "the velocity at t/T = 0.25 has no maximum above the lid's (no overshoot: "
+                 "the layer fills the column)")
+        else:
+            give("bl_height_mm", 1e3 * height)
+    else:
+        give("bl_height_mm", None, f"no snapshot at t/T = 0.25 in {basis.text}")
+    lines += ["## Wave boundary layer", "",
+              "The bed shear stress tau_b by the momentum integral above the initial bed top (tools/wave_bl.py), "
+              "phase-averaged over " + basis.text + ".", "",
+              "| | gate (issue 13) | this run |", "| --- | --- | --- |"]
+    for key, label in [("crest_bed_shear_pa", "crest bed shear stress (Pa)"),
+                       ("bed_shear_phase_lead_deg", "phase lead of tau_b's first harmonic over u1 sin(wt) (deg)"),
+                       ("bl_height_mm", "first maximum of U_f,x at t/T = 0.25 above the bed top (mm)")]:
+        v = values[key]
+        shown = (f"{v:.2f}" + (f" at t/T = {crest_phase:.3f}" if key == "crest_bed_shear_pa" else "")
+                 if v is not None else f"not available: {reasons[key]}")
+        lines.append(f"| {label} | {GATES[key]} | {shown} |")
+    lines += [""]
+
+    # ---- profiles at the phases
     profiles = sorted(glob.glob(os.path.join(a.post, "profiles_phase_*.dat")), key=phase_of)
     if profiles:
-        lines += ["| t/T | sheet-flow top (eps_s = 0.08), y/d | max U_f,x (m/s) | max phi (mm/s) | "
-                  "integral of phi = eps_s U_f,x (mm^2/s) | of eps_s U_s,x, the grains' own flux (mm^2/s) |",
-                  "| --- | --- | --- | --- | --- | --- |"]
+        lines += ["## Profiles at the phases", "",
+                  "| t/T | sheet-flow top y_s - y0 (d) | max U_f,x (m/s) | max phi (mm/s) | q_sf, Eq. 9 (mm^2/s) | "
+                  "with U_s,x (mm^2/s) | grains' own flux (mm^2/s) | total load (mm^2/s) | still-bed floor (mm^2/s) |",
+                  "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+        ph_ys, ys_avg = basis.average(tr["t"], tr["y_s_rel"])
         for path in profiles:
-            names, t, _ = table(path)
-            y, dy, eps, u, us, phi = (t[:, names.index(n)] for n in ("y", "dy", "eps_s", "U_fx", "U_sx", "phi"))
-            below = np.nonzero(eps < 0.08)[0]
-            top = y[below[0]] / d if len(below) else float("nan")
-            lines.append(f"| {phase_of(path):.2f} | {top:.1f} | {u.max():.3f} | {phi.max() * 1e3:.2f} | "
-                         f"{(phi * dy).sum() * 1e6:.1f} | {(eps * us * dy).sum() * 1e6:.1f} |")
-        lines += ["", "The paper's flux uses the fluid velocity (as the experiments must); where the averaged "
-                  "eps_s reaches above the bed into fast fluid (the averaging's bandwidth is 4 d) it counts "
-                  "transport the grains do not make: the last column, with the grains' own velocity, says how "
-                  "much."]
-        lines += ["", "The paper shows these as figures (velocity and flux profiles against O'Donoghue & Wright's "
-                  "measurements at eight phases) without tabulated values: compare the shapes in the figure.", "",
+            pr = columns(path)
+            ph = phase_of(path)
+            j = int(np.argmin(np.abs(phases - ph)))
+            fluxes = " | ".join(f"{avg[j, c] * 1e6:.1f}" for c in range(5))
+            lines.append(f"| {ph:.2f} | {ys_avg[j] / d:.1f} | {pr['U_fx'].max():.3f} | {pr['phi'].max() * 1e3:.2f} | "
+                         f"{fluxes} |")
+        lines += ["", "The fluxes are the phase averages of transport.dat at the nearest sampled phase. The paper "
+                  "shows the profiles as figures (velocity and flux against O'Donoghue & Wright's measurements at "
+                  "eight phases) without tabulated values: compare the shapes in the figure.", "",
                   "![profiles](profiles.png)", ""]
-    lines += ["## Micromechanics", ""]
-    rows = ["| | paper | this run |", "| --- | --- | --- |"]
-    for kind, label, paper_value in [("voronoi", "Voronoi fraction, peak of the PDF", "near 0.62 at t/T = 0"),
-                                     ("cn", "coordination number, peak of the PDF", "5 at t/T = 0"),
-                                     ("load", "contact force / m g, peak of the PDF", "near 10")]:
-        found = sorted(glob.glob(os.path.join(a.post, f"pdf_{kind}_phase_*.dat")), key=phase_of)
-        ours = ", ".join(f"{mode(f):.3g} at t/T = {phase_of(f):.2f}" for f in found) or "not computed"
-        rows.append(f"| {label} | {paper_value} | {ours} |")
-    lines += rows + ["", "t/T = 0 is the poured bed before the wave (bed.h5); later phases are the run's "
-                     "snapshots. The contact force is the sum of the magnitudes of a grain's normal contact "
-                     "forces over its weight m g (full gravity); the paper does not define its F_n further.", "",
-                     "![PDFs](pdf.png)", "", "![CN against the Voronoi fraction](cn_vs_voronoi.png)", ""]
-    kernel = sorted(glob.glob(os.path.join(a.post, "kernel_*.png")))
+
+    # ---- micromechanics
+    zero = sorted(glob.glob(os.path.join(a.post, "pdf_summary_phase_0.00.txt")))
+    if zero:
+        z = summary(zero[0])
+        give("voronoi_peak", float(z["voronoi_peak_interior"]), "no interior grains")
+        give("cn_peak", float(z["cn_peak_interior"]), "no interior grains")
+        give("contact_force_peak_log", float(z["contact_force_peak_log"]), "no compressive contacts")
+        source = z["source"]
+    else:
+        for key in ("voronoi_peak", "cn_peak", "contact_force_peak_log"):
+            give(key, None, "no densities at phase 0")
+        source = "none"
+    lines += ["## Micromechanics", "", f"At phase 0: {source}.", "",
+              "| | paper | this run |", "| --- | --- | --- |"]
+    for kind, label, paper_value, key in [
+            ("voronoi", "Voronoi fraction, peak of the interior mobile grains' PDF (bins of 0.005)",
+             "near 0.62 at t/T = 0 (gate 0.62 +- 0.01)", "voronoi_peak_interior"),
+            ("cn", "coordination number, peak of the PDF", "5 at t/T = 0", "cn_peak_interior"),
+            ("contact_force_log", "per-contact F_n / m g, peak of the PDF on log10 bins", "near 10",
+             "contact_force_peak_log"),
+            ("contact_force", "per-contact F_n / m g, peak of the PDF on linear bins of 0.5", "near 10",
+             "contact_force_peak_linear")]:
+        found = sorted(glob.glob(os.path.join(a.post, "pdf_summary_phase_*.txt")), key=phase_of)
+        ours = ", ".join(f"{float(summary(f)[key]):.3g} at t/T = {phase_of(f):.2f}" for f in found) or "not computed"
+        lines.append(f"| {label} | {paper_value} | {ours} |")
+    counts = [summary(f) for f in sorted(glob.glob(os.path.join(a.post, "pdf_summary_phase_*.txt")), key=phase_of)]
+    if counts:
+        c = counts[0]
+        lines += ["", f"Counts at phase {phase_of(zero[0]) if zero else 0:.2f}: {c['mobile_grains']} mobile grains "
+                  f"({c['interior_grains']} interior), {c['contacts_counted']} contacts with a mobile grain, of which "
+                  f"{c['contacts_tensile']} tensile and {c['contacts_zero']} zero (left out of the force densities); "
+                  f"{c['contacts_fixed_fixed']} between fixed grains found and left out."]
+    lines += ["", "Definitions: every density is over the mobile grains (the fixed layers are the bed's floor), "
+              "the peaks of the Voronoi fraction and the coordination number over the interior: the mobile "
+              "grains at least 2 d above the lowest mobile centre and 2 d below the bed's surface. F_n is each "
+              "contact's normal force along the line of centres, compressive only, over the mean weight of the "
+              "pair's grains m g (the true gravity; a bed at rest under the buoyant gravity carries "
+              "(1 - rho_f / rho_s) m g per grain: the median resultant). Beside it (pdf.png) the "
+              "per-grain resultant |sum of contact forces| / m g, which at rest balances the submerged weight, "
+              "and the old per-grain sum of |F_n| / m g.", "",
+              "![per-grain densities](pdf.png)", "", "![per-contact forces](contact_force.png)", "",
+              "![CN against the Voronoi fraction](cn_vs_voronoi.png)", ""]
+    kernel = sorted(glob.glob(os.path.join(out, "kernel_*.png")))
     lines += [f"![kernel profiles]({os.path.basename(k)})" for k in kernel] + [""]
+
+    # ---- what the run could not give, and what differs
+    if reasons:
+        lines += ["## Not available", ""] + [f"- {k}: {v}" for k, v in sorted(reasons.items())] + [""]
     lines += ["## What differs", "",
-              "- A run shorter than a period has no net transport rate, and its phases are single samples, "
-              "not the paper's phase averages over several periods.",
-              "- A reduced case averages over 20 times fewer grains and cuts the turbulence at its narrower "
-              "width (see the case's README.md).",
+              "- A reduced case averages over 44 times fewer grains than the full one and cuts the turbulence at "
+              "its narrower width (see the case's README.md).",
               "- The paper's bed was poured as ours is, but its preparation (friction, time) is not given; the "
               "bed's packing sets the Voronoi and coordination-number peaks at t/T = 0.", ""]
-    with open(out, "w") as f:
+    with open(os.path.join(out, "report.md"), "w") as f:
         f.write("\n".join(lines))
-    print(out)
+    values["null_reasons"] = reasons
+    with open(os.path.join(out, "summary.json"), "w") as f:
+        json.dump(values, f, indent=2, sort_keys=True)
+        f.write("\n")
+    print(os.path.join(out, "report.md"))
 
 
 if __name__ == "__main__":

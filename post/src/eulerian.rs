@@ -1,15 +1,19 @@
-//! Horizontally averaged fluid profiles, phase averages over wave periods, and the transport rate q_sf.
+//! Horizontally averaged fluid profiles, phase averages over wave periods, the transport rate q_sf (the paper's
+//! Eq. 9) and the fluxes beside it, the bed's top, and means over whole wave periods.
 //!
 //! The cells of a layer share their centre height (the paper's meshes are structured in y); a layer's value is
 //! the volume-weighted mean over its cells, and its thickness the mean vertical extent of its cells.
 
-/// One horizontal layer of cells: its centre height and thickness (m), the volume-weighted means of eps_s, the
-/// streamwise fluid velocity U_f,x and solid velocity U_s,x (m/s), and the sediment flux phi = eps_s U_f,x (m/s;
-/// the paper's definition, the mean of the cells' products).
+use sedibridge::snapshot::ParticleSnapshot;
+
+/// The horizontal layers of cells, bottom to top: each layer's centre height, thickness (m) and volume (m^3), the
+/// volume-weighted means of eps_s, the streamwise fluid velocity U_f,x and solid velocity U_s,x (m/s), and the
+/// sediment flux phi = eps_s U_f,x (m/s; the paper's definition, the mean of the cells' products).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Layers {
     pub y: Vec<f64>,
     pub dy: Vec<f64>,
+    pub volume: Vec<f64>,
     pub eps_s: Vec<f64>,
     pub u_f: Vec<f64>,
     pub u_s: Vec<f64>,
@@ -19,12 +23,12 @@ pub struct Layers {
 /// The mean of profiles on the same layers (a phase average); `profiles` must not be empty.
 pub fn mean_of(profiles: &[Layers]) -> Layers {
     let n = profiles.len() as f64;
-    let mean = |f: fn(&Layers) -> &Vec<f64>| -> Vec<f64> {
-        (0..f(&profiles[0]).len()).map(|k| profiles.iter().map(|l| f(l)[k]).sum::<f64>() / n).collect()
-    };
+    let mean =
+        |f: fn(&Layers) -> &Vec<f64>| -> Vec<f64> { (0..f(&profiles[0]).len()).map(|k| profiles.iter().map(|l| f(l)[k]).sum::<f64>() / n).collect() };
     Layers {
         y: profiles[0].y.clone(),
         dy: profiles[0].dy.clone(),
+        volume: profiles[0].volume.clone(),
         eps_s: mean(|l| &l.eps_s),
         u_f: mean(|l| &l.u_f),
         u_s: mean(|l| &l.u_s),
@@ -58,6 +62,7 @@ pub fn average(layers: &[Vec<usize>], centre_y: &[f64], volume: &[f64], height: 
         let mean = |f: &dyn Fn(usize) -> f64| cells.iter().map(|&c| volume[c] * f(c)).sum::<f64>() / v;
         out.y.push(centre_y[cells[0]]);
         out.dy.push(cells.iter().map(|&c| height[c]).sum::<f64>() / cells.len() as f64);
+        out.volume.push(v);
         out.eps_s.push(mean(&|c| eps_s[c]));
         out.u_f.push(mean(&|c| u_x[c]));
         out.u_s.push(mean(&|c| us_x[c]));
@@ -66,32 +71,122 @@ pub fn average(layers: &[Vec<usize>], centre_y: &[f64], volume: &[f64], height: 
     out
 }
 
-/// The transport rate q_sf = ∫ phi dy (m^2/s, the paper's Eq. 9) from the bottom up to the height where the
-/// solid fraction first falls below `threshold` (0.08 in the paper), found by linear interpolation between layer
-/// centres; phi is constant over each layer. Zero when the lowest layer is already below the threshold.
-pub fn transport_rate(l: &Layers, threshold: f64) -> (f64, f64) {
-    let Some(k) = l.eps_s.iter().position(|&e| e < threshold) else {
-        // solid everywhere up to the top: integrate the whole column
-        let top = l.y.last().map_or(0.0, |y| y + 0.5 * l.dy[l.dy.len() - 1]);
-        return (l.flux.iter().zip(&l.dy).map(|(f, d)| f * d).sum(), top);
+/// The first height (m) above the centre of layer `from` where `values`, linear between layer centres `y`, fall
+/// below `level`: the bottom face of layer `from` if it is below already, the top face of the highest layer if
+/// none falls below.
+fn first_below(y: &[f64], dy: &[f64], values: &[f64], level: f64, from: usize) -> f64 {
+    if values[from] < level {
+        return y[from] - 0.5 * dy[from];
+    }
+    match (from + 1..values.len()).find(|&k| values[k] < level) {
+        Some(k) => {
+            let (e0, e1) = (values[k - 1], values[k]);
+            y[k - 1] + (e0 - level) / (e0 - e1) * (y[k] - y[k - 1])
+        }
+        None => y[y.len() - 1] + 0.5 * dy[dy.len() - 1],
+    }
+}
+
+/// The top y_s of the sheet-flow layer (m): the first height from the bottom where the solid fraction `eps_s`
+/// (linear between layer centres) falls below `threshold` (0.08 in the paper); the bottom when the lowest layer
+/// is below it, the top of the column when no layer is.
+pub fn sheet_top(y: &[f64], dy: &[f64], eps_s: &[f64], threshold: f64) -> f64 {
+    first_below(y, dy, eps_s, threshold, 0)
+}
+
+/// ∫ phi dy (m^2/s for phi in m/s) from the bottom of the layers up to `top` (m), phi constant over each layer.
+pub fn integral_to(y: &[f64], dy: &[f64], phi: &[f64], top: f64) -> f64 {
+    (0..y.len()).map(|j| phi[j] * ((y[j] + 0.5 * dy[j]).min(top) - (y[j] - 0.5 * dy[j])).max(0.0)).sum()
+}
+
+/// The fluxes of one snapshot's layers (m^2/s, heights in m):
+/// - `q_sf`: the paper's Eq. 9, q_sf = ∫ phi dy with phi = eps_s U_f,x, from the bottom to y_s ([`sheet_top`]);
+/// - `y_s`: that top;
+/// - `q_sf_grain_velocity`: the same integral with the grains' velocity, ∫ eps_s U_s,x dy to y_s;
+/// - `total_load`: ∫ eps_s U_f,x dy over the whole column (the measured rates are total load);
+/// - `still_bed_floor`: Eq. 9 for the bed held still, ∫ eps_s0 U_f,x dy from the bottom to where `still` (the
+///   still bed's eps_s0 per layer) falls below the threshold: what the averaging's smear of a bed that does not
+///   move gives, not transport.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Fluxes {
+    pub q_sf: f64,
+    pub y_s: f64,
+    pub q_sf_grain_velocity: f64,
+    pub total_load: f64,
+    pub still_bed_floor: f64,
+}
+
+/// The [`Fluxes`] of layers `l`, with `still` the eps_s of the bed held still on the same layers.
+pub fn fluxes(l: &Layers, still: &[f64], threshold: f64) -> Fluxes {
+    let y_s = sheet_top(&l.y, &l.dy, &l.eps_s, threshold);
+    let grains: Vec<f64> = l.eps_s.iter().zip(&l.u_s).map(|(e, u)| e * u).collect();
+    let floor: Vec<f64> = still.iter().zip(&l.u_f).map(|(e, u)| e * u).collect();
+    Fluxes {
+        q_sf: integral_to(&l.y, &l.dy, &l.flux, y_s),
+        y_s,
+        q_sf_grain_velocity: integral_to(&l.y, &l.dy, &grains, y_s),
+        total_load: integral_to(&l.y, &l.dy, &l.flux, f64::INFINITY),
+        still_bed_floor: integral_to(&l.y, &l.dy, &floor, sheet_top(&l.y, &l.dy, still, threshold)),
+    }
+}
+
+/// The grains' own flux (m^2/s): Σ V_p u_x over the grains divided by the bed's area `area` (m^2), the whole
+/// column (no cut).
+pub fn grain_flux(p: &ParticleSnapshot, area: f64) -> f64 {
+    (0..p.len()).map(|i| p.volume(i) * p.v[i][0]).sum::<f64>() / area
+}
+
+/// The solid volume fraction of grains (centre heights `y`, diameters `d`, m) in the horizontal slabs `lo[k]` ..
+/// `hi[k]` (m, sorted, not overlapping) of volumes `volume` (m^3): each grain's volume split exactly over the
+/// slabs it crosses (the sphere's slices, π ∫ (r² − z²) dz), what lies outside every slab left out.
+pub fn deposit(lo: &[f64], hi: &[f64], volume: &[f64], y: &[f64], d: &[f64]) -> Vec<f64> {
+    let mut solid = vec![0.0; lo.len()];
+    let slice = |r: f64, a: f64, b: f64| {
+        let (a, b) = (a.clamp(-r, r), b.clamp(-r, r));
+        std::f64::consts::PI * ((r * r * b - b * b * b / 3.0) - (r * r * a - a * a * a / 3.0))
     };
-    if k == 0 {
-        return (0.0, l.y[0] - 0.5 * l.dy[0]);
+    for (&yi, &di) in y.iter().zip(d) {
+        let r = 0.5 * di;
+        let first = hi.partition_point(|&h| h <= yi - r);
+        for k in (first..lo.len()).take_while(|&k| lo[k] < yi + r) {
+            solid[k] += slice(r, lo[k] - yi, hi[k] - yi);
+        }
     }
-    let (e0, e1) = (l.eps_s[k - 1], l.eps_s[k]);
-    let ys = l.y[k - 1] + (e0 - threshold) / (e0 - e1) * (l.y[k] - l.y[k - 1]);
-    let mut q = 0.0;
-    for j in 0..=k {
-        let (lo, hi) = (l.y[j] - 0.5 * l.dy[j], l.y[j] + 0.5 * l.dy[j]);
-        q += l.flux[j] * (hi.min(ys) - lo).max(0.0);
+    solid.iter().zip(volume).map(|(s, v)| s / v).collect()
+}
+
+/// The bed's top y0 (m) and its interior solid fraction: where the profile `eps_s` (layer centres `y`,
+/// thicknesses `dy`, bottom to top, linear between centres) falls to half its interior value. The interior value
+/// is the mean (weighted by thickness) over the layers whose centres lie in the middle third of the bed, from the
+/// bottom of the layers to a first estimate of the top, where eps_s falls below half its maximum; the search for
+/// y0 starts from the highest of those layers. An error when the profile holds no solid.
+pub fn bed_top(y: &[f64], dy: &[f64], eps_s: &[f64]) -> Result<(f64, f64), String> {
+    let (top_of_max, max) = eps_s.iter().enumerate().fold((0, f64::NEG_INFINITY), |(k, m), (j, &e)| if e > m { (j, e) } else { (k, m) });
+    if y.is_empty() || max.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+        return Err("the bed's profile holds no solid (eps_s is nowhere above 0)".into());
     }
-    (q, ys)
+    let bottom = y[0] - 0.5 * dy[0];
+    let estimate = first_below(y, dy, eps_s, 0.5 * max, top_of_max);
+    let third = (estimate - bottom) / 3.0;
+    let middle: Vec<usize> = (0..y.len()).filter(|&k| y[k] >= bottom + third && y[k] <= bottom + 2.0 * third).collect();
+    let middle = if middle.is_empty() {
+        let centre = bottom + 1.5 * third;
+        vec![(0..y.len()).min_by(|&a, &b| (y[a] - centre).abs().total_cmp(&(y[b] - centre).abs())).expect("not empty")]
+    } else {
+        middle
+    };
+    let interior = middle.iter().map(|&k| eps_s[k] * dy[k]).sum::<f64>() / middle.iter().map(|&k| dy[k]).sum::<f64>();
+    Ok((first_below(y, dy, eps_s, 0.5 * interior, middle[middle.len() - 1]), interior))
 }
 
 /// Phase t/T of time `t` in [0, 1).
 pub fn phase(t: f64, period: f64) -> f64 {
     let p = (t / period).rem_euclid(1.0);
-    if p > 1.0 - 1e-9 { 0.0 } else { p }
+    if p > 1.0 - 1e-9 {
+        0.0
+    } else {
+        p
+    }
 }
 
 /// Distance between two phases on the circle.
@@ -126,20 +221,64 @@ pub fn default_tolerance(times: &[f64], period: f64) -> f64 {
     0.5 * gaps[gaps.len() / 2] / period * (1.0 + 1e-6)
 }
 
-/// The net transport rate (m^2/s): the mean of q_sf(t) over the largest whole number of periods that the samples
-/// span from the first, by the trapezoidal rule (exact for a periodic signal sampled uniformly). None when the
-/// samples span less than one period.
-pub fn net_rate(t: &[f64], q: &[f64], period: f64) -> Option<(f64, usize)> {
-    let t0 = *t.first()?;
-    let span = t.last()? - t0;
-    let n = (span / period + 1e-6).floor() as usize;
-    if n == 0 {
-        return None;
+/// Wave period k, from k T to (k + 1) T, and the samples in it: those with k T < t <= (k + 1) T (to 1e-6 T).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Period {
+    pub k: usize,
+    pub samples: std::ops::Range<usize>,
+}
+
+/// The whole periods that the sample times `t` (increasing, s) cover: those with a sample at their end, (k + 1) T
+/// to 1e-6 T, whose first sample follows k T by at most 1.5 times the median spacing of the samples.
+pub fn whole_periods(t: &[f64], period: f64) -> Vec<Period> {
+    let index = |ti: f64| ((ti / period - 1e-6).ceil() - 1.0) as i64;
+    let gap = default_tolerance(t, 1.0) * 2.0;
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < t.len() {
+        let k = index(t[i]);
+        let j = (i..t.len()).find(|&j| index(t[j]) != k).unwrap_or(t.len());
+        let (start, end) = (k as f64 * period, (k + 1) as f64 * period);
+        if k >= 0 && (t[j - 1] - end).abs() <= 1e-6 * period && t[i] - start <= 1.5 * gap {
+            out.push(Period { k: k as usize, samples: i..j });
+        }
+        i = j;
     }
-    let end = t0 + n as f64 * period;
-    let last = t.iter().position(|&ti| ti > end + 1e-6 * period).unwrap_or(t.len());
-    let integral: f64 = (1..last).map(|i| 0.5 * (q[i] + q[i - 1]) * (t[i] - t[i - 1])).sum();
-    Some((integral / (t[last - 1] - t0), n))
+    out
+}
+
+/// The mean of q over period `p` (the rectangle rule on the samples, each standing for the time back to the
+/// sample before, or to the period's start): exact for a periodic signal sampled uniformly, a trigonometric
+/// polynomial of lower degree than the samples per period.
+pub fn period_mean(t: &[f64], q: &[f64], p: &Period, period: f64) -> f64 {
+    let start = p.k as f64 * period;
+    let mut sum = 0.0;
+    for i in p.samples.clone() {
+        let before = if i == p.samples.start { start } else { t[i - 1] };
+        sum += q[i] * (t[i] - before);
+    }
+    sum / (t[p.samples.end - 1] - start)
+}
+
+/// The automatic spin-up: the number of leading periods to skip, the first period k >= 1 whose mean (`means`,
+/// one per period of `periods`) the next period's changes by less than `change` (relative, 0.1 for 10%) of it;
+/// consecutive means only. None when no pair of consecutive periods settles so.
+pub fn spinup(periods: &[Period], means: &[f64], change: f64) -> Option<usize> {
+    (0..periods.len().saturating_sub(1))
+        .filter(|&j| periods[j].k >= 1 && periods[j + 1].k == periods[j].k + 1)
+        .find(|&j| (means[j + 1] - means[j]).abs() < change * means[j].abs())
+        .map(|j| periods[j].k)
+}
+
+/// The mean of `v` and its standard error std / sqrt(n) (the sample standard deviation, n − 1; NaN for n < 2).
+pub fn mean_and_stderr(v: &[f64]) -> (f64, f64) {
+    let n = v.len() as f64;
+    let mean = v.iter().sum::<f64>() / n;
+    if v.len() < 2 {
+        return (mean, f64::NAN);
+    }
+    let var = v.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1.0);
+    (mean, (var / n).sqrt())
 }
 
 #[cfg(test)]
@@ -150,6 +289,7 @@ mod tests {
         Layers {
             y: (0..n).map(|k| (k as f64 + 0.5) * h).collect(),
             dy: vec![h; n],
+            volume: vec![h; n],
             eps_s: (0..n).map(|k| if k < bed_layers { 0.5 } else { 0.0 }).collect(),
             u_f: vec![u; n],
             u_s: vec![u; n],
@@ -159,24 +299,82 @@ mod tests {
 
     #[test]
     fn transport_rate_of_a_uniform_sheet() {
-        let (q, ys) = transport_rate(&bed(0.1, 20, 7, 2.0), 0.08);
-        assert!((q - 0.5 * 2.0 * 0.7).abs() < 1e-12, "{q}");
-        assert!((ys - (0.65 + 0.84 * 0.1)).abs() < 1e-12, "{ys}");
-        assert_eq!(transport_rate(&bed(0.1, 20, 0, 2.0), 0.08).0, 0.0);
+        let l = bed(0.1, 20, 7, 2.0);
+        let f = fluxes(&l, &l.eps_s, 0.08);
+        assert!((f.q_sf - 0.5 * 2.0 * 0.7).abs() < 1e-12, "{f:?}");
+        assert!((f.y_s - (0.65 + 0.84 * 0.1)).abs() < 1e-12, "{f:?}");
+        assert_eq!((f.q_sf_grain_velocity, f.total_load, f.still_bed_floor), (f.q_sf, f.q_sf, f.q_sf));
+        let empty = bed(0.1, 20, 0, 2.0);
+        assert_eq!(fluxes(&empty, &empty.eps_s, 0.08).q_sf, 0.0);
     }
 
     #[test]
-    fn net_rate_of_a_sampled_wave_is_its_mean() {
-        // q = 1 + 3 sin(2 pi t / T) + cos(4 pi t / T), 40 samples per period over 2.5 periods: the mean over 2
-        // whole periods is 1
+    fn eq9_stops_at_the_first_fall_below_the_threshold() {
+        // eps_s 0.5 in 5 layers of 1 mm, then 0.1, 0.05, and a second rise of 0.2 above (a cloud): the cut lies
+        // 0.4 mm above the centre of the 0.1 layer, so q_sf = U (5 * 0.5 + 0.9 * 0.1) mm; the cloud is in the
+        // total load only
+        let mut l = bed(1e-3, 12, 5, 0.0);
+        l.eps_s[5..8].copy_from_slice(&[0.1, 0.05, 0.2]);
+        let u = 1.5;
+        l.u_f = vec![u; 12];
+        l.u_s = vec![0.5 * u; 12];
+        l.flux = l.eps_s.iter().map(|e| e * u).collect();
+        let f = fluxes(&l, &bed(1e-3, 12, 3, 0.0).eps_s, 0.08);
+        assert!((f.y_s - 5.9e-3).abs() < 1e-15, "{f:?}");
+        assert!((f.q_sf - u * (2.5 + 0.09) * 1e-3).abs() < 1e-15, "{f:?}");
+        assert!((f.q_sf_grain_velocity - 0.5 * f.q_sf).abs() < 1e-15, "{f:?}");
+        assert!((f.total_load - u * (2.5 + 0.1 + 0.05 + 0.2) * 1e-3).abs() < 1e-15, "{f:?}");
+        // the still bed of 3 layers: cut at 2.5 + 0.84 layers
+        assert!((f.still_bed_floor - u * 0.5 * 3e-3).abs() < 1e-15, "{f:?}");
+    }
+
+    #[test]
+    fn deposited_grains_keep_their_volume_and_the_bed_top_is_at_half_the_interior() {
+        // 1 mm slabs over a 10 x 10 mm area; grains of d = 1 mm at random heights within 0.5 .. 9.5 mm, one
+        // grain across the bottom face (half of it outside)
+        let (lo, hi): (Vec<f64>, Vec<f64>) = (0..20).map(|k| (k as f64 * 1e-3, (k + 1) as f64 * 1e-3)).unzip();
+        let volume = vec![1e-7; 20];
+        let y: Vec<f64> = (0..200).map(|i| 0.5e-3 + 9e-3 * ((i as f64 * 0.618_034) % 1.0)).chain([0.0]).collect();
+        let d = vec![1e-3; y.len()];
+        let eps = deposit(&lo, &hi, &volume, &y, &d);
+        let solid: f64 = eps.iter().zip(&volume).map(|(e, v)| e * v).sum();
+        let grain = std::f64::consts::PI / 6.0 * 1e-9;
+        assert!((solid / (200.5 * grain) - 1.0).abs() < 1e-12, "{solid}");
+        // a profile of 0.6 up to 10 mm and 0 above, linear in between centres: half of 0.6 at 10 mm
+        let yc: Vec<f64> = (0..20).map(|k| (k as f64 + 0.5) * 1e-3).collect();
+        let step: Vec<f64> = yc.iter().map(|&y| if y < 10e-3 { 0.6 } else { 0.0 }).collect();
+        let (top, interior) = bed_top(&yc, &[1e-3; 20], &step).unwrap();
+        assert!((top - 10e-3).abs() < 1e-15 && (interior - 0.6).abs() < 1e-15, "{top} {interior}");
+        assert!(bed_top(&yc, &[1e-3; 20], &[0.0; 20]).is_err());
+    }
+
+    #[test]
+    fn period_means_of_a_sampled_wave_are_its_means() {
+        // q = a_k + 3 sin(2 pi t / T) + cos(4 pi t / T) in period k, 40 samples per period from t = 0 over 3.5
+        // periods: the whole periods are 0, 1, 2 and their means a_k
         let period = 2.0;
-        let t: Vec<f64> = (0..=100).map(|i| i as f64 * period / 40.0).collect();
+        let a = [4.0, 2.0, 2.1];
+        let t: Vec<f64> = (0..=140).map(|i| i as f64 * period / 40.0).collect();
         let w = 2.0 * std::f64::consts::PI / period;
-        let q: Vec<f64> = t.iter().map(|t| 1.0 + 3.0 * (w * t).sin() + (2.0 * w * t).cos()).collect();
-        let (rate, n) = net_rate(&t, &q, period).unwrap();
-        assert_eq!(n, 2);
-        assert!((rate - 1.0).abs() < 1e-12, "{rate}");
-        assert!(net_rate(&t[..30], &q[..30], period).is_none());
+        let q: Vec<f64> = t
+            .iter()
+            .map(|&t| a[((t / period - 1e-9).ceil() as usize).saturating_sub(1).min(2)] + 3.0 * (w * t).sin() + (2.0 * w * t).cos())
+            .collect();
+        let p = whole_periods(&t, period);
+        assert_eq!(p.iter().map(|p| p.k).collect::<Vec<_>>(), vec![0, 1, 2]);
+        assert_eq!(p[0].samples, 1..41);
+        let means: Vec<f64> = p.iter().map(|p| period_mean(&t, &q, p, period)).collect();
+        for (m, a) in means.iter().zip(a) {
+            assert!((m - a).abs() < 1e-12, "{means:?}");
+        }
+        // 2 -> 2.1 changes by 5%: spun up after period 0
+        assert_eq!(spinup(&p, &means, 0.1), Some(1));
+        assert_eq!(spinup(&p, &means, 0.01), None);
+        // samples from t = T/40 on (a run's first write) still make period 0 whole; one missing end does not
+        assert_eq!(whole_periods(&t[1..], period).len(), 3);
+        assert_eq!(whole_periods(&t[..80], period).len(), 1);
+        let (m, e) = mean_and_stderr(&[1.0, 2.0, 3.0]);
+        assert!((m - 2.0).abs() < 1e-15 && (e - (1.0f64 / 3.0).sqrt()).abs() < 1e-15);
     }
 
     #[test]

@@ -11,9 +11,9 @@
 //! a matter of convention.
 
 use mpi::topology::SimpleCommunicator;
-use std::path::Path;
 use sedibridge::lammps::Lammps;
 use sedibridge::snapshot::{ParticleSnapshot, RunInfo};
+use std::path::Path;
 
 /// The Voronoi solid fraction of each grain of `p` (in its order), with `cutoff` (m) the ghost-atom reach.
 /// LAMMPS's output goes to `log` only (an error there ends the process, after the checks made here).

@@ -1,29 +1,28 @@
-//! The contact-force network as VTK XML polydata (`.vtp`): one line per contact, from the second grain's centre
-//! along the branch vector to the first's (so a contact across a periodic side is drawn at the grain that holds
-//! it, not across the box), with the normal force magnitude (N) and its ratio to the mean weight of the pair's
-//! grains as cell data. In ParaView: the Tube filter, scaled by the force.
+//! The contact-force network as VTK XML polydata (`.vtp`): one line per counted contact ([`micro::counted`]: not
+//! between two fixed grains), from the second grain's centre along the branch vector to the first's (so a contact
+//! across a periodic side is drawn at the grain that holds it, not across the box), with the normal force
+//! magnitude (N) and the compressive normal force over the pair's weight, F_n / m g ([`micro::normal_component`],
+//! [`micro::pair_weight`]; negative for a tensile contact), as cell data. In ParaView: the Tube filter, scaled by
+//! the force.
 
+use crate::micro;
 use sedibridge::snapshot::{Contacts, ParticleSnapshot};
+use sedibridge::vector3::norm;
 use std::fmt::Write as _;
 use std::path::Path;
 
-pub fn write_network(path: &Path, p: &ParticleSnapshot, c: &Contacts, g: f64) -> Result<(), String> {
-    let index = p.index_by_tag();
+/// Write the network of the `counted` contacts of `c` between the grains of `p` to `path`, |g| = `g` (m/s^2).
+pub fn write_network(path: &Path, p: &ParticleSnapshot, c: &Contacts, counted: &micro::Counted, g: f64) -> Result<(), String> {
     let mut points = String::new();
     let (mut force, mut ratio) = (String::new(), String::new());
-    for (k, &[a, b]) in c.ids.iter().enumerate() {
-        let (i, j) = match (index.get(&a), index.get(&b)) {
-            (Some(&i), Some(&j)) => (i, j),
-            _ => return Err(format!("contact {k} names grains {a} and {b}, not both in the snapshot")),
-        };
-        let from = p.x[j];
+    for (&k, &pair) in counted.contact.iter().zip(&counted.pairs) {
+        let from = p.x[pair[1]];
         let to: Vec<f64> = (0..3).map(|d| from[d] + c.branch[k][d]).collect();
         let _ = writeln!(points, "{:e} {:e} {:e} {:e} {:e} {:e}", from[0], from[1], from[2], to[0], to[1], to[2]);
-        let f = c.normal_force[k].iter().map(|v| v * v).sum::<f64>().sqrt();
-        let _ = write!(force, "{f:e} ");
-        let _ = write!(ratio, "{:e} ", f / (0.5 * (p.mass(i) + p.mass(j)) * g));
+        let _ = write!(force, "{:e} ", norm(c.normal_force[k]));
+        let _ = write!(ratio, "{:e} ", micro::normal_component(c, k) / micro::pair_weight(p, pair, g));
     }
-    let m = c.len();
+    let m = counted.contact.len();
     let connectivity: String = (0..2 * m).map(|i| format!("{i} ")).collect();
     let offsets: String = (1..=m).map(|i| format!("{} ", 2 * i)).collect();
     let xml = format!(
