@@ -16,6 +16,7 @@ a mobile bed poured onto them (Allrun.pre), and a Slurm batch script.
 import argparse
 import math
 import os
+import re
 import shutil
 import stat
 import sys
@@ -25,18 +26,38 @@ TOP = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 RHO_S, RHO_F, NU, G = 2650.0, 1000.0, 1e-6, 9.81
 KN, FRICTION, RESTITUTION, DT_DEM, DT_CFD = 20.0, 0.4, 0.01, 2e-6, 1e-4
 U1, U2, PERIOD = 1.06, 0.22, 5.0
+LIFT_COEFFICIENT = 1.6  # Saffman, the paper's C_l
+# The bed's pour: a lower friction than the wave's gives the paper's interior Voronoi fraction (0.62; the pour at
+# 0.1 gave a PDF peak of 0.6225 and a CN peak of 5 in the reduced Case 1, at 0.4 a peak of 0.59); the case's
+# friction (FRICTION) holds from the wave's start on.
+POUR_FRICTION = 0.1
+# The coupling's averaging (the paper is silent on it; its b = 4 d is its post-processing kernel's): b = 4 d in
+# every direction. A still bed's averaged solid fraction then reaches 3.2 d above its top into fast fluid and,
+# by Eq. 9, counts a flux that no grain makes (the still-bed floor: 26 mm^2/s under the crest for the reduced
+# Case 1's poured bed and the fluid-only check's crest profile; 9 mm^2/s at 2 d up), but at 2 d up (by
+# smoothDirection, or isotropic) the coupled reduced Case 1 diverged within 140 CFD steps (the Courant number
+# 0.04 -> 2 in a two-step oscillation at the bed surface), and at 4 d it ran on: the report gives the floor.
+BANDWIDTH = 4.0
+# The bed's solid fraction for its height estimate and the fluid-only check's porous bed: the paper's Voronoi peak.
+BED_SOLID_FRACTION = 0.62
+# RANS start (reduced cases): k0 (m^2/s^2), a turbulence intensity of 1% of u1, and omega0 = sqrt(k0) / (Cmu^1/4 L0)
+# with a mixing length L0 of 5 mm: nut0 = k0 / omega0 = 29 nu, enough to start the turbulence's production.
+K0, MIXING_LENGTH0, CMU = (0.01 * U1) ** 2, 5e-3, 0.09
+# LES start (full cases): the initial velocity's perturbation (tools/perturb-velocity.py), its amplitude as a
+# fraction of u2 and its height scale delta above the bed top (m), so that the LES trips instead of staying laminar.
+LES_PERTURBATION, LES_PERTURBATION_DELTA = 0.3, 2e-3
 
 # name: diameter (m), rows along x (2 per sqrt(3) d), grains per row (L_z / d), layers, mesh, default end time (s)
 CASES = {
-    "sheetflow-case1": dict(d=0.27e-3, rows=160, per_row=80, layers=20, mesh="case1", end=2 * PERIOD,
+    "sheetflow-case1": dict(d=0.27e-3, rows=160, per_row=80, layers=20, mesh="case1", end=2 * PERIOD, closure="LES",
                             title="Case 1 (medium sand), full: 80 sqrt(3) d x 278 d x 80 d, 256,000 grains"),
-    "sheetflow-case2": dict(d=0.46e-3, rows=120, per_row=60, layers=15, mesh="case2", end=2 * PERIOD,
+    "sheetflow-case2": dict(d=0.46e-3, rows=120, per_row=60, layers=15, mesh="case2", end=2 * PERIOD, closure="LES",
                             title="Case 2 (coarse sand), full: 60 sqrt(3) d x 163 d x 60 d, 108,000 grains"),
     "sheetflow-case1-reduced": dict(d=0.27e-3, rows=24, per_row=12, layers=20, mesh="case1-reduced",
-                                    end=PERIOD / 4,
+                                    end=PERIOD / 4, closure="RAS",
                                     title="Case 1 reduced: 12 sqrt(3) d x 278 d x 12 d, 5,760 grains"),
     "sheetflow-case2-reduced": dict(d=0.46e-3, rows=24, per_row=12, layers=15, mesh="case2-reduced",
-                                    end=PERIOD / 4,
+                                    end=PERIOD / 4, closure="RAS",
                                     title="Case 2 reduced: 12 sqrt(3) d x 163 d x 12 d, 4,320 grains"),
 }
 FIXED_LAYERS = 3
@@ -68,6 +89,77 @@ def write(path, text, executable=False):
         os.chmod(path, os.stat(path).st_mode | stat.S_IXUSR | stat.S_IXGRP | stat.S_IXOTH)
 
 
+# The boundary conditions of every field: cyclic sides, {bottom} and {top} to fill in.
+BOUNDARY_FIELD = ("boundaryField\n{{\n    left   {{ type cyclic; }}\n    right  {{ type cyclic; }}\n"
+                  "    front  {{ type cyclic; }}\n    back   {{ type cyclic; }}\n    bottom {{ {bottom} }}\n"
+                  "    top    {{ {top} }}\n}}\n")
+LES_PROPERTIES = """\
+simulationType  LES;
+LES
+{
+    LESModel        kEqn;           // the paper's one-equation eddy-viscosity SGS model
+    turbulence      on;
+    printCoeffs     on;
+    delta           cubeRootVol;
+    cubeRootVolCoeffs { deltaCoeff 1; }
+}
+"""
+RAS_PROPERTIES = """\
+simulationType  RAS;
+RAS
+{
+    RASModel        kOmegaSST;      // a reduced box cannot hold LES eddies: RANS, see the case's README.md
+    turbulence      on;
+    printCoeffs     on;
+}
+"""
+LAMINAR_PROPERTIES = """\
+simulationType  laminar;            // the check's laminar reference: a Stokes layer
+"""
+
+
+def turbulence_fields(closure):
+    """The turbulence fields of a closure (LES: k, nut; RAS: k, omega, nut; laminar: none): cyclic sides, a
+    smooth wall at the bottom (under the bed), free slip at the top."""
+    bc = BOUNDARY_FIELD
+    files = {}
+    if closure == "laminar":
+        return files
+    if closure == "LES":
+        files["0/k"] = header("volScalarField", "k", "0") + """\
+dimensions      [0 2 -2 0 0 0 0];
+internalField   uniform 1e-5;
+""" + bc.format(bottom="type fixedValue; value uniform 0;", top="type zeroGradient;")
+        files["0/nut"] = header("volScalarField", "nut", "0") + """\
+dimensions      [0 2 -1 0 0 0 0];
+internalField   uniform 0;
+""" + bc.format(bottom="type zeroGradient;", top="type calculated; value uniform 0;")
+        return files
+    omega0 = math.sqrt(K0) / (CMU**0.25 * MIXING_LENGTH0)
+    nut_wall = "type nutkWallFunction; value uniform 0;"
+    files["0/k"] = header("volScalarField", "k", "0") + f"""\
+dimensions      [0 2 -2 0 0 0 0];
+internalField   uniform {K0:.6g};     // (1% of u1)^2: a turbulence to grow from
+""" + bc.format(bottom=f"type kqRWallFunction; value uniform {K0:.6g};", top="type zeroGradient;")
+    files["0/omega"] = header("volScalarField", "omega", "0") + f"""\
+dimensions      [0 0 -1 0 0 0 0];
+internalField   uniform {omega0:.6g};     // sqrt(k) / (Cmu^1/4 L), L = {MIXING_LENGTH0 * 1e3:g} mm
+""" + bc.format(bottom=f"type omegaWallFunction; value uniform {omega0:.6g};", top="type zeroGradient;")
+    files["0/nut"] = header("volScalarField", "nut", "0") + """\
+dimensions      [0 2 -1 0 0 0 0];
+internalField   uniform 0;
+""" + bc.format(bottom=nut_wall, top="type calculated; value uniform 0;")
+    return files
+
+
+def bed_top(c):
+    """The bed's height (m) estimated from its grains: their volume over the bed area at BED_SOLID_FRACTION."""
+    d = c["d"]
+    grains = c["rows"] * c["per_row"] * c["layers"]
+    area = c["rows"] * math.sqrt(3) / 2 * d * c["per_row"] * d
+    return grains * math.pi / 6 * d**3 / (area * BED_SOLID_FRACTION)
+
+
 def case_files(name):
     c = CASES[name]
     d = c["d"]
@@ -78,9 +170,7 @@ def case_files(name):
     kt = 2.0 / 7.0 * KN
     lx, lz = c["rows"] * math.sqrt(3) / 2 * d, c["per_row"] * d
     g_buoyant = G * (1 - RHO_F / RHO_S)
-    bc = ("boundaryField\n{{\n    left   {{ type cyclic; }}\n    right  {{ type cyclic; }}\n"
-          "    front  {{ type cyclic; }}\n    back   {{ type cyclic; }}\n    bottom {{ {bottom} }}\n"
-          "    top    {{ {top} }}\n}}\n")
+    bc = BOUNDARY_FIELD
     files = {}
     mesh_dict = os.path.join(TOP, "cases", "meshes", c["mesh"], "blockMeshDict")
     with open(mesh_dict) as f:
@@ -109,18 +199,20 @@ divSchemes
     default         none;
     div(epsfPhi,U)  Gauss linear;
     div(phi,k)      Gauss limitedLinear 1;
+    div(phi,omega)  Gauss limitedLinear 1;
     div((nuEff*dev2(T(grad(U))))) Gauss linear;
 }
 laplacianSchemes { default Gauss linear corrected; }
 interpolationSchemes { default linear; }
 snGradSchemes   { default corrected; }
+wallDist        { method meshWave; }
 """
     files["system/fvSolution"] = header("dictionary", "fvSolution", "system") + """\
 solvers
 {
     p       { solver PCG; preconditioner DIC; tolerance 1e-7; relTol 0.05; }
     pFinal  { $p; relTol 0; }
-    "(U|k)" { solver smoothSolver; smoother symGaussSeidel; tolerance 1e-7; relTol 0; }
+    "(U|k|omega)" { solver smoothSolver; smoother symGaussSeidel; tolerance 1e-7; relTol 0; }
 }
 PISO
 {
@@ -140,17 +232,8 @@ transportModel  Newtonian;
 nu              {NU:g};      // m^2/s
 rhob            {RHO_F:g};      // kg/m^3
 """
-    files["constant/turbulenceProperties"] = header("dictionary", "turbulenceProperties", "constant") + """\
-simulationType  LES;
-LES
-{
-    LESModel        kEqn;
-    turbulence      on;
-    printCoeffs     on;
-    delta           cubeRootVol;
-    cubeRootVolCoeffs { deltaCoeff 1; }
-}
-"""
+    files["constant/turbulenceProperties"] = header("dictionary", "turbulenceProperties", "constant") + (
+        RAS_PROPERTIES if c["closure"] == "RAS" else LES_PROPERTIES)
     files["constant/driveProperties"] = header("dictionary", "driveProperties", "constant") + f"""\
 drive           wave;
 waveCoeffs
@@ -166,8 +249,10 @@ lammpsInput         "in.lammps";
 dragModel           SyamlalOBrien;
 particlePressureGrad on;
 particleBuoyancy    on;
+particleLift        on;             // the paper's runs: Saffman lift, C_l = 1.6
+Cl                  {LIFT_COEFFICIENT:g};
 g                   (0 -{G:g} 0);
-// the averaging: b = 4 d (the default), 6 steps
+diffusionBandWidth  {BANDWIDTH * d:.6g};        // m: {BANDWIDTH:g} d, isotropic, 6 steps (the case's README.md)
 trajectoryWriteInterval 0;      // the particles go into the snapshots at the write times
 snapshots           on;
 contactWriteInterval 1;
@@ -180,14 +265,7 @@ internalField   uniform (-{U2:g} 0 0);     // u(0) = -u2: from rest the drive wo
 dimensions      [0 2 -2 0 0 0 0];
 internalField   uniform 0;
 """ + bc.format(bottom="type fixedFluxPressure; value uniform 0;", top="type fixedFluxPressure; value uniform 0;")
-    files["0/k"] = header("volScalarField", "k", "0") + """\
-dimensions      [0 2 -2 0 0 0 0];
-internalField   uniform 1e-5;
-""" + bc.format(bottom="type fixedValue; value uniform 0;", top="type zeroGradient;")
-    files["0/nut"] = header("volScalarField", "nut", "0") + """\
-dimensions      [0 2 -1 0 0 0 0];
-internalField   uniform 0;
-""" + bc.format(bottom="type zeroGradient;", top="type calculated; value uniform 0;")
+    files.update(turbulence_fields(c["closure"]))
     files["in.lammps"] = f"""\
 # {c['title']}: the grains for sediFoamRs (written by tools/sheetflow-case.py).
 # Contacts (Table 1): K_n {KN:g} N/m, K_t 2/7 K_n, restitution {RESTITUTION:g} between two mobile grains
@@ -206,7 +284,7 @@ if "${{sedi_restarting}} == 1" then "read_restart ${{sedi_restart_file}}" else "
 pair_style      gran/hooke/history {KN:g} {kt:.6g} {gn:.6g} {gn / 2:.6g} {FRICTION:g} 1
 pair_coeff      * *
 neighbor        {0.2 * d:.4g} bin
-neigh_modify    delay 0
+neigh_modify    delay 0 exclude type 2 2   # the fixed layers' grains do not touch one another
 timestep        {DT_DEM:g}
 group           mobile type 1
 group           bottom type 2
@@ -222,7 +300,8 @@ thermo          5000
 # The bed of {c['title']}:
 # {FIXED_LAYERS} fixed hexagonal layers ({fixed:,} grains, tools/hexbed.py) and {loose:,} grains poured onto them
 # (tools/pour-bed.lammps: from a jittered lattice above the layers, under the buoyant gravity
-# {g_buoyant:.4g} m/s^2 with the case's contacts, {POUR_STEPS:,} DEM steps of {DT_DEM:g} s), written to bed.data,
+# {g_buoyant:.4g} m/s^2 with the case's contacts at friction {POUR_FRICTION:g}, {POUR_STEPS:,} DEM steps of {DT_DEM:g} s),
+# written to bed.data,
 # with its snapshot bed.h5 (the bed at t/T = 0 for sedi-post; its gravity is the true one, by which sedi-post
 # normalises the contact forces). -layered: all {c['layers']} layers hexagonal instead
 # (seconds: for start-up checks; not the paper's bed).
@@ -242,7 +321,7 @@ fi
 $hexbed --layers {FIXED_LAYERS} --loose {loose} --out start.data
 launch=""; [ "$np" -gt 1 ] && launch="$SEDIFOAM_MPIRUN -np $np"
 $launch sedi-lammps -in "$SEDIFOAM_TOP/tools/pour-bed.lammps" -var data start.data -var out bed.data \\
-  -var kn {KN:g} -var gn {gn:.6g} -var mu {FRICTION:g} -var g {g_buoyant:.6g} -var dt {DT_DEM:g} \\
+  -var kn {KN:g} -var gn {gn:.6g} -var mu {POUR_FRICTION:g} -var g {g_buoyant:.6g} -var dt {DT_DEM:g} \\
   -var steps {POUR_STEPS} -var skin {0.2 * d:.4g} \\
   --snapshot bed.h5 --gravity 0 -{G:g} 0 --time 0 -log log.pour > /dev/null
 rm -f start.data
@@ -276,7 +355,7 @@ done
 : "${{SEDIFOAM_MPIRUN:?source scripts/env.sh first}}"
 [ -f bed.data ] || ./Allrun.pre -np "$np" "${{pre[@]}}"
 [ -f constant/polyMesh/faces ] || blockMesh > log.blockMesh 2>&1
-if [ "$np" -gt 1 ]; then
+{{perturb}}if [ "$np" -gt 1 ]; then
   foamDictionary -entry numberOfSubdomains -set "$np" system/decomposeParDict > /dev/null
   foamDictionary -entry simpleCoeffs/n -set "($np 1 1)" system/decomposeParDict > /dev/null
   [ -d processor0 ] || decomposePar > log.decomposePar 2>&1
@@ -286,6 +365,17 @@ else
 fi
 grep '^Progress' log.sediFoamRs | tail -1
 """
+    files["Allrun"] = files["Allrun"].replace("{perturb}", "" if c["closure"] != "LES" else f"""\
+if grep -q '^internalField *uniform' 0/U; then
+  # An LES from a uniform field stays laminar: seed it (tools/perturb-velocity.py), from the cell centres.
+  foamDictionary -entry writeFormat -set ascii system/controlDict > /dev/null
+  postProcess -func writeCellCentres -time 0 > log.cellCentres 2>&1
+  foamDictionary -entry writeFormat -set binary system/controlDict > /dev/null
+  "$SEDIFOAM_TOP/tools/perturb-velocity.py" . --bed-top {bed_top(c):.6g} --amplitude {LES_PERTURBATION * U2:.6g} \\
+    --delta {LES_PERTURBATION_DELTA:g} --length {lx:.9g} {lz:.9g} > log.perturb
+  rm -f 0/C 0/Cx 0/Cy 0/Cz
+fi
+""")
     files["Allclean"] = """\
 #!/usr/bin/env bash
 # Remove everything a run of this case wrote (the bed too: -keep-bed keeps bed.data and bed.h5).
@@ -310,6 +400,10 @@ cd "$SLURM_SUBMIT_DIR"
 ./Allrun -np "$SLURM_NTASKS"
 """
     reduced = "reduced" in name
+    full = name.replace("-reduced", "")
+    ratio = (CASES[full]["rows"] * CASES[full]["per_row"]) / per_layer
+    closure = ("k-omega SST RANS (`kOmegaSST`), started from k = (1% of u1)^2" if c["closure"] == "RAS" else
+               "the paper's kEqn LES, from a perturbed start (`tools/perturb-velocity.py`, in Allrun)")
     files["README.md"] = f"""\
 # {name}: {c['title']}
 
@@ -318,14 +412,37 @@ kg/m^3; {c['layers']} layers' worth of grains ({grains:,}: {FIXED_LAYERS} fixed 
 and {loose:,} poured onto them); domain {lx * 1e3:.4g} x {HEIGHT * 1e3:g} x {lz * 1e3:.4g} mm, mesh
 `cases/meshes/{c['mesh']}`; the wave u1 = {U1:g} m/s, u2 = {U2:g} m/s, T = {PERIOD:g} s; CFD step {DT_CFD:g} s,
 DEM step {DT_DEM:g} s; contacts K_n = {KN:g} N/m, K_t = 2/7 K_n, gamma_n = {gn:.4g} 1/s (restitution
-{RESTITUTION:g}), friction {FRICTION:g}; Syamlal-O'Brien drag, b = 4 d; kEqn LES. End time {c['end']:g} s
-(t/T = {c['end'] / PERIOD:g}; `foamDictionary -entry endTime -set 5 system/controlDict` for a whole period).
+{RESTITUTION:g}), friction {FRICTION:g}; Syamlal-O'Brien drag, lift (C_l = {LIFT_COEFFICIENT:g}), buoyancy and
+pressure gradient; {closure}. End time {c['end']:g} s (t/T = {c['end'] / PERIOD:g};
+`foamDictionary -entry endTime -set 5 system/controlDict` for a whole period).
 
     ./Allrun -np 2          # bed (Allrun.pre), mesh, run; again to continue from the latest write time
     sbatch job.slurm        # on a cluster
     scripts/validate {name}  # from the project's folder: run it, post-process, write the report
 
-{"Reduced in width only: the bed depth, the mesh in y and the wave are the full case's. With 12 sqrt(3) d x 12 d of bed instead of the full width, the horizontal averages are over 20 times fewer grains (their scatter about 4.5 times larger), the largest turbulent structures are cut at the box width (3.2 mm against 21.6 mm), and the periodic box correlates the grains across it: the sheet-flow layer's thickness and the transport rate may move by some tens of percent; the Voronoi fraction, coordination number and contact-force distributions, which are local, much less." if reduced else "The full case is for a cluster: the bed's pour alone is about 75,000 DEM steps of all grains."}
+## The choices, and the checks behind them
+
+- **y = 0** in every profile and plot is the initial bed top: the height where the poured bed's horizontally
+  averaged solid fraction (bed.h5) falls to half its interior value (`sedi-post`'s y0; about
+  {bed_top(c) * 1e3:.2g} mm of the mesh, the grains' volume over the bed area at {BED_SOLID_FRACTION:g}).
+- **The bed** is poured at friction {POUR_FRICTION:g} (the wave's is {FRICTION:g}, from its start): the paper does not
+  give its preparation, and a pour at the wave's friction packs looser (interior Voronoi peak 0.59) than the
+  paper's bed (0.62); at {POUR_FRICTION:g} the reduced Case 1's bed peaks at 0.6225 with its coordination number at 5.
+  The fixed layers' grains do not touch one another (`neigh_modify exclude type 2 2`): touching lattice
+  neighbours are not contacts, and `fix freeze` holds them anyway.
+- **Turbulence.** {"The wave boundary layer is turbulent (Re = u1^2 T / (2 pi nu) about 10^6, 20-26 mm thick), but a box " + f"{lx * 1e3:.3g} x {lz * 1e3:.3g} mm across cannot hold LES eddies of that size (an LES here stays a laminar Stokes layer, 3 mm thick, whose bed shear leads the free stream by 45 degrees): the reduced case uses RANS, Debian's k-omega SST, which is turbulent in a periodic box of any width. Its check, fluid only over the bed held still (`scripts/check-boundary-layer {name}`, report in docs/validation/{name}/boundary-layer.md), passes the gates of a turbulent wave boundary layer (a crest bed shear stress several times the laminar one, a lead of 10-28 degrees, an overshoot well above the laminar one) but is rougher and thicker than the real layer (for the reduced Case 1 a crest of 18 Pa against 7-15 Pa of wave-friction formulas, an overshoot 41 mm above the bed against a 20-26 mm layer): over the porous bed nothing damps the model's turbulence (no drag sink for k and omega). Over a whole width (the full case) the LES's eddies carry the turbulence instead." if reduced else "The paper's LES (kEqn) on the paper's mesh. Allrun seeds the initial velocity with perturbations above the bed (`tools/perturb-velocity.py`: streaks and spanwise motions of " + f"{LES_PERTURBATION:g} u2 peaking {LES_PERTURBATION_DELTA * 1e3:g} mm above the bed, and noise): an unperturbed uniform start never trips, and the layer would stay laminar."}
+- **Lift** on, C_l = {LIFT_COEFFICIENT:g}, as in the paper's runs (Saffman, van Rijn's form).
+- **The coupling's averaging** (the paper gives b = 4 d for its post-processing kernel only): b = {BANDWIDTH:g} d in
+  every direction. A still bed's averaged solid fraction then reaches 3.2 d above its top into fast fluid and,
+  by Eq. 9, counts a flux of about 26 mm^2/s under the crest that no grain makes (the reduced Case 1's poured
+  bed under the fluid-only check's crest profile; 9 mm^2/s with 2 d up), which the run's report gives beside
+  q_sf as the still-bed floor. A smaller vertical bandwidth is not stable with the held forces at this CFD step:
+  at 2 d up (by `smoothDirection (1 0 0 0 0.25 0 0 0 1)`, or isotropic) the coupled reduced Case 1 diverged
+  within 140 CFD steps (the Courant number 0.04 -> 2 in a two-step oscillation), at 4 d it runs on.
+- **Steps.** CFD 1e-4 s (Courant about 0.3 at 1.3 m/s), DEM 2e-6 s (below a fiftieth of the contact time, the
+  paper's criterion), K_t = 2/7 K_n and gamma_t = gamma_n / 2 (LAMMPS's defaults for gran/hooke/history), as the paper's
+  Table 1 where it speaks.
+{f"- **Reduced in width only**: the bed depth, the mesh in y and the wave are the full case's. With {lx * 1e3:.3g} x {lz * 1e3:.3g} mm of bed instead of the full width, the horizontal averages are over {ratio:.0f} times fewer grains (their scatter about {math.sqrt(ratio):.1f} times larger) and the periodic box correlates the grains across it: the sheet-flow layer's thickness and the transport rate may move by some tens of percent; the Voronoi fraction, coordination number and contact-force distributions, which are local, much less." if reduced else "- The full case is for a cluster: the bed's pour alone is about 75,000 DEM steps of all grains."}
 """
     return files
 
@@ -333,13 +450,71 @@ DEM step {DT_DEM:g} s; contacts K_n = {KN:g} N/m, K_t = 2/7 K_n, gamma_n = {gn:.
 POUR_STEPS = 75000
 
 
-def write_case(name, dest):
-    folder = os.path.join(dest, name)
+def fluid_check_files(name, closure=None, column=True, periods=2, dt=DT_CFD):
+    """The fluid-only check of a case (scripts/check-boundary-layer): its mesh in y (a column of one cell across
+    when `column`: the RANS flow is horizontally homogeneous, so the box's cells across only repeat it), its fluid
+    set-up and wave, its closure (or `closure`: laminar for the Stokes-layer reference), over a fixed porous bed of
+    the case's grains up to the bed top (`prescribedSolidFraction` BED_SOLID_FRACTION, `prescribedBedHeight`
+    bed_top), no LAMMPS, for `periods` wave periods with CFD step `dt` (s), written every T/100 in ascii."""
+    c = CASES[name]
+    files = case_files(name)
+    for rel in ("in.lammps", "Allrun.pre", "job.slurm", "0/k", "0/omega", "0/nut"):
+        files.pop(rel, None)
+    closure = closure or c["closure"]
+    files["constant/turbulenceProperties"] = header("dictionary", "turbulenceProperties", "constant") + {
+        "RAS": RAS_PROPERTIES, "LES": LES_PROPERTIES, "laminar": LAMINAR_PROPERTIES}[closure]
+    files.update(turbulence_fields(closure))
+    if column:
+        files["system/blockMeshDict"] = re.sub(r"hex \(0 1 2 3 4 5 6 7\) \((\d+) (\d+) (\d+)\)",
+                                               r"hex (0 1 2 3 4 5 6 7) (1 \2 1)", files["system/blockMeshDict"])
+    h = bed_top(c)
+    files["constant/cloudProperties"] = header("dictionary", "cloudProperties", "constant") + f"""\
+// The case's bed held still: a porous bed of its grains up to its top, no LAMMPS.
+dragModel           SyamlalOBrien;
+prescribedSolidFraction {BED_SOLID_FRACTION:g};
+prescribedDiameter  {c['d']:g};      // m
+prescribedBedHeight {h:.6g};    // m: the grains' volume over the bed area at solid fraction {BED_SOLID_FRACTION:g}
+g                   (0 -{G:g} 0);
+"""
+    control = files["system/controlDict"]
+    control = re.sub(r"endTime +[^;]+;.*", f"endTime         {periods * PERIOD:g};          // {periods} periods", control)
+    control = re.sub(r"writeFormat +binary;.*", "writeFormat     ascii;\nwritePrecision  12;", control)
+    control = re.sub(r"deltaT +[^;]+;", f"deltaT          {dt:g};", control)
+    control = re.sub(r"writeInterval +[^;]+;.*", f"writeInterval   {round(PERIOD / 100 / dt)};           // T/100",
+                     control)
+    files["system/controlDict"] = control
+    files["Allrun"] = f"""\
+#!/usr/bin/env bash
+# The fluid-only check of {name} ({closure}): mesh, cell centres and volumes, sediFoamRs (serial).
+set -euo pipefail
+cd "$(dirname "$0")"
+: "${{SEDIFOAM_TOP:?source scripts/env.sh first}}"
+blockMesh > log.blockMesh 2>&1
+postProcess -func writeCellCentres -time 0 > log.cellCentres 2>&1
+postProcess -func writeCellVolumes -time 0 > log.cellVolumes 2>&1
+sediFoamRs > log.sediFoamRs 2>&1 || {{ tail -20 log.sediFoamRs; exit 1; }}
+"""
+    files["README.md"] = f"""\
+# Fluid-only check of {name}: the wave boundary layer over the bed held still ({closure})
+
+Written by `tools/sheetflow-case.py --fluid-check` for `scripts/check-boundary-layer` (see its report in
+docs/validation/{name}/boundary-layer.md). The case's fluid, wave and mesh in y, {"a column of one cell across (the flow is horizontally homogeneous)" if column else "its full mesh"}, over a
+porous bed of its grains (solid fraction {BED_SOLID_FRACTION:g}, d = {c['d'] * 1e3:g} mm) up to {h * 1e3:.4g} mm, for {periods}
+periods.
+"""
+    return files
+
+
+def write_files(folder, files):
     if os.path.isdir(folder):
         shutil.rmtree(folder)
-    for rel, text in case_files(name).items():
+    for rel, text in files.items():
         write(os.path.join(folder, rel), text, executable=rel in ("Allrun", "Allrun.pre", "Allclean", "job.slurm"))
     return folder
+
+
+def write_case(name, dest):
+    return write_files(os.path.join(dest, name), case_files(name))
 
 
 def main(argv):
@@ -347,12 +522,26 @@ def main(argv):
     p.add_argument("dest", help="the folder to write the case folder(s) into")
     p.add_argument("--case", choices=sorted(CASES), action="append", help="a case to write (repeatable)")
     p.add_argument("--all", action="store_true", help="write all four")
+    p.add_argument("--fluid-check", choices=("RAS", "LES", "laminar", "case"),
+                   help="write the fluid-only check of each case instead (over its bed held still), with this "
+                        "closure (case: the case's own), into DEST/<case>-fluid-<closure>")
+    p.add_argument("--box", action="store_true", help="with --fluid-check: the case's whole mesh, not a column")
+    p.add_argument("--periods", type=int, default=2, help="with --fluid-check: wave periods to run (default 2)")
+    p.add_argument("--dt", type=float, default=DT_CFD,
+                   help=f"with --fluid-check: the CFD step (s; default the case's, {DT_CFD:g})")
     a = p.parse_args(argv)
     names = sorted(CASES) if a.all else (a.case or [])
     if not names:
         p.error("name a --case, or --all")
     for name in names:
-        print(write_case(name, a.dest))
+        if a.fluid_check:
+            closure = CASES[name]["closure"] if a.fluid_check == "case" else a.fluid_check
+            if closure == "LES" and not a.box:
+                p.error("an LES needs the box's width for its eddies: give --box with an LES fluid check")
+            files = fluid_check_files(name, closure, column=not a.box, periods=a.periods, dt=a.dt)
+            print(write_files(os.path.join(a.dest, f"{name}-fluid-{closure}"), files))
+        else:
+            print(write_case(name, a.dest))
 
 
 if __name__ == "__main__":

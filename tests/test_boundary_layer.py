@@ -1,0 +1,105 @@
+"""The reduced sheet-flow cases' wave boundary layer, fluid only (scripts/check-boundary-layer): the cases' fluid,
+wave and vertical mesh over their bed held still, with their RANS closure (kOmegaSST) and laminar, two periods.
+The laminar run is checked against the closed-form Stokes layer (tools/wave_bl.py), the turbulent one against the
+issue's gates for a turbulent wave boundary layer at these conditions; and the column the check runs on against
+the case's whole box."""
+import json
+
+import numpy as np
+import pytest
+
+from conftest import TOP, run
+
+
+def load_report_module():
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("blr", TOP / "tools" / "boundary-layer-report.py")
+    m = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(m)
+    return m
+
+
+def test_stokes_layer_closed_form_against_its_own_equation():
+    """wave_bl's Stokes layer solves du/dt = a(t) + nu d2u/dy2 with u = 0 at the wall and u -> u(t) far away,
+    and its shear is rho nu du/dy at the wall (finite differences, to their truncation)."""
+    wave_bl = load_report_module().wave_bl
+    y = np.linspace(0, 0.02, 4001)
+    h, dt = y[1] - y[0], 1e-4
+    t = np.array([0.7, 0.7 + dt, 0.7 - dt])
+    u = wave_bl.stokes_layer(y, t)
+    dudt = (u[1] - u[2]) / (2 * dt)
+    d2u = (u[0, 2:] - 2 * u[0, 1:-1] + u[0, :-2]) / h**2
+    residual = dudt[1:-1] - wave_bl.drive_acceleration(0.7) - wave_bl.NU * d2u
+    assert np.abs(residual).max() < 1e-4 * abs(wave_bl.drive_acceleration(0.7))
+    assert u[0, 0] == 0 and abs(u[0, -1] - wave_bl.free_stream(0.7)) < 1e-6  # exp(-20 mm / 1.26 mm) = 1e-7
+    shear = wave_bl.RHO_F * wave_bl.NU * (-3 * u[0, 0] + 4 * u[0, 1] - u[0, 2]) / (2 * h)
+    assert abs(shear - wave_bl.stokes_shear(0.7)) < 1e-4 * abs(shear)
+
+
+def test_momentum_integral_gives_the_wall_shear_of_the_stokes_layer():
+    """The bed shear stress by the momentum integral (tools/wave_bl.py), on the Stokes layer sampled as the runs
+    are (every T/100, on a graded grid of layers over a wall at y_b = 5 mm, with a porous bed below it), equals
+    the layer's wall shear stress rho nu du/dy: to the central differences' (w dt)^2 / 6 in time; and the phase
+    lead of its first harmonic is 45 degrees."""
+    wave_bl = load_report_module().wave_bl
+    y_b, height = 5e-3, 0.075
+    faces = np.concatenate([np.linspace(0, 7.5e-3, 55), 7.5e-3 + (height - 7.5e-3) * np.linspace(0, 1, 127)[1:] ** 1.5])
+    y, dy = 0.5 * (faces[1:] + faces[:-1]), np.diff(faces)
+    t = np.arange(0, 501) * 0.05
+    fine = np.linspace(0, 1, 41)  # the layers' mean velocity, by 40 sub-samples each
+    u = np.array([wave_bl.stokes_layer(np.clip(f0 + (f1 - f0) * fine - y_b, 0, None), t).mean(axis=1)
+                  for f0, f1 in zip(faces[:-1], faces[1:])]).T
+    eps_f = np.where(y < y_b, 0.38, 1.0)[None, :].repeat(len(t), axis=0)
+    t_mid, tau = wave_bl.bed_shear(t, y, dy, eps_f, u, y_b)
+    exact = wave_bl.stokes_shear(t_mid)
+    assert np.abs(tau - exact).max() < 2e-3 * np.abs(exact).max()
+    assert abs(wave_bl.harmonic_lead_deg(t_mid[-100:], tau[-100:]) - 45) < 0.2
+
+
+def test_the_column_is_the_box(tmp_path):
+    """The check runs on a column of one cell across: the RANS flow over the bed is horizontally homogeneous, so
+    the case's whole box (12 x 180 x 6 cells) gives the same horizontally averaged profiles (here after 100 steps
+    of 5e-4 s), to what the linear solvers leave (they stop at a residual of 1e-7 on either mesh: some 1e-5 of
+    the velocity, not round-off)."""
+    blr = load_report_module()
+    profiles = {}
+    for box in (False, True):
+        dest = tmp_path / ("box" if box else "column")
+        args = ["--box"] if box else []
+        run(["/usr/bin/python3", str(TOP / "tools" / "sheetflow-case.py"), str(dest), "--case",
+             "sheetflow-case1-reduced", "--fluid-check", "RAS", "--dt", "5e-4", *args], tmp_path)
+        case = dest / "sheetflow-case1-reduced-fluid-RAS"
+        control = (case / "system" / "controlDict").read_text()
+        assert "endTime         10;" in control
+        (case / "system" / "controlDict").write_text(control.replace("endTime         10;", "endTime         0.05;"))
+        run([str(case / "Allrun")], case)
+        profiles[box] = blr.run_profiles(str(case))
+    (t0, y0, dy0, e0, u0, n0), (t1, y1, dy1, e1, u1, n1) = profiles[False], profiles[True]
+    assert n0 == n1 == 180 and np.allclose(y0, y1, rtol=0, atol=1e-12) and np.allclose(dy0, dy1, rtol=1e-9)
+    assert np.allclose(e0, e1, rtol=1e-12, atol=0)
+    assert np.abs(u1 - u0).max() < 1e-4 * np.abs(u0).max()
+
+
+@pytest.mark.parametrize("case", ["sheetflow-case1-reduced", "sheetflow-case2-reduced"])
+def test_wave_boundary_layer_is_turbulent(tmp_path, case):
+    """Two periods at a CFD step of 5e-4 s (the case's 1e-4 s gave tau_b within 0.17% of its crest over the
+    reduced Case 1's first 0.3 T). The laminar run is the Stokes layer (crest 1.49 Pa, lead 45
+    degrees, overshoot 2.86 mm) over a wall a little below the bed top, because the porous bed's top cell takes
+    the momentum over its height (a wall 0.09 mm, 0.65 of a 0.139 mm cell, below y_b gives, at y_b, a shear 7%
+    lower and 4 degrees later, and an overshoot 0.09 mm lower): crest within 10%, lead 40-45 degrees,
+    overshoot within 5%. The RANS run is a turbulent wave boundary layer by the issue's gates: crest tau_b at least 3 Pa (twice
+    the laminar), a lead of 10-28 degrees, an overshoot at least 8 mm and 3 times the laminar's above the bed."""
+    report = tmp_path / "report"
+    run([str(TOP / "scripts" / "check-boundary-layer"), case, "-periods", "2", "-dt", "5e-4",
+         "-dir", str(tmp_path / "runs"), "-report", str(report)], tmp_path, timeout=1500)
+    s = json.loads((report / "boundary-layer.json").read_text())
+    lam, stokes, turb = s["laminar"], s["stokes"], s["turbulent"]
+    assert abs(stokes["crest_bed_shear_pa"] - 1.488) < 0.005 and abs(stokes["lead_deg"] - 45) < 1e-6
+    assert abs(lam["crest_bed_shear_pa"] / stokes["crest_bed_shear_pa"] - 1) < 0.10
+    assert 40 <= lam["lead_deg"] <= 45
+    assert abs(lam["bl_height_mm"] / stokes["bl_height_mm"] - 1) < 0.05
+    assert turb["crest_bed_shear_pa"] >= 3.0 and turb["crest_bed_shear_pa"] >= 2 * lam["crest_bed_shear_pa"]
+    assert 10 <= turb["lead_deg"] <= 28
+    assert turb["bl_height_mm"] >= 8 and turb["bl_height_mm"] >= 3 * lam["bl_height_mm"]
+    assert all(s["passed"].values())
+    assert (report / "boundary-layer.md").is_file() and (report / "boundary-layer.png").stat().st_size > 10_000

@@ -1,0 +1,68 @@
+#!/usr/bin/python3
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Seed a sheet-flow case's initial velocity with perturbations, so that its LES develops turbulence instead of
+staying a laminar Stokes layer (an unperturbed, uniform field never trips). On top of the uniform start U0 it
+adds, above the bed top y_b, streamwise streaks and spanwise-alternating vertical and lateral motions of the
+near-wall kind (after de Villiers' perturbU for channel flows) plus random noise, with the envelope
+g(eta) = eta exp((1 - eta^2) / 2), eta = (y - y_b) / delta (peak 1 at one delta above the bed, zero in the bed):
+
+    u' = A g [cos(2 pi n_z z / L_z) + r_x / 3],  v' = A g [sin(2 pi n_x x / L_x) sin(2 pi n_z z / L_z) / 2 + r_y / 3],
+    w' = A g [sin(2 pi n_x x / L_x) + r_z / 3],   r uniform in [-1, 1] (seeded: the same field every time)
+
+with n_x, n_z the number of waves of about 4 delta across the box. The pressure equation of the first step makes
+the field solenoidal. Reads the cell centres (0/C, ascii: `postProcess -func writeCellCentres -time 0` with
+writeFormat ascii) and rewrites 0/U's internal field (ascii), keeping its boundary conditions.
+
+Usage: tools/perturb-velocity.py CASE_DIR --bed-top Y_B --amplitude A --delta DELTA --length LX LZ [--seed S]
+"""
+import argparse
+import math
+import os
+import re
+
+import numpy as np
+
+
+def cell_centres(path):
+    text = open(path).read()
+    m = re.search(r"internalField\s+nonuniform\s+List<vector>\s*(\d+)\s*\((.*?)\)\s*;", text, re.S)
+    if not m:
+        raise SystemExit(f"perturb-velocity: {path} has no ascii list of cell centres (writeFormat ascii?)")
+    values = np.array(m.group(2).replace("(", " ").replace(")", " ").split(), dtype=float)
+    return values.reshape(int(m.group(1)), 3)
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("case")
+    p.add_argument("--bed-top", type=float, required=True, help="y_b (m): no perturbation below it")
+    p.add_argument("--amplitude", type=float, required=True, help="A (m/s)")
+    p.add_argument("--delta", type=float, required=True, help="the envelope's height scale delta (m)")
+    p.add_argument("--length", type=float, nargs=2, required=True, metavar=("LX", "LZ"), help="box (m)")
+    p.add_argument("--seed", type=int, default=1)
+    a = p.parse_args()
+    c = cell_centres(os.path.join(a.case, "0", "C"))
+    u_file = os.path.join(a.case, "0", "U")
+    text = open(u_file).read()
+    m = re.search(r"internalField\s+uniform\s+\(([^)]*)\)\s*;", text)
+    if not m:
+        raise SystemExit(f"perturb-velocity: {u_file}: internalField is not uniform (perturbed already?)")
+    u0 = np.array(m.group(1).split(), dtype=float)
+    eta = np.clip((c[:, 1] - a.bed_top) / a.delta, 0.0, None)
+    g = eta * np.exp((1 - eta**2) / 2)
+    lx, lz = a.length
+    nx, nz = max(1, round(lx / (4 * a.delta))), max(1, round(lz / (4 * a.delta)))
+    sx, sz = np.sin(2 * math.pi * nx * c[:, 0] / lx), 2 * math.pi * nz * c[:, 2] / lz
+    r = np.random.default_rng(a.seed).uniform(-1.0, 1.0, size=c.shape) / 3
+    du = a.amplitude * g[:, None] * np.column_stack(
+        [np.cos(sz) + r[:, 0], 0.5 * sx * np.sin(sz) + r[:, 1], sx + r[:, 2]])
+    u = u0 + du
+    body = "\n".join(f"({x:.9g} {y:.9g} {z:.9g})" for x, y, z in u)
+    field = f"internalField   nonuniform List<vector>\n{len(u)}\n(\n{body}\n)\n;"
+    open(u_file, "w").write(text[:m.start()] + field + text[m.end():])
+    print(f"perturb-velocity: {len(u):,} cells, A = {a.amplitude:g} m/s up to about {3 * a.delta * 1e3:g} mm "
+          f"above y_b = {a.bed_top * 1e3:.3g} mm, {nx} x {nz} waves")
+
+
+if __name__ == "__main__":
+    main()
