@@ -450,7 +450,9 @@ def test_validate_reports_a_restarted_run_from_its_snapshot_files(poured, tmp_pa
     assert abs(summary["still_bed_floor_mm2_s"] / summary["qsf_peak_mm2_s"] - 1) < 1e-9
     assert 0.55 < summary["voronoi_peak"] < 0.68 and 4 <= summary["cn_peak"] <= 6
     assert summary["contact_force_peak_log"] > 0
-    assert all(summary[k] is not None for k in ["crest_bed_shear_pa", "bed_shear_phase_lead_deg", "bl_height_mm"])
+    assert summary["crest_bed_shear_pa"] is not None and summary["bed_shear_phase_lead_deg"] is not None
+    # the synthetic velocity has no overshoot above the lid's value: no boundary-layer height, and the report says why
+    assert summary["bl_height_mm"] is None and "overshoot" in summary["null_reasons"]["bl_height_mm"]
     assert abs(summary["wall_s_per_period"] - 1.5 * samples) < 1e-9 and abs(summary["wall_split"]["cfd"] - 2 / 3) < 1e-9
     text = (report / "report.md").read_text()
     assert "| net transport rate | 53 mm^2/s | 56 mm^2/s | 16400.0 mm^2/s" in text
