@@ -19,33 +19,15 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import wave_bl  # noqa: E402
+from foam_ascii import read_field, read_points  # noqa: E402
 
 PERIOD = wave_bl.PERIOD
 GATES = wave_bl.GATES
 
 
-def read_field(path):
-    """The internal field of an ascii OpenFOAM volField: (n,) or (n, 3); a uniform field as one row."""
-    text = open(path).read()
-    m = re.search(r"internalField\s+uniform\s+(\([^)]*\)|[^;]+);", text)
-    if m:
-        return np.array([float(v) for v in m.group(1).strip("()").split()])[None, :]
-    m = re.search(r"internalField\s+nonuniform\s+List<(\w+)>\s*(\d+)\s*\((.*?)\)\s*;", text, re.S)
-    if not m:
-        raise ValueError(f"{path}: no ascii internalField (is writeFormat ascii?)")
-    n = int(m.group(2))
-    values = np.array(m.group(3).replace("(", " ").replace(")", " ").split(), dtype=float)
-    return values.reshape(n, -1) if m.group(1) == "vector" else values.reshape(n, 1)
-
-
 def mesh_height(run):
     """The mesh's extent in y (m), from its points (ascii, as the fluid-only check writes them)."""
-    text = open(os.path.join(run, "constant", "polyMesh", "points")).read()
-    body = text[text.index("}", text.index("FoamFile")) + 1:]
-    m = re.search(r"(\d+)\s*\((.*)\)", body, re.S)
-    if not m:
-        raise ValueError(f"{run}/constant/polyMesh/points: no ascii list of points")
-    y = np.array(m.group(2).replace("(", " ").replace(")", " ").split(), dtype=float).reshape(-1, 3)[:, 1]
+    y = read_points(os.path.join(run, "constant", "polyMesh", "points"))[:, 1]
     return y.max() - y.min()
 
 

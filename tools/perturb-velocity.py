@@ -19,17 +19,12 @@ import argparse
 import math
 import os
 import re
+import sys
 
 import numpy as np
 
-
-def cell_centres(path):
-    text = open(path).read()
-    m = re.search(r"internalField\s+nonuniform\s+List<vector>\s*(\d+)\s*\((.*?)\)\s*;", text, re.S)
-    if not m:
-        raise SystemExit(f"perturb-velocity: {path} has no ascii list of cell centres (writeFormat ascii?)")
-    values = np.array(m.group(2).replace("(", " ").replace(")", " ").split(), dtype=float)
-    return values.reshape(int(m.group(1)), 3)
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from foam_ascii import read_field  # noqa: E402
 
 
 def main():
@@ -41,7 +36,9 @@ def main():
     p.add_argument("--length", type=float, nargs=2, required=True, metavar=("LX", "LZ"), help="box (m)")
     p.add_argument("--seed", type=int, default=1)
     a = p.parse_args()
-    c = cell_centres(os.path.join(a.case, "0", "C"))
+    c = read_field(os.path.join(a.case, "0", "C"))
+    if c.shape[1] != 3 or len(c) == 1:
+        raise SystemExit(f"perturb-velocity: {a.case}/0/C is not a list of cell centres")
     u_file = os.path.join(a.case, "0", "U")
     text = open(u_file).read()
     m = re.search(r"internalField\s+uniform\s+\(([^)]*)\)\s*;", text)

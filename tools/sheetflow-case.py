@@ -152,12 +152,16 @@ internalField   uniform 0;
     return files
 
 
+def box(c):
+    """The domain's streamwise and lateral lengths (m): rows of sqrt(3) d / 2, grains of d per row."""
+    return c["rows"] * math.sqrt(3) / 2 * c["d"], c["per_row"] * c["d"]
+
+
 def bed_top(c):
     """The bed's height (m) estimated from its grains: their volume over the bed area at BED_SOLID_FRACTION."""
-    d = c["d"]
+    lx, lz = box(c)
     grains = c["rows"] * c["per_row"] * c["layers"]
-    area = c["rows"] * math.sqrt(3) / 2 * d * c["per_row"] * d
-    return grains * math.pi / 6 * d**3 / (area * BED_SOLID_FRACTION)
+    return grains * math.pi / 6 * c["d"] ** 3 / (lx * lz * BED_SOLID_FRACTION)
 
 
 def case_files(name):
@@ -168,7 +172,7 @@ def case_files(name):
     fixed = per_layer * FIXED_LAYERS
     gn = damping(d)
     kt = 2.0 / 7.0 * KN
-    lx, lz = c["rows"] * math.sqrt(3) / 2 * d, c["per_row"] * d
+    lx, lz = box(c)
     g_buoyant = G * (1 - RHO_F / RHO_S)
     bc = BOUNDARY_FIELD
     files = {}

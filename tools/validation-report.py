@@ -45,9 +45,10 @@ PAPER = {
     1: {"net": 53.0, "experiment": 56.0, "d": 0.27e-3},
     2: {"net": 44.0, "experiment": 45.0, "d": 0.46e-3},
 }
-# The gates of issue 13 for the boundary layer (a turbulent wave boundary layer passes them, a laminar one not).
-GATES = {"crest_bed_shear_pa": "at least 3 Pa (laminar about 1.5)", "bed_shear_phase_lead_deg": "10-28 (laminar 45)",
-         "bl_height_mm": "at least 8 mm (laminar about 3)"}
+# The gates of issue 13 for the boundary layer (tools/wave_bl.py; a turbulent layer passes them, a laminar one not).
+GATES = {"crest_bed_shear_pa": f"at least {wave_bl.GATES['crest_bed_shear_pa']:g} Pa (laminar about 1.5)",
+         "bed_shear_phase_lead_deg": "{:g}-{:g} (laminar 45)".format(*wave_bl.GATES["lead_deg"]),
+         "bl_height_mm": f"at least {wave_bl.GATES['bl_height_mm']:g} mm (laminar about 3)"}
 
 
 def table(path):
