@@ -22,9 +22,9 @@ all: $(SOLVER) $(FIX_LIB) $(BUILD)/bin/sedi-lammps $(BUILD)/bin/sedi-post
 # old one, so that a run using the old library or binary keeps it (copying over it in place crashes that run).
 replace = cmp -s $(1) $(2) || { cp $(1) $(2).new && mv -f $(2).new $(2); }
 bridge:
-	cargo build --release --quiet -p sedibridge -p sedipost
+	cargo build --release --quiet -p sedibridge-capi -p sedibridge -p sedipost
 	@mkdir -p $(BUILD)/lib $(BUILD)/bin
-	@$(call replace,target/release/libsedibridge.so,$(BRIDGE_LIB))
+	@$(call replace,target/release/libsedibridge_capi.so,$(BRIDGE_LIB))
 	@$(call replace,target/release/sedi-lammps,$(BUILD)/bin/sedi-lammps)
 	@$(call replace,target/release/sedi-post,$(BUILD)/bin/sedi-post)
 

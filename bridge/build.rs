@@ -1,7 +1,5 @@
-//! Build script of sedibridge:
-//! - Rust bindings to LAMMPS's C library interface (library.h), loaded at run time through libloading;
-//! - the C header `sedibridge.h` of the bridge's own C ABI, generated from the Rust sources by cbindgen into
-//!   `<workspace>/build/include` (or `$SEDIBRIDGE_INCLUDE_DIR`), never edited by hand.
+//! Build script of sedibridge: Rust bindings to LAMMPS's C library interface (library.h), loaded at run time
+//! through libloading. (The C header of the bridge's own C ABI is the capi crate's.)
 
 use std::path::PathBuf;
 
@@ -19,23 +17,4 @@ fn main() {
         .unwrap_or_else(|e| panic!("bindgen could not read {lammps_header} (is liblammps-dev installed?): {e}"))
         .write_to_file(out.join("lammps_bindings.rs"))
         .expect("write lammps_bindings.rs");
-
-    // The soname lets the fix library, which links to sedibridge, resolve to the copy already loaded.
-    println!("cargo:rustc-cdylib-link-arg=-Wl,-soname,libsedibridge.so");
-
-    let crate_dir = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").unwrap());
-    println!("cargo:rerun-if-env-changed=SEDIBRIDGE_INCLUDE_DIR");
-    let include_dir = std::env::var("SEDIBRIDGE_INCLUDE_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|_| crate_dir.join("../build/include"));
-    std::fs::create_dir_all(&include_dir).expect("create the include folder");
-    let config = cbindgen::Config::from_file(crate_dir.join("cbindgen.toml")).expect("read cbindgen.toml");
-    cbindgen::Builder::new()
-        .with_crate(&crate_dir)
-        .with_config(config)
-        .generate()
-        .expect("cbindgen: generate sedibridge.h")
-        .write_to_file(include_dir.join("sedibridge.h"));
-    println!("cargo:rerun-if-changed=src/ffi.rs");
-    println!("cargo:rerun-if-changed=cbindgen.toml");
 }

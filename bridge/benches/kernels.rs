@@ -2,44 +2,55 @@
 //! Run on one core: `taskset -c 0 cargo bench --bench kernels` (or `scripts/bench`).
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use sedibridge::averaging::{deposit, Smoother, Smoothing};
-use sedibridge::closures::{drag_and_lift, DragModel, ParticleFluidState};
-use sedibridge::config::FluidProperties;
-use sedibridge::halo::SerialHalo;
-use sedibridge::locate::{CellLocator, PolyMesh};
-use sedibridge::mesh::{graded_box, structured_box};
-use std::hint::black_box;
+use sedibridge::averaging::{deposit, Smoother};
+use sedibridge::closures::{grain_forces, CellFlow, FluidProperties, Grains};
+use sedibridge::config::CouplingConfig;
+use sedibridge::mesh::{graded_box, structured_box, CellLocator, PolyMesh};
+use sedibridge::parallel::SerialComm;
 use sedibridge::testing::uniform;
+use std::hint::black_box;
 
-/// Sheet-flow-like particle states: d = 0.27 mm, eps_f in [0.4, 1], slip up to 0.1 m/s, vorticity up to 100 1/s.
+/// The per-grain loop of the coupled step (`closures::grain_forces`, what `step` calls) on sheet-flow-like grains:
+/// d = 0.27 mm, 100,000 of them in 20,000 cells, eps_f in [0.4, 1], fluid velocity up to 1 m/s, slip up to
+/// 0.1 m/s, velocity gradients up to 100 1/s; the case's closures (Syamlal-O'Brien drag, lift, buoyancy, the
+/// pressure force) against a baseline of Stokes drag alone (the same loads and stores, next to no arithmetic).
 fn closures(c: &mut Criterion) {
-    let n = 100_000;
+    let (n, n_cells) = (100_000, 20_000);
     let mut rnd = uniform(1);
+    let mut vector = |s: f64| -> [f64; 3] { std::array::from_fn(|_| s * (2.0 * rnd() - 1.0)) };
+    let u: Vec<[f64; 3]> = (0..n_cells).map(|_| vector(1.0)).collect();
+    let grad_u: Vec<[[f64; 3]; 3]> = (0..n_cells).map(|_| [vector(100.0), vector(100.0), vector(100.0)]).collect();
+    let grad_p: Vec<[f64; 3]> = (0..n_cells).map(|_| vector(1e4)).collect();
+    let ddt_u: Vec<[f64; 3]> = (0..n_cells).map(|_| vector(1.0)).collect();
+    let centres: Vec<[f64; 3]> = (0..n_cells).map(|_| vector(0.01)).collect();
+    let mut rnd = uniform(11);
+    let eps_f: Vec<f64> = (0..n_cells).map(|_| 0.4 + 0.6 * rnd()).collect();
+    // In cell order, as LAMMPS's spatial sort keeps them.
+    let mut cell: Vec<u32> = (0..n).map(|_| (rnd() * n_cells as f64) as u32).collect();
+    cell.sort_unstable();
+    let x: Vec<[f64; 3]> = cell.iter().map(|&c| centres[c as usize]).collect();
+    let v: Vec<[f64; 3]> = cell.iter().map(|&c| std::array::from_fn(|k| u[c as usize][k] + 0.1 * (2.0 * rnd() - 1.0))).collect();
+    let tag: Vec<i32> = (1..=n as i32).collect();
     let d = vec![0.27e-3; n];
-    let eps_f: Vec<f64> = (0..n).map(|_| 0.4 + 0.6 * rnd()).collect();
-    let comp = |rnd: &mut dyn FnMut() -> f64, s: f64| (0..n).map(|_| s * (2.0 * rnd() - 1.0)).collect::<Vec<f64>>();
-    let slip = [comp(&mut rnd, 0.1), comp(&mut rnd, 0.1), comp(&mut rnd, 0.1)];
-    let vort = [comp(&mut rnd, 100.0), comp(&mut rnd, 100.0), comp(&mut rnd, 100.0)];
-    let state = ParticleFluidState {
-        d: &d,
-        eps_f: &eps_f,
-        slip: [&slip[0], &slip[1], &slip[2]],
-        vorticity: [&vort[0], &vort[1], &vort[2]],
-    };
+    let grains = Grains { tag: &tag, x: &x, v: &v, d: &d, cell: &cell };
+    let flow = CellFlow { u: &u, grad_u: &grad_u, grad_p: &grad_p, ddt_u: &ddt_u };
     let fluid = FluidProperties::new(1000.0, 1e-6).unwrap();
-    let mut k = vec![0.0; n];
-    let (mut fx, mut fy, mut fz) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let mut case = CouplingConfig::default();
+    for (keyword, value) in [("dragModel", "SyamlalOBrien"), ("particleLift", "on")] {
+        case.set(keyword, value).unwrap();
+    }
+    let mut stokes = CouplingConfig::default();
+    for (keyword, value) in [("particleBuoyancy", "off"), ("particlePressureGrad", "off")] {
+        stokes.set(keyword, value).unwrap();
+    }
     let mut g = c.benchmark_group("closures");
     g.throughput(Throughput::Elements(n as u64));
-    // Baseline: Stokes drag, no lift: the same loads and stores with next to no arithmetic.
-    g.bench_function("baseline: Stokes drag", |b| {
-        b.iter(|| drag_and_lift(DragModel::Stokes, &fluid, None, black_box(&state), &mut k, [&mut fx, &mut fy, &mut fz]))
-    });
-    g.bench_function("Syamlal-O'Brien drag + lift", |b| {
-        b.iter(|| {
-            drag_and_lift(DragModel::SyamlalOBrien, &fluid, Some(1.6), black_box(&state), &mut k, [&mut fx, &mut fy, &mut fz])
-        })
-    });
+    for (name, config) in [("baseline: Stokes drag", &stokes), ("Syamlal-O'Brien drag + lift + buoyancy + pressure", &case)] {
+        let settings = config.closures();
+        g.bench_function(name, |b| {
+            b.iter(|| grain_forces(&settings, &fluid, black_box(&grains), &flow, &centres, &eps_f, &grad_p, [0.0; 3]).unwrap())
+        });
+    }
     g.finish();
 }
 
@@ -146,12 +157,13 @@ fn smoothing(c: &mut Criterion) {
     let mut g = c.benchmark_group("smoothing");
     g.sample_size(10);
     for steps in [6u32] {
-        let s = Smoothing { bandwidth: 4.0 * 0.27e-3, steps, ..Smoothing::default() };
+        // The coupling's averaging as a case has it by default, at b = 4 d.
+        let s = CouplingConfig { diffusion_steps: steps, ..CouplingConfig::default() }.smoothing(4.0 * 0.27e-3);
         let mut smoother = Smoother::new(&mesh, &s).unwrap();
         g.bench_with_input(BenchmarkId::new("576k cells, b = 4d", steps), &steps, |b, _| {
             b.iter(|| {
                 let mut phi = phi0.clone();
-                smoother.smooth(&mesh, &SerialHalo, &mut phi).unwrap()
+                smoother.smooth(&mesh, &SerialComm, &mut phi).unwrap()
             })
         });
         // Four fields (a coupling step's eps_s and U_s): one after the other (the baseline), and together.
@@ -160,7 +172,7 @@ fn smoothing(c: &mut Criterion) {
             b.iter(|| {
                 let mut fields = four.clone();
                 for f in fields.iter_mut() {
-                    smoother.smooth(&mesh, &SerialHalo, f).unwrap();
+                    smoother.smooth(&mesh, &SerialComm, f).unwrap();
                 }
             })
         });
@@ -168,7 +180,7 @@ fn smoothing(c: &mut Criterion) {
             b.iter(|| {
                 let mut fields = four.clone();
                 let mut views: Vec<&mut [f64]> = fields.iter_mut().map(|f| f.as_mut_slice()).collect();
-                smoother.smooth_many(&mesh, &SerialHalo, &mut views).unwrap();
+                smoother.smooth_many(&mesh, &SerialComm, &mut views).unwrap();
             })
         });
     }
@@ -186,13 +198,13 @@ fn smoothing(c: &mut Criterion) {
     let mut rnd = uniform(5);
     let bed: Vec<f64> = slab.centres().iter().map(|x| if x[1] < 4.4e-3 { 0.6 * rnd() } else { 0.0 }).collect();
     let four: Vec<Vec<f64>> = (0..4).map(|k| bed.iter().map(|v| v * (1.0 + k as f64)).collect()).collect();
-    let s = Smoothing { bandwidth: 4.0 * 0.27e-3, steps: 6, tolerance: 1e-4, ..Smoothing::default() };
+    let s = CouplingConfig::default().smoothing(4.0 * 0.27e-3);
     let mut smoother = Smoother::new(&slab, &s).unwrap();
     g.bench_function("Case 1 slab, one rank (57,600 cells), b = 4d, 4 fields together", |b| {
         b.iter(|| {
             let mut fields = four.clone();
             let mut views: Vec<&mut [f64]> = fields.iter_mut().map(|f| f.as_mut_slice()).collect();
-            smoother.smooth_many(&slab, &SerialHalo, &mut views).unwrap()
+            smoother.smooth_many(&slab, &SerialComm, &mut views).unwrap()
         })
     });
     g.finish();

@@ -3,6 +3,9 @@
 
 use std::path::PathBuf;
 
+/// File name of the coupling dictionary, relative to the case folder (named in error messages).
+pub const CLOUD_PROPERTIES: &str = "constant/cloudProperties";
+
 /// Result alias used throughout the bridge.
 pub type Result<T> = std::result::Result<T, BridgeError>;
 
@@ -32,6 +35,11 @@ pub enum BridgeError {
     #[error("{0}")]
     Usage(String),
 
+    /// A computation failed its own check: the averaging did not converge, the reaction does not conserve
+    /// momentum, particles were lost or counted twice.
+    #[error("{0}")]
+    Numerical(String),
+
     /// An HDF5 file of results cannot be written or read as expected (a missing dataset, a wrong shape, ...).
     #[error("HDF5 file '{}': {object}: {message}", path.display())]
     Hdf5 { path: PathBuf, object: String, message: String },
@@ -44,6 +52,16 @@ pub enum BridgeError {
 impl BridgeError {
     pub fn usage(msg: impl Into<String>) -> Self {
         BridgeError::Usage(msg.into())
+    }
+    /// The error as it happened at CFD step `step`, simulated time `time` (s): said in its message.
+    pub fn at_step(self, step: u64, time: f64) -> Self {
+        match self {
+            BridgeError::Particle { tag, message } => {
+                BridgeError::Particle { tag, message: format!("at CFD step {step} (t = {time} s): {message}") }
+            }
+            BridgeError::Numerical(message) => BridgeError::Numerical(format!("CFD step {step} (t = {time} s): {message}")),
+            other => other,
+        }
     }
     pub fn io(context: impl Into<String>) -> impl FnOnce(std::io::Error) -> Self {
         let context = context.into();

@@ -1,8 +1,8 @@
 //! The MPI halo in production form: a mesh split between two MPI ranks (started by mpirun from this test),
-//! smoothed through `MpiHalo`, against the serial smoothing of the whole mesh.
+//! smoothed through `MpiComm`, against the serial smoothing of the whole mesh.
 
 use sedibridge::averaging::{Smoother, Smoothing};
-use sedibridge::halo::{Halo, MpiHalo, SerialHalo};
+use sedibridge::parallel::{Comm, MpiComm, SerialComm};
 use sedibridge::mesh::{decompose, structured_box};
 use std::process::Command;
 
@@ -41,13 +41,13 @@ fn rank_main() {
     // cyclic in x and z; split along x so that the cyclic x faces cross between the ranks too
     let rank_of: Vec<i32> = mesh.centres().iter().map(|c| (c[0] > 5.0 * h) as i32).collect();
     let phi0: Vec<f64> = (0..mesh.n_cells()).map(|i| if i % 7 == 0 { (i % 13) as f64 } else { 0.0 }).collect();
-    let s = Smoothing { bandwidth: 3.0 * h, steps: 6, tolerance: 1e-12, ..Smoothing::default() };
+    let s = Smoothing::isotropic(3.0 * h, 6, 1e-12);
     let mut serial = phi0.clone();
-    Smoother::new(&mesh, &s).unwrap().smooth(&mesh, &SerialHalo, &mut serial).unwrap();
+    Smoother::new(&mesh, &s).unwrap().smooth(&mesh, &SerialComm, &mut serial).unwrap();
 
     let parts = decompose(&mesh, &rank_of, 2);
     let (part, ids) = &parts[rank as usize];
-    let halo = MpiHalo::new(world.duplicate());
+    let halo = MpiComm::new(world.duplicate());
     let mut phi: Vec<f64> = ids.iter().map(|&c| phi0[c]).collect();
     Smoother::new(part, &s).unwrap().smooth(part, &halo, &mut phi).unwrap();
 

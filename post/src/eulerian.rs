@@ -4,7 +4,7 @@
 //! The cells of a layer share their centre height (the paper's meshes are structured in y); a layer's value is
 //! the volume-weighted mean over its cells, and its thickness the mean vertical extent of its cells.
 
-use sedibridge::snapshot::ParticleSnapshot;
+use sedibridge::io::snapshot::ParticleSnapshot;
 
 /// The horizontal layers of cells, bottom to top: each layer's centre height, thickness (m) and volume (m^3), the
 /// volume-weighted means of eps_s, the streamwise fluid velocity U_f,x and solid velocity U_s,x (m/s), and the

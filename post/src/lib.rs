@@ -1,4 +1,4 @@
-//! sedipost: the quantities of the sheet-flow paper from sediFoamRs snapshot files (`sedibridge::snapshot`).
+//! sedipost: the quantities of the sheet-flow paper from sediFoamRs snapshot files (`sedibridge::io::snapshot`).
 //!
 //! - [`kernel`]: Gaussian-kernel profiles of particle quantities (the paper's appendix, Eqs. A.1–A.2);
 //! - [`eulerian`]: horizontally averaged fluid profiles, phase averages, the transport rate q_sf (Eq. 9) and the

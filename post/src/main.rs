@@ -1,8 +1,8 @@
 //! `sedi-post`: the paper's transport and micromechanics quantities from a sediFoamRs run's snapshot files.
 
 use clap::{Args, Parser, Subcommand};
-use sedibridge::snapshot::{Contacts, ParticleSnapshot};
-use sedibridge::vector3::norm;
+use sedibridge::io::snapshot::{Contacts, ParticleSnapshot};
+use sedibridge::geom::norm;
 use sedipost::series::Series;
 use sedipost::{eulerian, kernel, micro, table, voronoi, vtk};
 use std::path::{Path, PathBuf};

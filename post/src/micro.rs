@@ -7,8 +7,8 @@
 //! grains is not a contact (touching lattice neighbours whose distance rounds below d); it is counted apart and
 //! left out of everything here.
 
-use sedibridge::snapshot::{Contacts, ParticleSnapshot};
-use sedibridge::vector3::{dot, norm};
+use sedibridge::io::snapshot::{Contacts, ParticleSnapshot};
+use sedibridge::geom::{dot, norm};
 
 /// Whether each grain of `p` moves: its type is not one of `fixed_types`.
 pub fn mobile(p: &ParticleSnapshot, fixed_types: &[i32]) -> Vec<bool> {

@@ -7,7 +7,7 @@
 //! snapshot that repeats the previous file's last one is counted once, and a restart from an earlier write
 //! time replaces what the earlier file wrote after that time.
 
-use sedibridge::snapshot::{Contacts, FluidMesh, FluidSnapshot, ParticleSnapshot, RunInfo, SnapshotReader};
+use sedibridge::io::snapshot::{Contacts, FluidMesh, FluidSnapshot, ParticleSnapshot, RunInfo, SnapshotReader};
 use std::path::{Path, PathBuf};
 
 type Result<T> = std::result::Result<T, String>;

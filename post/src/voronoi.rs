@@ -11,8 +11,8 @@
 //! a matter of convention.
 
 use mpi::topology::SimpleCommunicator;
-use sedibridge::lammps::Lammps;
-use sedibridge::snapshot::{ParticleSnapshot, RunInfo};
+use sedibridge::host::Lammps;
+use sedibridge::io::snapshot::{ParticleSnapshot, RunInfo};
 use std::path::Path;
 
 /// The Voronoi solid fraction of each grain of `p` (in its order), with `cutoff` (m) the ghost-atom reach.

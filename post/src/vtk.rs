@@ -6,8 +6,8 @@
 //! the force.
 
 use crate::micro;
-use sedibridge::snapshot::{Contacts, ParticleSnapshot};
-use sedibridge::vector3::norm;
+use sedibridge::io::snapshot::{Contacts, ParticleSnapshot};
+use sedibridge::geom::norm;
 use std::fmt::Write as _;
 use std::path::Path;
 

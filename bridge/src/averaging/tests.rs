@@ -1,5 +1,5 @@
 use super::*;
-use crate::halo::{SerialHalo, ThreadHalo};
+use crate::parallel::{SerialComm, ThreadComm};
 use crate::mesh::{decompose, structured_box};
 use crate::testing::uniform;
 
@@ -8,7 +8,7 @@ fn total(mesh: &MeshGraph, phi: &[f64]) -> f64 {
 }
 
 fn smoothing(bandwidth: f64, steps: u32) -> Smoothing {
-    Smoothing { bandwidth, steps, tolerance: 1e-12, ..Smoothing::default() }
+    Smoothing::isotropic(bandwidth, steps, 1e-12)
 }
 
 /// Sparse particle-like deposits: a random amount in one cell of every ~20.
@@ -22,7 +22,7 @@ fn deposits(n: usize, seed: u64) -> Vec<f64> {
 fn smooth_on_threads(mesh: &MeshGraph, rank_of: &[i32], n_ranks: i32, s: &Smoothing, phi0: &[f64]) -> (Vec<f64>, Vec<(usize, usize)>) {
     let parts = decompose(mesh, rank_of, n_ranks);
     assert!(parts.iter().all(|(m, _)| m.n_processor_faces() > 0));
-    let halos = ThreadHalo::group(n_ranks as usize);
+    let halos = ThreadComm::group(n_ranks as usize);
     let results: Vec<(Vec<usize>, Vec<f64>, usize)> = std::thread::scope(|scope| {
         let handles: Vec<_> = parts
             .iter()
@@ -63,7 +63,7 @@ fn smoothing_conserves_across_walls_cyclics_and_processor_faces() {
     let s = smoothing(3.0 * h, 6);
 
     let mut serial = phi0.clone();
-    Smoother::new(&mesh, &s).unwrap().smooth(&mesh, &SerialHalo, &mut serial).unwrap();
+    Smoother::new(&mesh, &s).unwrap().smooth(&mesh, &SerialComm, &mut serial).unwrap();
     let before = total(&mesh, &phi0);
     assert!((total(&mesh, &serial) - before).abs() <= 1e-12 * before);
 
@@ -93,7 +93,7 @@ fn region_grows_across_processor_faces() {
         .collect();
     let s = smoothing(1.5 * h, 6);
     let mut serial = phi0.clone();
-    let report = Smoother::new(&mesh, &s).unwrap().smooth(&mesh, &SerialHalo, &mut serial).unwrap();
+    let report = Smoother::new(&mesh, &s).unwrap().smooth(&mesh, &SerialComm, &mut serial).unwrap();
     assert!(report.cells_solved < mesh.n_cells() / 2, "the serial run solves a region ({} cells)", report.cells_solved);
     let rank_of: Vec<i32> = mesh.centres().iter().map(|c| (c[0] > 40.0 * h) as i32).collect();
     let (decomposed, solved) = smooth_on_threads(&mesh, &rank_of, 2, &s, &phi0);
@@ -120,10 +120,10 @@ fn fields_smoothed_together_match_each_alone() {
         (0..6).map(|k| if k == 2 { vec![0.0; mesh.n_cells()] } else { deposits(mesh.n_cells(), 10 + k) }).collect();
     let mut together = fields0.clone();
     let mut views: Vec<&mut [f64]> = together.iter_mut().map(|f| f.as_mut_slice()).collect();
-    smoother.smooth_many(&mesh, &SerialHalo, &mut views).unwrap();
+    smoother.smooth_many(&mesh, &SerialComm, &mut views).unwrap();
     for (k, phi0) in fields0.iter().enumerate() {
         let mut alone = phi0.clone();
-        smoother.smooth(&mesh, &SerialHalo, &mut alone).unwrap();
+        smoother.smooth(&mesh, &SerialComm, &mut alone).unwrap();
         let peak = alone.iter().cloned().fold(0.0, f64::max);
         let worst = alone.iter().zip(&together[k]).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
         assert!(worst <= 1e-9 * peak, "field {k}: together differs from alone by {worst} (peak {peak})");
@@ -147,7 +147,7 @@ fn fit_gaussian(n: usize, h: f64, b: f64, steps: u32) -> KernelFit {
     let centre = (n / 2) + n * ((n / 2) + n * (n / 2));
     let mut phi = vec![0.0; mesh.n_cells()];
     phi[centre] = 1.0 / mesh.volumes()[centre];
-    Smoother::new(&mesh, &smoothing(b, steps)).unwrap().smooth(&mesh, &SerialHalo, &mut phi).unwrap();
+    Smoother::new(&mesh, &smoothing(b, steps)).unwrap().smooth(&mesh, &SerialComm, &mut phi).unwrap();
     let x0 = mesh.centres()[centre];
     let len = n as f64 * h;
     let r2 = |c: &[f64; 3]| -> f64 {
@@ -203,7 +203,7 @@ fn zero_bandwidth_is_pcm() {
     let mesh = structured_box([5, 4, 3], 0.1, [0.0; 3], [false; 3]);
     let phi0 = deposits(mesh.n_cells(), 3);
     let mut phi = phi0.clone();
-    let report = Smoother::new(&mesh, &smoothing(0.0, 6)).unwrap().smooth(&mesh, &SerialHalo, &mut phi).unwrap();
+    let report = Smoother::new(&mesh, &smoothing(0.0, 6)).unwrap().smooth(&mesh, &SerialComm, &mut phi).unwrap();
     assert_eq!(phi, phi0);
     assert!(report.iterations.is_empty());
 }
@@ -217,7 +217,7 @@ fn anisotropic_tensor_smooths_only_along_its_directions() {
     let mut phi = vec![0.0; mesh.n_cells()];
     phi[source] = 1.0;
     let s = Smoothing { tensor: [[1.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 1.0]], ..smoothing(2.0, 6) };
-    Smoother::new(&mesh, &s).unwrap().smooth(&mesh, &SerialHalo, &mut phi).unwrap();
+    Smoother::new(&mesh, &s).unwrap().smooth(&mesh, &SerialComm, &mut phi).unwrap();
     let layer = |c: usize| (c / nx) % ny;
     for (c, v) in phi.iter().enumerate() {
         if layer(c) != 3 {
@@ -236,12 +236,12 @@ fn positivity_and_uniformity() {
     for (b, steps) in [(8.0, 1), (8.0, 3), (4.0, 6), (2.0, 20)] {
         let mut phi = deposits(mesh.n_cells(), 7);
         // at the default tolerance
-        Smoother::new(&mesh, &Smoothing { bandwidth: b, steps, ..Smoothing::default() }).unwrap().smooth(&mesh, &SerialHalo, &mut phi).unwrap();
+        Smoother::new(&mesh, &Smoothing::isotropic(b, steps, 1e-10)).unwrap().smooth(&mesh, &SerialComm, &mut phi).unwrap();
         let min = phi.iter().cloned().fold(f64::MAX, f64::min);
         assert!(min >= 0.0, "b = {b}, {steps} steps: minimum {min}");
     }
     let mut uniform = vec![0.3; mesh.n_cells()];
-    Smoother::new(&mesh, &smoothing(4.0, 6)).unwrap().smooth(&mesh, &SerialHalo, &mut uniform).unwrap();
+    Smoother::new(&mesh, &smoothing(4.0, 6)).unwrap().smooth(&mesh, &SerialComm, &mut uniform).unwrap();
     assert!(uniform.iter().all(|v| (v - 0.3).abs() <= 1e-15), "{:?}", uniform.iter().cloned().fold(0.0, f64::max));
 }
 
@@ -255,7 +255,7 @@ fn bad_settings_and_fields_are_named() {
     assert!(e.contains("entry 'smoothDirection'") && e.contains("symmetric"), "{e}");
     let mut phi = vec![0.0; 27];
     phi[13] = f64::NAN;
-    let e = Smoother::new(&mesh, &smoothing(1.0, 2)).unwrap().smooth(&mesh, &SerialHalo, &mut phi).unwrap_err();
+    let e = Smoother::new(&mesh, &smoothing(1.0, 2)).unwrap().smooth(&mesh, &SerialComm, &mut phi).unwrap_err();
     assert!(e.to_string().contains("cell 13 holds NaN"), "{e}");
 }
 
@@ -268,7 +268,7 @@ fn region_smoothing_matches_the_whole_mesh() {
     const NX: usize = 24;
     const NZ: usize = 16;
     let h = 0.4676e-3;
-    let s = Smoothing { bandwidth: 4.0 * 0.27e-3, steps: 6, tolerance: 1e-13, ..Smoothing::default() };
+    let s = Smoothing::isotropic(4.0 * 0.27e-3, 6, 1e-13);
     // The same bed in both: a value from each cell's (i, j, k).
     let bed = |ny: usize| -> Vec<f64> {
         let mut v = Vec::new();
@@ -284,8 +284,8 @@ fn region_smoothing_matches_the_whole_mesh() {
     let tall = structured_box([NX, 60, NZ], h, [0.0; 3], [true, false, true]);
     let short = structured_box([NX, 36, NZ], h, [0.0; 3], [true, false, true]);
     let (mut a, mut b) = (bed(60), bed(36));
-    let ra = Smoother::new(&tall, &s).unwrap().smooth(&tall, &SerialHalo, &mut a).unwrap();
-    let rb = Smoother::new(&short, &s).unwrap().smooth(&short, &SerialHalo, &mut b).unwrap();
+    let ra = Smoother::new(&tall, &s).unwrap().smooth(&tall, &SerialComm, &mut a).unwrap();
+    let rb = Smoother::new(&short, &s).unwrap().smooth(&short, &SerialComm, &mut b).unwrap();
     assert!(ra.cells_solved < tall.n_cells(), "the region was used ({} cells)", ra.cells_solved);
     assert_eq!(rb.cells_solved, short.n_cells());
     let at = |v: &[f64], ny: usize, i: usize, j: usize, k: usize| v[i + NX * (j + ny * k)];
@@ -311,7 +311,7 @@ fn vectors_deposit_and_smooth_by_component() {
     deposit_vector(&[10, -1, 100], &[[1.0, -2.0, 0.5], [9.0; 3], [0.0, 1.0, 0.0]], &mut field);
     assert_eq!(field[10], [1.0, -2.0, 0.5]);
     let mut smoother = Smoother::new(&mesh, &smoothing(1.5, 6)).unwrap();
-    smoother.smooth_vector(&mesh, &SerialHalo, &mut field).unwrap();
+    smoother.smooth_vector(&mesh, &SerialComm, &mut field).unwrap();
     let sum = field.iter().fold([0.0; 3], |s, v| [s[0] + v[0], s[1] + v[1], s[2] + v[2]]);
     assert!((sum[0] - 1.0).abs() < 1e-13 && (sum[1] + 1.0).abs() < 1e-13 && (sum[2] - 0.5).abs() < 1e-13, "{sum:?}");
     assert!(field[10][0] < 1.0 && field[10][0] > 0.0);
@@ -342,21 +342,21 @@ fn regions_learn_their_layers_and_resume_exactly() {
     const NX: usize = 24;
     const NZ: usize = 16;
     let h = 0.4676e-3;
-    let s = Smoothing { bandwidth: 4.0 * 0.27e-3, steps: 6, tolerance: 1e-4, ..Smoothing::default() };
+    let s = Smoothing::isotropic(4.0 * 0.27e-3, 6, 1e-4);
     let mesh = structured_box([NX, 60, NZ], h, [0.0; 3], [true, false, true]);
     let bed = |seed: u64| -> Vec<f64> {
         let mut rnd = uniform(seed);
         mesh.centres().iter().map(|x| if x[1] < 10.0 * h { rnd() } else { 0.0 }).collect()
     };
     let mut going_on = Smoother::new(&mesh, &s).unwrap();
-    let first = going_on.smooth(&mesh, &SerialHalo, &mut bed(1)).unwrap();
+    let first = going_on.smooth(&mesh, &SerialComm, &mut bed(1)).unwrap();
     let learned = going_on.layers_needed().expect("a region was used");
     assert!(learned < going_on.layers, "learned {learned} layers, bound {}", going_on.layers);
     let mut resumed = Smoother::new(&mesh, &s).unwrap();
     resumed.resume_layers(Some(learned));
     let (mut a, mut b) = (bed(2), bed(2));
-    let ra = going_on.smooth(&mesh, &SerialHalo, &mut a).unwrap();
-    let rb = resumed.smooth(&mesh, &SerialHalo, &mut b).unwrap();
+    let ra = going_on.smooth(&mesh, &SerialComm, &mut a).unwrap();
+    let rb = resumed.smooth(&mesh, &SerialComm, &mut b).unwrap();
     assert!(ra.cells_solved < first.cells_solved, "{} cells, then {}", first.cells_solved, ra.cells_solved);
     assert_eq!(ra, rb);
     assert_eq!(a, b);
@@ -371,8 +371,8 @@ fn lines_take_up_the_flat_cells_stiff_direction() {
     let mut rnd = uniform(9);
     let mut phi: Vec<f64> = mesh.centres().iter().map(|x| if x[1] < 4.4e-3 { 0.6 * rnd() } else { 0.0 }).collect();
     let before = total(&mesh, &phi);
-    let s = Smoothing { bandwidth: 4.0 * 0.27e-3, steps: 6, tolerance: 1e-4, ..Smoothing::default() };
-    let report = Smoother::new(&mesh, &s).unwrap().smooth(&mesh, &SerialHalo, &mut phi).unwrap();
+    let s = Smoothing::isotropic(4.0 * 0.27e-3, 6, 1e-4);
+    let report = Smoother::new(&mesh, &s).unwrap().smooth(&mesh, &SerialComm, &mut phi).unwrap();
     println!("iterations per step {:?}", report.iterations);
     assert!(report.iterations.iter().all(|&i| (1..=6).contains(&i)), "{:?}", report.iterations);
     assert!((total(&mesh, &phi) - before).abs() < 1e-12 * before);

@@ -7,10 +7,9 @@
 //! `mpirun`. With `--snapshot`, the state at the end of the script (grains, contact counts and contacts) is
 //! written as one snapshot of an HDF5 file (see `sedibridge::snapshot`), for `sedi-post`.
 
-use sedibridge::fix_link::register_fix_styles;
-use sedibridge::lammps::Lammps;
-use sedibridge::probe::SnapshotProbe;
-use sedibridge::snapshot::{RunInfo, SnapshotWriter};
+use sedibridge::host::{register_fix_styles, Lammps, SnapshotProbe};
+use sedibridge::io::snapshot::{RunInfo, SnapshotWriter};
+use sedibridge::parallel::MpiComm;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -96,7 +95,7 @@ fn main() -> ExitCode {
         }
         lammps.command("run 0 post no")?; // initialises the computes and builds the neighbour lists
         let step = lammps.step()?;
-        if let Some((particles, contacts)) = probe.gather(&lammps, &comm, |_| [0.0; 3], true)? {
+        if let Some((particles, contacts)) = probe.gather(&lammps, &MpiComm::new(comm.duplicate()), |_| [0.0; 3], true)? {
             let info = RunInfo { sim_box: lammps.simulation_box()?, gravity };
             let mut out = SnapshotWriter::create(&path, &info)?;
             let t = match time {

@@ -1,14 +1,7 @@
 //! Forces other than drag, each switchable in `constant/cloudProperties`. SI units: N for forces.
 
-use crate::config::FluidProperties;
-use crate::vector3::{cross, norm};
-use std::f64::consts::PI;
-
-/// Volume of a sphere of diameter d, V_p = pi d^3 / 6 (m^3).
-#[inline]
-pub fn sphere_volume(d: f64) -> f64 {
-    PI * d * d * d / 6.0
-}
+use super::FluidProperties;
+use crate::geom::{cross, norm, sphere_volume};
 
 /// Buoyancy f = −rho_f V_p g (N), for a fluid pressure that carries no hydrostatic part (sediFoamRs's p).
 /// With a pressure that does carry it, the hydrostatic part is in [`pressure_gradient_force`] and this force must be
@@ -37,11 +30,4 @@ pub fn lift(fluid: &FluidProperties, c_l: f64, d: f64, slip: [f64; 3], vorticity
     let scale = c_l * fluid.rho * fluid.nu.sqrt() * d * d / w.sqrt();
     let c = cross(slip, vorticity);
     [scale * c[0], scale * c[1], scale * c[2]]
-}
-
-/// Added mass f = C_vm rho_f V_p (DU_f/Dt − du_p/dt) (N), with the fluid's material derivative DU_f/Dt and the
-/// particle's acceleration du_p/dt (m/s^2); C_vm = 0.5 for a sphere.
-pub fn added_mass(fluid: &FluidProperties, c_vm: f64, d: f64, fluid_accel: [f64; 3], particle_accel: [f64; 3]) -> [f64; 3] {
-    let m = c_vm * fluid.rho * sphere_volume(d);
-    std::array::from_fn(|k| m * (fluid_accel[k] - particle_accel[k]))
 }

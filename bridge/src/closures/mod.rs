@@ -1,15 +1,20 @@
 //! Fluid–particle closures: the force of the fluid on one particle.
 //!
 //! Every drag law gives an implicit coefficient K (kg/s) with the drag force f = K (U_f − u_p), so that the solver
-//! can treat drag semi-implicitly ([`drag`] holds the laws). The other forces are in [`forces`]. Inputs are SI:
-//! diameters in m, velocities in m/s, densities in kg/m^3. The batch functions work on structure-of-arrays.
+//! can treat drag semi-implicitly ([`drag`] holds the laws). The other forces are in [`forces`]; [`grain_forces`]
+//! is the per-grain loop of the coupled step, which puts them together. Inputs are SI: diameters in m, velocities
+//! in m/s, densities in kg/m^3. Added mass is applied by `fix fluid/drag` inside LAMMPS, implicitly at every DEM
+//! sub-step, from the fluid acceleration that [`HeldForce`] carries.
 
 pub mod drag;
 pub mod forces;
+mod grain_forces;
 
-pub use forces::{added_mass, buoyancy, lift, pressure_gradient_force, sphere_volume};
+pub use forces::{buoyancy, lift, pressure_gradient_force};
+pub use grain_forces::{grain_forces, vorticity, CellFlow, ClosureSettings, GrainForces, Grains, HeldForce};
 
-use crate::config::FluidProperties;
+use crate::error::{BridgeError, Result as BridgeResult};
+use crate::geom::sphere_volume;
 use std::str::FromStr;
 
 /// A drag law, selected by the `dragModel` keyword.
@@ -66,29 +71,6 @@ impl DragModel {
         }
     }
 
-    /// K for a batch: `k[i]` for diameter `d[i]`, fluid fraction `eps_f[i]` and slip velocity
-    /// (`slip[0][i]`, `slip[1][i]`, `slip[2][i]`). Every eps_f must lie in (0, 1]; the error names the first that
-    /// does not, by its index in the batch.
-    pub fn coefficients(
-        self,
-        fluid: &FluidProperties,
-        d: &[f64],
-        eps_f: &[f64],
-        slip: [&[f64]; 3],
-        k: &mut [f64],
-    ) -> Result<(), ClosureError> {
-        let n = k.len();
-        assert!(d.len() == n && eps_f.len() == n && slip.iter().all(|s| s.len() == n), "batch sizes differ");
-        if let Some(i) = eps_f.iter().position(|e| !(*e > 0.0 && *e <= 1.0)) {
-            return Err(ClosureError::FluidFraction { index: i, eps_f: eps_f[i] });
-        }
-        for i in 0..n {
-            let s = crate::vector3::norm([slip[0][i], slip[1][i], slip[2][i]]);
-            k[i] = self.coefficient(fluid, d[i], eps_f[i], s);
-        }
-        Ok(())
-    }
-
     /// Terminal settling speed (m/s) of a sphere of diameter `d` and density `rho_p` in a fluid at rest, at fluid
     /// fraction `eps_f`, under gravity `g` (m/s^2): the root of K(v) v = (rho_p − rho_f) V_p g, drag balancing
     /// the buoyant weight. Found by bracketing and bisection to round-off. Requires rho_p > rho_f.
@@ -126,53 +108,55 @@ impl FromStr for DragModel {
     }
 }
 
-/// The state of a batch of particles in the fluid, structure-of-arrays, one entry per particle.
-pub struct ParticleFluidState<'a> {
-    /// diameter (m)
-    pub d: &'a [f64],
-    /// fluid fraction at the particle, in (0, 1]
-    pub eps_f: &'a [f64],
-    /// slip velocity U_f − u_p (m/s), by component
-    pub slip: [&'a [f64]; 3],
-    /// fluid vorticity curl U_f at the particle (1/s), by component
-    pub vorticity: [&'a [f64]; 3],
-}
-
-/// Drag and, if `lift_coefficient` is given (C_l), Saffman lift on a batch: `k[i]` the implicit drag coefficient
-/// (kg/s) and `force[c][i]` the sum of both forces (N). The error names the first particle whose eps_f is outside
-/// (0, 1].
-pub fn drag_and_lift(
-    model: DragModel,
-    fluid: &FluidProperties,
-    lift_coefficient: Option<f64>,
-    s: &ParticleFluidState,
-    k: &mut [f64],
-    force: [&mut [f64]; 3],
-) -> Result<(), ClosureError> {
-    model.coefficients(fluid, s.d, s.eps_f, s.slip, k)?;
-    let [fx, fy, fz] = force;
-    for i in 0..k.len() {
-        let slip = [s.slip[0][i], s.slip[1][i], s.slip[2][i]];
-        let mut f = slip.map(|c| k[i] * c);
-        if let Some(c_l) = lift_coefficient {
-            let w = [s.vorticity[0][i], s.vorticity[1][i], s.vorticity[2][i]];
-            let l = lift(fluid, c_l, s.d[i], slip, w);
-            for c in 0..3 {
-                f[c] += l[c];
-            }
-        }
-        fx[i] = f[0];
-        fy[i] = f[1];
-        fz[i] = f[2];
-    }
-    Ok(())
-}
-
-/// A closure input outside its domain.
+/// A grain whose forces cannot be computed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ClosureError {
-    #[error("fluid fraction {eps_f} of particle {index} in the batch is outside (0, 1]")]
-    FluidFraction { index: usize, eps_f: f64 },
+    /// The averaged fluid fraction at the grain is outside (0, 1]: the averaging went wrong.
+    #[error("particle {tag}: fluid fraction {eps_f} at it is outside (0, 1]")]
+    FluidFraction { tag: i32, eps_f: f64 },
+    /// The force or the fluid velocity at the grain is not finite.
+    #[error("particle {tag}: non-finite force or fluid velocity ({value})")]
+    NonFinite { tag: i32, value: f64 },
+}
+
+impl From<ClosureError> for BridgeError {
+    fn from(e: ClosureError) -> Self {
+        match e {
+            ClosureError::FluidFraction { .. } => BridgeError::Numerical(e.to_string()),
+            ClosureError::NonFinite { tag, value } => BridgeError::Particle {
+                tag: tag.into(),
+                message: format!("non-finite force or fluid velocity ({value})"),
+            },
+        }
+    }
+}
+
+/// Properties of the carrier fluid, from `constant/transportProperties`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FluidProperties {
+    /// `rhob`: fluid density (kg/m^3).
+    pub rho: f64,
+    /// `nu`: kinematic viscosity (m^2/s).
+    pub nu: f64,
+}
+
+impl FluidProperties {
+    pub fn new(rho: f64, nu: f64) -> BridgeResult<Self> {
+        for (name, v) in [("rhob", rho), ("nu", nu)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(BridgeError::Dictionary {
+                    file: "constant/transportProperties".into(),
+                    entry: name.into(),
+                    message: format!("{v} is not a positive number"),
+                });
+            }
+        }
+        Ok(FluidProperties { rho, nu })
+    }
+    /// Dynamic viscosity mu = rho nu (Pa s).
+    pub fn mu(&self) -> f64 {
+        self.rho * self.nu
+    }
 }
 
 #[cfg(test)]

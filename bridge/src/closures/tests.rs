@@ -1,5 +1,6 @@
 use super::drag::GIDASPOW_SWITCH;
 use super::*;
+use crate::geom::sphere_volume;
 
 fn water() -> FluidProperties {
     FluidProperties::new(1000.0, 1e-6).unwrap()
@@ -120,18 +121,29 @@ fn terminal_velocity_by_root_and_by_time_integration_agree() {
     }
 }
 
-/// A fluid fraction outside (0, 1] in a batch is an error naming the particle.
+/// A fluid fraction outside (0, 1] at a grain is an error naming the particle.
 #[test]
-fn batch_rejects_fluid_fractions_outside_the_unit_interval() {
+fn grain_forces_reject_fluid_fractions_outside_the_unit_interval() {
     let fluid = water();
-    let d = [1e-4; 3];
-    let zero = [0.0; 3];
-    let mut k = [0.0; 3];
-    let ok = DragModel::SyamlalOBrien.coefficients(&fluid, &d, &[0.5, 0.7, 1.0], [&zero, &zero, &zero], &mut k);
-    assert!(ok.is_ok() && k.iter().all(|x| *x > 0.0));
+    let settings = ClosureSettings {
+        drag_model: DragModel::SyamlalOBrien,
+        drag: true,
+        lift: false,
+        lift_coefficient: 1.6,
+        buoyancy: false,
+        pressure_gradient: false,
+        interpolation: crate::mesh::Interpolation::Cell,
+        g: [0.0; 3],
+    };
+    let grains = Grains { tag: &[4, 5, 6], x: &[[0.0; 3]; 3], v: &[[0.0; 3]; 3], d: &[1e-4; 3], cell: &[0, 1, 2] };
+    let flow = CellFlow { u: &[[0.0; 3]; 3], grad_u: &[[[0.0; 3]; 3]; 3], grad_p: &[[0.0; 3]; 3], ddt_u: &[[0.0; 3]; 3] };
+    let forces = |eps_f: &[f64]| grain_forces(&settings, &fluid, &grains, &flow, &[[0.0; 3]; 3], eps_f, &[], [0.0; 3]);
+    let ok = forces(&[0.5, 0.7, 1.0]).unwrap();
+    assert!(ok.held.iter().all(|h| h.drag_coefficient > 0.0));
     for bad in [0.0, 1.2, f64::NAN] {
-        let err = DragModel::Gidaspow.coefficients(&fluid, &d, &[0.5, bad, 1.0], [&zero, &zero, &zero], &mut k);
-        assert_eq!(err.unwrap_err().to_string().split(" of particle").nth(1), Some(" 1 in the batch is outside (0, 1]"));
+        let err = forces(&[0.5, bad, 1.0]).unwrap_err().to_string();
+        assert_eq!(err.split(" at it").nth(1), Some(" is outside (0, 1]"), "{err}");
+        assert!(err.starts_with("particle 5: fluid fraction"), "{err}");
     }
 }
 
@@ -159,12 +171,9 @@ fn hydrostatic_pressure_gradient_force_is_buoyancy() {
     assert!(b[1] > 0.0);
 }
 
-/// Added mass: C_vm rho_f V_p times the relative acceleration; nothing when the grain follows the fluid.
 #[test]
-fn added_mass_acts_on_the_relative_acceleration() {
-    let fluid = water();
-    let d = 1e-3;
-    assert_eq!(added_mass(&fluid, 0.5, d, [1.0, 2.0, 3.0], [1.0, 2.0, 3.0]), [0.0; 3]);
-    let f = added_mass(&fluid, 0.5, d, [0.0, 0.0, 4.0], [0.0, 0.0, 1.0]);
-    assert!(rel(f[2], 0.5 * 1000.0 * sphere_volume(d) * 3.0) < 1e-14);
+fn fluid_properties_must_be_positive() {
+    assert!(FluidProperties::new(1000.0, 1e-6).is_ok());
+    let msg = FluidProperties::new(1000.0, -1e-6).unwrap_err().to_string();
+    assert!(msg.contains("transportProperties: entry 'nu'"), "{msg}");
 }

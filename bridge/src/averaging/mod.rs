@@ -20,7 +20,7 @@
 //! concentrate the kernel (a higher peak) and give it heavier, exponential tails.
 
 use crate::error::{BridgeError, Result};
-use crate::halo::Halo;
+use crate::parallel::Comm;
 use crate::mesh::MeshGraph;
 
 /// Add `amount[i]` to the cell `cells[i]` (PCM deposition of an extensive quantity: volume, momentum, force).
@@ -54,14 +54,14 @@ pub fn deposit_vector(cells: &[i32], amount: &[[f64; 3]], out: &mut [[f64; 3]]) 
 pub fn fluid_fraction(eps_s: &[f64], max_alpha: f64, noise: f64, eps_f: &mut [f64]) -> Result<()> {
     if !(max_alpha > 0.0 && max_alpha < 1.0) {
         return Err(BridgeError::Dictionary {
-            file: crate::config::CLOUD_PROPERTIES.into(),
+            file: crate::error::CLOUD_PROPERTIES.into(),
             entry: "maxPossibleAlpha".into(),
             message: format!("{max_alpha} is not in (0, 1)"),
         });
     }
     for (i, (e, f)) in eps_s.iter().zip(eps_f.iter_mut()).enumerate() {
         if !(e.is_finite() && *e >= -noise) {
-            return Err(BridgeError::usage(format!("cell {i}: solid fraction {e} is not a non-negative number")));
+            return Err(BridgeError::Numerical(format!("cell {i}: solid fraction {e} is not a non-negative number")));
         }
         *f = 1.0 - e.clamp(0.0, max_alpha);
     }
@@ -84,14 +84,20 @@ pub struct Smoothing {
     pub max_iterations: u32,
 }
 
-impl Default for Smoothing {
-    fn default() -> Self {
+/// Most conjugate-gradient iterations of one implicit step: a guard against a solve that cannot converge (the
+/// smoothing needs about 30 at its default tolerance on the sheet-flow meshes).
+pub const MAX_ITERATIONS: u32 = 1000;
+
+impl Smoothing {
+    /// Isotropic smoothing of bandwidth `bandwidth` (m) in `steps` steps, each converged to `tolerance`. (The
+    /// coupling's defaults are those of `constant/cloudProperties`, in `CouplingConfig`.)
+    pub fn isotropic(bandwidth: f64, steps: u32, tolerance: f64) -> Self {
         Smoothing {
-            bandwidth: 0.0,
-            steps: 6,
+            bandwidth,
+            steps,
             tensor: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
-            tolerance: 1e-10,
-            max_iterations: 1000,
+            tolerance,
+            max_iterations: MAX_ITERATIONS,
         }
     }
 }
@@ -418,7 +424,7 @@ pub struct SmoothingReport {
 impl Smoother {
     pub fn new(mesh: &MeshGraph, s: &Smoothing) -> Result<Self> {
         let err = |entry: &str, message: String| BridgeError::Dictionary {
-            file: crate::config::CLOUD_PROPERTIES.into(),
+            file: crate::error::CLOUD_PROPERTIES.into(),
             entry: entry.into(),
             message,
         };
@@ -501,7 +507,7 @@ impl Smoother {
 
     /// Smooth a cell field in place (an intensive quantity: per unit volume). Returns the iterations, residuals
     /// and the number of cells solved on.
-    pub fn smooth(&mut self, mesh: &MeshGraph, halo: &dyn Halo, phi: &mut [f64]) -> Result<SmoothingReport> {
+    pub fn smooth(&mut self, mesh: &MeshGraph, halo: &dyn Comm, phi: &mut [f64]) -> Result<SmoothingReport> {
         self.smooth_many(mesh, halo, &mut [phi])
     }
 
@@ -509,7 +515,7 @@ impl Smoother {
     /// per step for up to eight of them, so that the operator is read once per iteration for every field (the
     /// solve is bound by memory traffic). The region is the one around all fields' non-zero values. The report
     /// gives, per step, the iterations of the slowest field and the largest final residual.
-    pub fn smooth_many(&mut self, mesh: &MeshGraph, halo: &dyn Halo, fields: &mut [&mut [f64]]) -> Result<SmoothingReport> {
+    pub fn smooth_many(&mut self, mesh: &MeshGraph, halo: &dyn Comm, fields: &mut [&mut [f64]]) -> Result<SmoothingReport> {
         self.smooth_alongside(mesh, halo, fields, &mut [])
     }
 
@@ -522,7 +528,7 @@ impl Smoother {
     pub fn smooth_alongside(
         &mut self,
         mesh: &MeshGraph,
-        halo: &dyn Halo,
+        halo: &dyn Comm,
         fields: &mut [&mut [f64]],
         alongside: &mut [&mut [f64]],
     ) -> Result<SmoothingReport> {
@@ -636,7 +642,7 @@ impl Smoother {
     }
 
     /// Smooth a vector field's three components at once.
-    pub fn smooth_vector(&mut self, mesh: &MeshGraph, halo: &dyn Halo, field: &mut [[f64; 3]]) -> Result<()> {
+    pub fn smooth_vector(&mut self, mesh: &MeshGraph, halo: &dyn Comm, field: &mut [[f64; 3]]) -> Result<()> {
         let mut components: [Vec<f64>; 3] = std::array::from_fn(|c| field.iter().map(|v| v[c]).collect());
         let [a, b, c] = &mut components;
         self.smooth_many(mesh, halo, &mut [a, b, c])?;
@@ -653,7 +659,7 @@ impl Smoother {
     /// solved, on every rank) if the mesh has fewer than REGION_MIN_CELLS cells or the region would cover more
     /// than 3/4 of it, on any rank. The last region is kept when no rank's seeds or layers changed (a coupling
     /// step's second smoothing deposits in the cells of its first). Collective.
-    fn build_region(&mut self, mesh: &MeshGraph, halo: &dyn Halo, nonzero: impl Fn(usize) -> bool, layers: u32) -> bool {
+    fn build_region(&mut self, mesh: &MeshGraph, halo: &dyn Comm, nonzero: impl Fn(usize) -> bool, layers: u32) -> bool {
         let n = mesh.n_cells();
         let small = halo.sum(if n < REGION_MIN_CELLS { 1.0 } else { 0.0 });
         if small > 0.0 {
@@ -670,7 +676,7 @@ impl Smoother {
     }
 
     /// The region's cells and operator, for `build_region`.
-    fn grow_region(&mut self, mesh: &MeshGraph, halo: &dyn Halo, seeds: &mut Vec<u32>, layers: u32) -> bool {
+    fn grow_region(&mut self, mesh: &MeshGraph, halo: &dyn Comm, seeds: &mut Vec<u32>, layers: u32) -> bool {
         let n = mesh.n_cells();
         let w = &mut self.work;
         w.layer.clear();
@@ -686,7 +692,7 @@ impl Smoother {
             w.halo.send.clear();
             w.halo.send.extend(d.proc_cell.iter().map(|&c| f64::from(w.layer[c as usize])));
             w.halo.received.resize(n_proc, 0.0);
-            halo.exchange(mesh, 1, &w.halo.send, &mut w.halo.received);
+            halo.exchange_faces(mesh, 1, &w.halo.send, &mut w.halo.received);
             seeds.clear();
             for (&c, &remote) in d.proc_cell.iter().zip(&w.halo.received) {
                 let across = remote + 1.0;
@@ -707,7 +713,7 @@ impl Smoother {
         // Which processor faces have their other side in the neighbour's region.
         w.halo.send.clear();
         w.halo.send.extend(d.proc_cell.iter().map(|&c| if w.layer[c as usize] != u32::MAX { 1.0 } else { 0.0 }));
-        halo.exchange(mesh, 1, &w.halo.send, &mut w.halo.received);
+        halo.exchange_faces(mesh, 1, &w.halo.send, &mut w.halo.received);
         let received = &w.halo.received;
         self.region.restrict(d, &local, |f| received[f] == 1.0);
         true
@@ -743,7 +749,7 @@ fn grow(layer: &mut [u32], seeds: &[u32], layers: u32, faces: &[[u32; 2]], cell_
 /// q += (M − diag M) p for the K interleaved fields of `p`: each face subtracts dtau a_f p_j from q_i; a
 /// processor face takes p_j from the neighbour. Returns what the faces take from each field's p·q on this rank,
 /// 2 dtau a_f p_i p_j per face.
-fn add_faces<const K: usize>(op: &Operator, p: &[f64], q: &mut [f64], bufs: &mut HaloBuffers, mesh: &MeshGraph, halo: &dyn Halo) -> [f64; K] {
+fn add_faces<const K: usize>(op: &Operator, p: &[f64], q: &mut [f64], bufs: &mut HaloBuffers, mesh: &MeshGraph, halo: &dyn Comm) -> [f64; K] {
     exchange::<K>(op, mesh, halo, p, bufs);
     let (pc, qc) = (p.as_chunks::<K>().0, q.as_chunks_mut::<K>().0);
     let mut off = [0.0; K];
@@ -767,7 +773,7 @@ fn add_faces<const K: usize>(op: &Operator, p: &[f64], q: &mut [f64], bufs: &mut
 }
 
 /// Each entry of `parts` summed over all ranks, in one reduction.
-fn sum_over_ranks<const K: usize, const N: usize>(halo: &dyn Halo, parts: [[f64; K]; N]) -> [[f64; K]; N] {
+fn sum_over_ranks<const K: usize, const N: usize>(halo: &dyn Comm, parts: [[f64; K]; N]) -> [[f64; K]; N] {
     let mut flat: Vec<f64> = parts.iter().flatten().copied().collect();
     halo.sum_many(&mut flat);
     std::array::from_fn(|i| std::array::from_fn(|j| flat[K * i + j]))
@@ -786,7 +792,7 @@ struct Solve {
 }
 
 /// One backward-Euler step of K interleaved fields: solve, then the conservative update.
-fn implicit_step<const K: usize>(op: &Operator, w: &mut Work, mesh: &MeshGraph, halo: &dyn Halo, solve: &Solve) -> Result<(u32, f64)> {
+fn implicit_step<const K: usize>(op: &Operator, w: &mut Work, mesh: &MeshGraph, halo: &dyn Comm, solve: &Solve) -> Result<(u32, f64)> {
     let mut mean = [0.0; K];
     for cell in w.region_phi.chunks_exact(K) {
         for j in 0..K {
@@ -811,7 +817,7 @@ fn solve_step<const K: usize>(
     op: &Operator,
     w: &mut Work,
     mesh: &MeshGraph,
-    halo: &dyn Halo,
+    halo: &dyn Comm,
     mean: &[f64; K],
     solve: &Solve,
 ) -> Result<(u32, f64)> {
@@ -893,7 +899,7 @@ fn solve_step<const K: usize>(
     }
     let worst = res.iter().cloned().fold(0.0, f64::max);
     if worst > tolerance {
-        return Err(BridgeError::usage(format!(
+        return Err(BridgeError::Numerical(format!(
             "smoothing did not converge: residual {worst:e} after {it} iterations (tolerance {tolerance:e})"
         )));
     }
@@ -901,7 +907,7 @@ fn solve_step<const K: usize>(
 }
 
 /// phi_i += 1 / V_i sum_f dtau a_f (x_j − x_i) for each interleaved field: the step in conservative flux form.
-fn flux_update<const K: usize>(op: &Operator, w: &mut Work, mesh: &MeshGraph, halo: &dyn Halo) {
+fn flux_update<const K: usize>(op: &Operator, w: &mut Work, mesh: &MeshGraph, halo: &dyn Comm) {
     let Work { x, q, halo: bufs, region_phi: phi, .. } = w;
     exchange::<K>(op, mesh, halo, x, bufs);
     let (x, q, phi) = (x.as_chunks::<K>().0, q.as_chunks_mut::<K>().0, phi.as_chunks_mut::<K>().0);
@@ -941,7 +947,7 @@ struct HaloBuffers {
 /// processor faces) and receive the neighbours' values for those faces into `bufs.recv`, interleaved the same
 /// way, in one exchange. Every rank calls it, with or without processor faces, so that halos that synchronise
 /// all ranks (threads) work.
-fn exchange<const K: usize>(op: &Operator, mesh: &MeshGraph, halo: &dyn Halo, field: &[f64], bufs: &mut HaloBuffers) {
+fn exchange<const K: usize>(op: &Operator, mesh: &MeshGraph, halo: &dyn Comm, field: &[f64], bufs: &mut HaloBuffers) {
     let all = mesh.n_processor_faces();
     let field = field.as_chunks::<K>().0;
     bufs.send.clear();
@@ -951,7 +957,7 @@ fn exchange<const K: usize>(op: &Operator, mesh: &MeshGraph, halo: &dyn Halo, fi
     for (&c, &slot) in op.proc_cell.iter().zip(&op.proc_slot) {
         send[slot as usize] = field[c as usize];
     }
-    halo.exchange(mesh, K, &bufs.send, &mut bufs.received);
+    halo.exchange_faces(mesh, K, &bufs.send, &mut bufs.received);
     let received = bufs.received.as_chunks::<K>().0;
     bufs.recv.clear();
     bufs.recv.extend(op.proc_slot.iter().flat_map(|&slot| received[slot as usize]));

@@ -14,8 +14,30 @@ pub struct TrajectoryWriter {
     out: BufWriter<File>,
 }
 
-/// Numbers per row of the table, in the order of [`TRAJECTORY_COLUMNS`].
-pub const TRAJECTORY_NUMBERS: usize = 23;
+/// One row of the table, in the order of [`TRAJECTORY_COLUMNS`] (and the record each rank sends to rank 0).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct TrajectoryRow {
+    /// simulated time (s)
+    pub time: f64,
+    /// LAMMPS's atom tag
+    pub tag: f64,
+    /// diameter (m), density (kg/m^3), position (m), velocity (m/s)
+    pub d: f64,
+    pub rho: f64,
+    pub x: [f64; 3],
+    pub v: [f64; 3],
+    /// the fluid velocity (m/s) and fluid fraction at the particle
+    pub fluid_velocity: [f64; 3],
+    pub eps_f: f64,
+    /// the fluid force on it (N)
+    pub force: [f64; 3],
+    /// the part of that force whose reaction the fluid gets, drag and lift (N)
+    pub exchanged: [f64; 3],
+    /// the fluid's material acceleration DU_f/Dt at the particle (m/s^2, what the added mass of
+    /// `fix fluid/drag rhof` uses)
+    pub fluid_acceleration: [f64; 3],
+}
 
 /// Create `postProcessing/<folder>/<startTime>/<file>` in the case, as OpenFOAM's function objects lay out their
 /// output, and write its header lines.
@@ -36,13 +58,11 @@ impl TrajectoryWriter {
         Ok(TrajectoryWriter { path, out })
     }
 
-    /// Write rows of [`TRAJECTORY_NUMBERS`] numbers each: time (s), tag, diameter (m), density (kg/m^3), position
-    /// (m), velocity (m/s), fluid velocity and fluid fraction at the particle (m/s, −), the fluid force on it (N),
-    /// the part of that force whose reaction the fluid gets, drag and lift (N), and the fluid's material
-    /// acceleration DU_f/Dt at the particle (m/s^2, what the added mass of `fix fluid/drag rhof` uses).
-    pub fn write_rows(&mut self, rows: &[f64]) -> Result<()> {
+    /// Write rows.
+    pub fn write_rows(&mut self, rows: &[TrajectoryRow]) -> Result<()> {
         let error = || BridgeError::io(format!("write {}", self.path.display()));
-        for r in rows.chunks_exact(TRAJECTORY_NUMBERS) {
+        for row in rows {
+            let r: &[f64] = bytemuck::cast_slice(std::slice::from_ref(row));
             write!(self.out, "{:e} {}", r[0], r[1] as i64).map_err(error())?;
             for x in &r[2..] {
                 write!(self.out, " {x:e}").map_err(error())?;

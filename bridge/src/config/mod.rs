@@ -5,13 +5,12 @@
 //! keyword is an error that suggests the nearest known one, so a misspelling never silently falls back to a default.
 //! Where a keyword means the same as in SediFoam's `cloudProperties`, it has SediFoam's name.
 
-use crate::closures::DragModel;
+use crate::averaging::Smoothing;
+use crate::closures::{ClosureSettings, DragModel};
+pub use crate::error::CLOUD_PROPERTIES;
 use crate::error::{BridgeError, Result};
-use crate::interpolate::Interpolation;
+use crate::mesh::Interpolation;
 use std::path::PathBuf;
-
-/// File name of the coupling dictionary, relative to the case folder (used in error messages).
-pub const CLOUD_PROPERTIES: &str = "constant/cloudProperties";
 
 /// Settings of the coupling, all in SI units.
 #[derive(Clone, Debug, PartialEq)]
@@ -324,13 +323,24 @@ pub const KEYWORDS: &[Keyword] = &[
 
 impl CouplingConfig {
     /// The averaging's settings, for bandwidth `bandwidth` (m).
-    pub fn smoothing(&self, bandwidth: f64) -> crate::averaging::Smoothing {
-        crate::averaging::Smoothing {
-            bandwidth,
-            steps: self.diffusion_steps,
+    pub fn smoothing(&self, bandwidth: f64) -> Smoothing {
+        Smoothing {
             tensor: self.smooth_direction,
-            tolerance: self.diffusion_tolerance,
-            ..Default::default()
+            ..Smoothing::isotropic(bandwidth, self.diffusion_steps, self.diffusion_tolerance)
+        }
+    }
+
+    /// The closures' settings.
+    pub fn closures(&self) -> ClosureSettings {
+        ClosureSettings {
+            drag_model: self.drag_model,
+            drag: self.particle_drag,
+            lift: self.particle_lift,
+            lift_coefficient: self.lift_coefficient,
+            buoyancy: self.particle_buoyancy,
+            pressure_gradient: self.particle_pressure_grad,
+            interpolation: self.interpolation,
+            g: self.g,
         }
     }
 
@@ -453,34 +463,6 @@ fn edit_distance(a: &str, b: &str) -> usize {
     row[b.len()]
 }
 
-/// Properties of the carrier fluid, from `constant/transportProperties`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct FluidProperties {
-    /// `rhob`: fluid density (kg/m^3).
-    pub rho: f64,
-    /// `nu`: kinematic viscosity (m^2/s).
-    pub nu: f64,
-}
-
-impl FluidProperties {
-    pub fn new(rho: f64, nu: f64) -> Result<Self> {
-        for (name, v) in [("rhob", rho), ("nu", nu)] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(BridgeError::Dictionary {
-                    file: "constant/transportProperties".into(),
-                    entry: name.into(),
-                    message: format!("{v} is not a positive number"),
-                });
-            }
-        }
-        Ok(FluidProperties { rho, nu })
-    }
-    /// Dynamic viscosity mu = rho nu (Pa s).
-    pub fn mu(&self) -> f64 {
-        self.rho * self.nu
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -515,12 +497,5 @@ mod tests {
         assert!(msg.contains("'maybe' is not a switch"), "{msg}");
         let msg = c.set("dragModel", "Stoke").unwrap_err().to_string();
         assert!(msg.contains("unknown drag model 'Stoke'"), "{msg}");
-    }
-
-    #[test]
-    fn fluid_properties_must_be_positive() {
-        assert!(FluidProperties::new(1000.0, 1e-6).is_ok());
-        let msg = FluidProperties::new(1000.0, -1e-6).unwrap_err().to_string();
-        assert!(msg.contains("transportProperties: entry 'nu'"), "{msg}");
     }
 }

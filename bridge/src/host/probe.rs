@@ -8,12 +8,11 @@
 //! `granular` pair styles `fx fy fz` is the normal force on the first atom (its spring and dashpot) and `p1 p2 p3`
 //! the tangential force on it. Other pair styles have no contacts to report.
 
-use crate::closures::sphere_volume;
 use crate::error::{BridgeError, Result};
-use crate::exchange::{gather_to_root, SimulationBox};
-use crate::lammps::Lammps;
-use crate::snapshot::{Contacts, ParticleSnapshot};
-use mpi::topology::SimpleCommunicator;
+use crate::geom::{sphere_volume, SimulationBox};
+use crate::parallel::{gather_to_root, Comm};
+use super::Lammps;
+use crate::io::snapshot::{Contacts, ParticleSnapshot};
 
 const PAIRS: &str = "sedi_snapshot_pairs";
 const PAIR_IDS: &str = "sedi_snapshot_pair_ids";
@@ -56,7 +55,7 @@ impl SnapshotProbe {
     pub fn gather(
         &self,
         lammps: &Lammps,
-        comm: &SimpleCommunicator,
+        comm: &dyn Comm,
         fluid_force: impl Fn(i32) -> [f64; 3],
         with_contacts: bool,
     ) -> Result<Option<(ParticleSnapshot, Option<Contacts>)>> {
@@ -89,7 +88,7 @@ impl SnapshotProbe {
                 contact_rows.extend_from_slice(f);
             }
         }
-        let (Some(rows), Some(contact_rows)) = (gather_to_root(comm, rows), gather_to_root(comm, contact_rows)) else {
+        let (Some(rows), Some(contact_rows)) = (gather_to_root(comm, &rows), gather_to_root(comm, &contact_rows)) else {
             return Ok(None);
         };
         let (rows, contact_rows): (Vec<f64>, Vec<f64>) = (rows.concat(), contact_rows.concat());

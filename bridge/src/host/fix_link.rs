@@ -5,63 +5,16 @@
 //! (at the first DEM sub-step of a CFD step) and holds them, migrating with the atoms, over the sub-steps.
 //! The fix reaches this table through an opaque pointer handed to it when its style is registered.
 
+use crate::closures::HeldForce;
 use crate::error::{BridgeError, Result};
-use std::cell::{Cell, RefCell};
 use crate::tag_map::TagMap;
-
-/// What `fix fluid/drag` holds for one atom over the sub-steps of a CFD step (the layout of `sedi_fix_forces`'s
-/// output, in doubles). With the fix's default, it applies `force` at every sub-step. With `substep yes` it
-/// updates the drag with the atom's sub-step position x and velocity v:
-///   f = force + K ((x − x_n)·grad U_f − (v − v_n)),
-/// that is the drag K (U_f(x) − v) with U_f carried linearly from the coupling position x_n. With `rhof` the fix
-/// adds the added mass, implicitly, from `fluid_acceleration`.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct SediHeldForce {
-    /// the fluid force on the atom at the coupling step (N)
-    pub force: [f64; 3],
-    /// the drag's coefficient K (kg/s), drag = K (U_f − v)
-    pub drag_coefficient: f64,
-    /// the atom's position x_n (m) and velocity v_n (m/s) at the coupling step
-    pub position: [f64; 3],
-    pub velocity: [f64; 3],
-    /// grad U_f at the atom (1/s), row-major, grad[i][j] = dU_j/dx_i
-    pub velocity_gradient: [f64; 9],
-    /// the fluid's material acceleration DU_f/Dt at the atom (m/s^2)
-    pub fluid_acceleration: [f64; 3],
-}
-
-/// Doubles per atom in `sedi_fix_forces`'s output.
-pub const SEDI_HELD_DOUBLES: usize = std::mem::size_of::<SediHeldForce>() / std::mem::size_of::<f64>();
-
-impl SediHeldForce {
-    pub fn to_doubles(&self, out: &mut Vec<f64>) {
-        out.extend_from_slice(&self.force);
-        out.push(self.drag_coefficient);
-        out.extend_from_slice(&self.position);
-        out.extend_from_slice(&self.velocity);
-        out.extend_from_slice(&self.velocity_gradient);
-        out.extend_from_slice(&self.fluid_acceleration);
-    }
-
-    pub fn from_doubles(r: &[f64]) -> Self {
-        let three = |k: usize| [r[k], r[k + 1], r[k + 2]];
-        SediHeldForce {
-            force: three(0),
-            drag_coefficient: r[3],
-            position: three(4),
-            velocity: three(7),
-            velocity_gradient: std::array::from_fn(|k| r[10 + k]),
-            fluid_acceleration: three(19),
-        }
-    }
-}
+use std::cell::{Cell, RefCell};
 
 /// The forces of the atoms that LAMMPS owns on this rank, by tag.
 #[derive(Default)]
 pub struct ForceTable {
     generation: Cell<u64>,
-    forces: RefCell<TagMap<SediHeldForce>>,
+    forces: RefCell<TagMap<HeldForce>>,
     fix_instances: Cell<u32>,
     /// the carrier density (kg/m^3) a fix was given for the added mass, checked against the fluid's
     carrier_density: Cell<Option<f64>>,
@@ -71,7 +24,7 @@ pub struct ForceTable {
 
 impl ForceTable {
     /// Replace the published forces by `forces` (tag, record).
-    pub fn publish(&self, forces: impl IntoIterator<Item = (i32, SediHeldForce)>) {
+    pub fn publish(&self, forces: impl IntoIterator<Item = (i32, HeldForce)>) {
         let mut map = self.forces.borrow_mut();
         map.clear();
         map.extend(forces);
@@ -88,14 +41,14 @@ impl ForceTable {
     }
 
     /// Write the records of `tags` into `out` (SEDI_HELD_DOUBLES per tag).
-    pub fn lookup(&self, tags: &[i32], out: &mut [SediHeldForce]) -> Result<()> {
+    pub fn lookup(&self, tags: &[i32], out: &mut [HeldForce]) -> Result<()> {
         let start = std::time::Instant::now();
         let result = self.lookup_into(tags, out);
         self.lookup_seconds.set(self.lookup_seconds.get() + start.elapsed().as_secs_f64());
         result
     }
 
-    fn lookup_into(&self, tags: &[i32], out: &mut [SediHeldForce]) -> Result<()> {
+    fn lookup_into(&self, tags: &[i32], out: &mut [HeldForce]) -> Result<()> {
         if self.generation.get() == 0 {
             return Err(BridgeError::usage(
                 "fix fluid/drag asked for forces before the first coupling step (a 'run' in the LAMMPS input script \
@@ -129,40 +82,6 @@ impl ForceTable {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn lookup_by_tag_and_unknown_tag_is_named() {
-        let t = ForceTable::default();
-        let held = |f: [f64; 3]| SediHeldForce { force: f, ..Default::default() };
-        t.publish([(7, held([1.0, 2.0, 3.0])), (3, held([4.0, 5.0, 6.0]))]);
-        let mut out = [SediHeldForce::default(); 2];
-        t.lookup(&[3, 7], &mut out).unwrap();
-        assert_eq!(out, [held([4.0, 5.0, 6.0]), held([1.0, 2.0, 3.0])]);
-        let msg = t.lookup(&[9], &mut out[..1]).unwrap_err().to_string();
-        assert!(msg.starts_with("particle 9:"), "{msg}");
-    }
-
-    #[test]
-    fn held_force_round_trips_through_doubles() {
-        let h = SediHeldForce {
-            force: [1.0, 2.0, 3.0],
-            drag_coefficient: 4.0,
-            position: [5.0, 6.0, 7.0],
-            velocity: [8.0, 9.0, 10.0],
-            velocity_gradient: std::array::from_fn(|k| 11.0 + k as f64),
-            fluid_acceleration: [20.0, 21.0, 22.0],
-        };
-        let mut d = Vec::new();
-        h.to_doubles(&mut d);
-        assert_eq!(d.len(), SEDI_HELD_DOUBLES);
-        assert_eq!(d, (1..=22).map(f64::from).collect::<Vec<_>>());
-        assert_eq!(SediHeldForce::from_doubles(&d), h);
-    }
-}
-
 /// File name of the library that holds `fix fluid/drag`; it is installed beside libsedibridge.so.
 pub const FIX_LIBRARY: &str = "libsedi_lammps_fix.so";
 
@@ -193,7 +112,7 @@ pub struct FixLibrary {
 impl FixLibrary {
     /// Before a `run N pre no`: have every `fix fluid/drag` put the new forces into the atoms' forces, which the
     /// run's first half-step integrates (LAMMPS does no set-up for such a run).
-    pub fn refresh_forces(&self, lammps: &crate::lammps::Lammps) -> Result<()> {
+    pub fn refresh_forces(&self, lammps: &super::Lammps) -> Result<()> {
         if unsafe { (self.refresh)(lammps.raw()) } != 0 {
             return Err(BridgeError::Lammps("the fix library could not refresh the fluid forces".into()));
         }
@@ -201,7 +120,7 @@ impl FixLibrary {
     }
 
     /// The name of the pair style of `lammps`, if the script defines one.
-    pub fn pair_style(&self, lammps: &crate::lammps::Lammps) -> Option<String> {
+    pub fn pair_style(&self, lammps: &super::Lammps) -> Option<String> {
         let name = unsafe { (self.pair_style)(lammps.raw()) };
         (!name.is_null()).then(|| unsafe { std::ffi::CStr::from_ptr(name) }.to_string_lossy().into_owned())
     }
@@ -210,7 +129,7 @@ impl FixLibrary {
 /// Register the project's fix styles (`fluid/drag`) in a LAMMPS instance, so that its input scripts can use them.
 /// `ctx` is the force table of a coupled run, or null when LAMMPS runs without a fluid (the fix then refuses to be
 /// created, with a message that says why).
-pub fn register_fix_styles(lammps: &crate::lammps::Lammps, ctx: *mut ForceTable) -> Result<FixLibrary> {
+pub fn register_fix_styles(lammps: &super::Lammps, ctx: *mut ForceTable) -> Result<FixLibrary> {
     let path = fix_library_path()?;
     if !path.is_file() {
         return Err(BridgeError::File {
@@ -237,4 +156,21 @@ pub fn register_fix_styles(lammps: &crate::lammps::Lammps, ctx: *mut ForceTable)
         return Err(BridgeError::Lammps(format!("{} could not register fix fluid/drag", path.display())));
     }
     Ok(FixLibrary { refresh, pair_style })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lookup_by_tag_and_unknown_tag_is_named() {
+        let t = ForceTable::default();
+        let held = |f: [f64; 3]| HeldForce { force: f, ..Default::default() };
+        t.publish([(7, held([1.0, 2.0, 3.0])), (3, held([4.0, 5.0, 6.0]))]);
+        let mut out = [HeldForce::default(); 2];
+        t.lookup(&[3, 7], &mut out).unwrap();
+        assert_eq!(out, [held([4.0, 5.0, 6.0]), held([1.0, 2.0, 3.0])]);
+        let msg = t.lookup(&[9], &mut out[..1]).unwrap_err().to_string();
+        assert!(msg.starts_with("particle 9:"), "{msg}");
+    }
 }

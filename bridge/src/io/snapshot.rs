@@ -21,10 +21,9 @@
 //! contacts of `fix wall/gran`). The file is flushed after every snapshot and the XDMF file rewritten, so a run
 //! that stops keeps everything it wrote.
 
-use crate::closures::sphere_volume;
 use crate::error::{BridgeError, Result};
-use crate::exchange::SimulationBox;
-use crate::locate::PolyMesh;
+use crate::geom::{sphere_volume, SimulationBox};
+use crate::mesh::PolyMesh;
 use crate::tag_map::TagMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -122,6 +121,43 @@ pub struct FluidSnapshot {
     pub u_s: Vec<[f64; 3]>,
     /// kinematic pressure (m^2/s^2)
     pub p: Vec<f64>,
+}
+
+/// One cell's fluid fields as each rank sends them to rank 0 for the snapshot.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct FluidCell {
+    pub eps_s: f64,
+    /// fluid velocity (m/s)
+    pub u: [f64; 3],
+    /// solid velocity (m/s)
+    pub u_s: [f64; 3],
+    /// kinematic pressure (m^2/s^2)
+    pub p: f64,
+}
+
+impl FluidSnapshot {
+    /// The snapshot of cells in order.
+    pub fn of(cells: impl IntoIterator<Item = FluidCell>) -> Self {
+        let mut f = FluidSnapshot::default();
+        for c in cells {
+            f.eps_s.push(c.eps_s);
+            f.u.push(c.u);
+            f.u_s.push(c.u_s);
+            f.p.push(c.p);
+        }
+        f
+    }
+}
+
+/// One cell's geometry as each rank sends it to rank 0 for the snapshot's mesh.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct CellGeometry {
+    /// centre (m), volume (m^3) and vertical extent (m)
+    pub centre: [f64; 3],
+    pub volume: f64,
+    pub height: f64,
 }
 
 /// The fluid mesh as the file holds it.
@@ -611,12 +647,12 @@ mod tests {
         let p = |i: usize| mesh.points[hex[i] as usize];
         // VTK: the bottom quad's right-hand normal points toward the top face, and vertex 4+k is above k.
         let (a, b, d) = (p(0), p(1), p(3));
-        let n = crate::vector3::cross(crate::vector3::sub(b, a), crate::vector3::sub(d, a));
-        let up = crate::vector3::sub(p(4), a);
-        assert!(crate::vector3::dot(n, up) > 0.0, "bottom normal {n:?} does not point to the top {up:?}");
+        let n = crate::geom::cross(crate::geom::sub(b, a), crate::geom::sub(d, a));
+        let up = crate::geom::sub(p(4), a);
+        assert!(crate::geom::dot(n, up) > 0.0, "bottom normal {n:?} does not point to the top {up:?}");
         for k in 0..4 {
-            let e = crate::vector3::sub(p(4 + k), p(k));
-            assert!((crate::vector3::dot(e, e) - 1.0).abs() < 1e-12, "edge {k} is not a cube edge");
+            let e = crate::geom::sub(p(4 + k), p(k));
+            assert!((crate::geom::dot(e, e) - 1.0).abs() < 1e-12, "edge {k} is not a cube edge");
         }
     }
 

@@ -3,7 +3,7 @@
 //! `postProcessing/timing/<startTime>/timing.dat` and printed by the solver.
 
 use crate::error::{BridgeError, Result};
-use crate::output::create_table;
+use super::trajectory::create_table;
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::Path;

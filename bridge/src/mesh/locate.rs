@@ -9,7 +9,7 @@
 //! the nearest centre.
 
 use crate::error::{BridgeError, Result};
-use crate::vector3::{cross, dot, norm, sub};
+use crate::geom::{cross, dot, norm, sub};
 
 /// A polyhedral mesh in OpenFOAM's form: points, faces as vertex loops (ordered so that the right-hand normal
 /// points out of the owner), each face's owner cell and neighbour cell (−1 on a boundary).

@@ -1,16 +1,17 @@
-//! The C ABI of sedibridge: a thin layer over `Bridge` and `ForceTable`.
+//! The C ABI of sedibridge (libsedibridge.so): a thin layer over `Bridge` and `ForceTable`, for the solver and
+//! `fix fluid/drag`.
 //!
 //! Every entry point returns a `SediStatus`; on failure the message is available from `sedi_last_error` (per
 //! thread, valid until the next failure). No Rust panic crosses this boundary: a panic becomes
 //! `SEDI_STATUS_INTERNAL_ERROR` with its message.
 
-use crate::config::FluidProperties;
-use crate::coupling::{Bridge, CellFlow};
-use crate::error::{BridgeError, Result};
-use crate::fix_link::{ForceTable, SediHeldForce};
-use crate::locate::PolyMesh;
-use crate::mesh::{Face, MeshGraph, ProcessorFace, ProcessorPatch};
-use crate::timing::SediTimer;
+use sedibridge::closures::{CellFlow, FluidProperties, HeldForce};
+use sedibridge::error::{BridgeError, Result};
+use sedibridge::host::ForceTable;
+use sedibridge::io::heap::Counting;
+use sedibridge::io::timing::SediTimer;
+use sedibridge::mesh::{Face, MeshGraph, PolyMesh, ProcessorFace, ProcessorPatch};
+use sedibridge::step::Bridge;
 use std::cell::RefCell;
 use std::ffi::{c_char, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -31,7 +32,14 @@ pub enum SediStatus {
     IoError = 4,
     /// A bug in sedibridge (a caught panic).
     InternalError = 5,
+    /// A computation failed its own check (the averaging did not converge, momentum was not conserved, a count
+    /// is off): the run's state or its numerics are wrong, not the call.
+    NumericalError = 6,
 }
+
+/// The bridge's heap is counted (see `sedi_bridge_heap`).
+#[global_allocator]
+static HEAP: Counting = Counting;
 
 /// Opaque handle of one solver process's bridge.
 pub struct SediBridge(Bridge);
@@ -53,6 +61,7 @@ fn status_of(e: &BridgeError) -> SediStatus {
         | BridgeError::Particle { .. } => SediStatus::InputError,
         BridgeError::Lammps(_) => SediStatus::LammpsError,
         BridgeError::Usage(_) => SediStatus::UsageError,
+        BridgeError::Numerical(_) => SediStatus::NumericalError,
         BridgeError::Io { .. } | BridgeError::Hdf5 { .. } => SediStatus::IoError,
     }
 }
@@ -438,7 +447,7 @@ pub unsafe extern "C" fn sedi_fix_generation(ctx: *const ForceTable, out: *mut u
 
 /// What the fix holds for the atoms `tags` (n of them) over this CFD step, written to `held` (n records).
 #[no_mangle]
-pub unsafe extern "C" fn sedi_fix_forces(ctx: *const ForceTable, n: i32, tags: *const i32, held: *mut SediHeldForce) -> SediStatus {
+pub unsafe extern "C" fn sedi_fix_forces(ctx: *const ForceTable, n: i32, tags: *const i32, held: *mut HeldForce) -> SediStatus {
     guard(|| {
         let n = count(n, "n")?;
         let tags = slice(tags, n, "tags")?;

@@ -10,7 +10,7 @@ mod sys {
 }
 
 use crate::error::{BridgeError, Result};
-use crate::exchange::SimulationBox;
+use crate::geom::SimulationBox;
 use mpi::raw::AsRaw;
 use mpi::topology::SimpleCommunicator;
 use std::ffi::{c_void, CString};

@@ -1,0 +1,153 @@
+//! The per-grain loop of the coupled step: the fluid at each grain, and the forces on it.
+//!
+//! For each grain in cell c, with U_f the fluid velocity at the grain (the cell's, or corrected by its gradient),
+//! U_r = U_f − u_p the slip and eps_f the cell's fluid fraction:
+//!   f = K U_r + f_lift + f_buoyancy + f_pressure,
+//! with K the drag law's coefficient K(d, eps_f, |U_r|), f_lift Saffman's lift, f_buoyancy = −rho_f V_p g and
+//! f_pressure = −V_p (grad p + grad p_drive), each switchable. The fluid gets the reaction of drag and lift only
+//! (the `exchanged` part): buoyancy and the pressure force are already in its momentum equation.
+
+use super::{buoyancy, lift, pressure_gradient_force, ClosureError, DragModel, FluidProperties};
+use crate::geom::norm;
+use crate::mesh::{vector_at, Interpolation};
+
+/// Which forces act, and how: the closure entries of `constant/cloudProperties`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ClosureSettings {
+    pub drag_model: DragModel,
+    pub drag: bool,
+    pub lift: bool,
+    pub lift_coefficient: f64,
+    pub buoyancy: bool,
+    pub pressure_gradient: bool,
+    pub interpolation: Interpolation,
+    /// gravitational acceleration (m/s^2)
+    pub g: [f64; 3],
+}
+
+/// This rank's cell fields, as the solver hands them over at each coupling step.
+pub struct CellFlow<'a> {
+    /// fluid velocity U_f (m/s)
+    pub u: &'a [[f64; 3]],
+    /// its gradient, grad[i][j] = dU_j/dx_i (1/s)
+    pub grad_u: &'a [[[f64; 3]; 3]],
+    /// gradient of the solved pressure (Pa/m): without its hydrostatic part and without the drive's
+    pub grad_p: &'a [[f64; 3]],
+    /// the fluid's material acceleration DU_f/Dt (m/s^2)
+    pub ddt_u: &'a [[f64; 3]],
+}
+
+/// The grains whose forces are computed, each with the local cell that holds it.
+pub struct Grains<'a> {
+    pub tag: &'a [i32],
+    /// position (m) and velocity (m/s)
+    pub x: &'a [[f64; 3]],
+    pub v: &'a [[f64; 3]],
+    /// diameter (m)
+    pub d: &'a [f64],
+    pub cell: &'a [u32],
+}
+
+/// What `fix fluid/drag` holds for one atom over the sub-steps of a CFD step (the C ABI's `SediHeldForce`). With
+/// the fix's default, it applies `force` at every sub-step. With `substep yes` it updates the drag with the atom's
+/// sub-step position x and velocity v:
+///   f = force + K ((x − x_n)·grad U_f − (v − v_n)),
+/// that is the drag K (U_f(x) − v) with U_f carried linearly from the coupling position x_n. With `rhof` the fix
+/// adds the added mass C_vm rho_f V_p (DU_f/Dt − dv/dt), implicitly, from `fluid_acceleration`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct HeldForce {
+    /// the fluid force on the atom at the coupling step (N)
+    pub force: [f64; 3],
+    /// the drag's coefficient K (kg/s), drag = K (U_f − v)
+    pub drag_coefficient: f64,
+    /// the atom's position x_n (m) and velocity v_n (m/s) at the coupling step
+    pub position: [f64; 3],
+    pub velocity: [f64; 3],
+    /// grad U_f at the atom (1/s), row-major, grad[i][j] = dU_j/dx_i
+    pub velocity_gradient: [f64; 9],
+    /// the fluid's material acceleration DU_f/Dt at the atom (m/s^2)
+    pub fluid_acceleration: [f64; 3],
+}
+
+/// The forces of a set of grains, in their order.
+#[derive(Debug, Default)]
+pub struct GrainForces {
+    /// the records `fix fluid/drag` holds
+    pub held: Vec<HeldForce>,
+    /// the part of the force whose reaction the fluid gets, drag and lift (N)
+    pub exchanged: Vec<[f64; 3]>,
+    /// the fluid velocity at the grain (m/s)
+    pub fluid_velocity: Vec<[f64; 3]>,
+}
+
+/// The vorticity curl U (1/s) of a velocity gradient grad[i][j] = dU_j/dx_i.
+pub fn vorticity(g: &[[f64; 3]; 3]) -> [f64; 3] {
+    [g[1][2] - g[2][1], g[2][0] - g[0][2], g[0][1] - g[1][0]]
+}
+
+/// The forces on `grains` (see the module's equation), given the cell fields `flow`, the cell centres (m), the
+/// fluid fraction of each cell `eps_f`, the pressure gradient each cell's grains feel `grad_p_seen` (Pa/m: the
+/// solved pressure's, smoothed as the grains' volume is; used with the pressure force on) and the drive's
+/// gradient `drive_grad_p` (Pa/m).
+pub fn grain_forces(
+    s: &ClosureSettings,
+    fluid: &FluidProperties,
+    grains: &Grains,
+    flow: &CellFlow,
+    centres: &[[f64; 3]],
+    eps_f: &[f64],
+    grad_p_seen: &[[f64; 3]],
+    drive_grad_p: [f64; 3],
+) -> Result<GrainForces, ClosureError> {
+    let n = grains.tag.len();
+    let mut out = GrainForces {
+        held: Vec::with_capacity(n),
+        exchanged: Vec::with_capacity(n),
+        fluid_velocity: Vec::with_capacity(n),
+    };
+    for i in 0..n {
+        let c = grains.cell[i] as usize;
+        let (x, v, d) = (grains.x[i], grains.v[i], grains.d[i]);
+        let g = &flow.grad_u[c];
+        let u_f = vector_at(s.interpolation, flow.u[c], g, centres[c], x);
+        let slip: [f64; 3] = std::array::from_fn(|k| u_f[k] - v[k]);
+        let mut f = [0.0; 3];
+        let mut k = 0.0;
+        if s.drag {
+            if !(eps_f[c] > 0.0 && eps_f[c] <= 1.0) {
+                return Err(ClosureError::FluidFraction { tag: grains.tag[i], eps_f: eps_f[c] });
+            }
+            k = s.drag_model.coefficient(fluid, d, eps_f[c], norm(slip));
+            f = slip.map(|u| k * u);
+        }
+        if s.lift {
+            let l = lift(fluid, s.lift_coefficient, d, slip, vorticity(g));
+            (0..3).for_each(|j| f[j] += l[j]);
+        }
+        let exchanged = f;
+        if s.buoyancy {
+            let b = buoyancy(fluid, d, s.g);
+            (0..3).for_each(|j| f[j] += b[j]);
+        }
+        if s.pressure_gradient {
+            let grad_p: [f64; 3] = std::array::from_fn(|j| grad_p_seen[c][j] + drive_grad_p[j]);
+            let fp = pressure_gradient_force(d, grad_p);
+            (0..3).for_each(|j| f[j] += fp[j]);
+        }
+        if let Some(&value) = f.iter().chain(&u_f).find(|x| !x.is_finite()) {
+            return Err(ClosureError::NonFinite { tag: grains.tag[i], value });
+        }
+        out.held.push(HeldForce {
+            force: f,
+            drag_coefficient: k,
+            position: x,
+            velocity: v,
+            velocity_gradient: std::array::from_fn(|j| g[j / 3][j % 3]),
+            fluid_acceleration: flow.ddt_u[c],
+        });
+        out.exchanged.push(exchanged);
+        out.fluid_velocity.push(u_f);
+    }
+    Ok(out)
+}

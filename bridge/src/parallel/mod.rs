@@ -1,0 +1,95 @@
+//! Communication between the solver's ranks, behind one trait: exchanges across processor faces, global sums and
+//! maxima, all-to-all exchanges of typed records, and gathers. Three implementations: [`SerialComm`] (one rank, no
+//! MPI calls at all: the smoothing's reductions would dominate a small mesh otherwise), [`ThreadComm`] (ranks as
+//! threads of one process, so that routing and averaging on decomposed meshes are unit-tested without MPI) and
+//! [`MpiComm`] (production).
+//!
+//! Every exchange of records is sized by counts: no rank ever holds more than the records sent to it or by it.
+//! Records are plain old data ([`bytemuck::Pod`]): each message is one typed record per particle, sent as bytes.
+
+mod mpi_comm;
+mod rank_boxes;
+mod serial;
+mod thread;
+
+pub use mpi_comm::MpiComm;
+pub use rank_boxes::RankBoxes;
+pub use serial::SerialComm;
+pub use thread::ThreadComm;
+
+use crate::mesh::MeshGraph;
+use bytemuck::Pod;
+
+/// The ranks of one run. Every method is collective: all ranks call it, in the same order.
+pub trait Comm {
+    /// This rank, from 0.
+    fn rank(&self) -> usize;
+    /// The number of ranks.
+    fn size(&self) -> usize;
+    /// Send this rank's `k` values at each processor face; receive the neighbour's at each, in the same layout:
+    /// `k` per face (k fields interleaved), face after face, patch after patch, in the order of
+    /// [`MeshGraph::processor_patches`]. One message per patch carries all k fields.
+    fn exchange_faces(&self, mesh: &MeshGraph, k: usize, send: &[f64], recv: &mut [f64]);
+    /// Sum each entry over all ranks, in place; every rank gets the same bits.
+    fn sum_many(&self, local: &mut [f64]);
+    /// The largest of each entry over all ranks, in place.
+    fn max_many(&self, local: &mut [f64]);
+    /// Sum each count over all ranks, in place.
+    fn sum_counts(&self, local: &mut [u64]);
+    /// Send `send[r]` to rank r; return what every rank sent to this one, by source rank.
+    fn all_to_all_bytes(&self, send: &[Vec<u8>]) -> Vec<Vec<u8>>;
+    /// Every rank's `mine`, by rank, on every rank.
+    fn all_gather_bytes(&self, mine: &[u8]) -> Vec<Vec<u8>>;
+    /// Every rank's `part` on rank 0, which receives them in turn (so that it holds them all only when it must):
+    /// by rank on rank 0, None on the others.
+    fn gather_bytes_to_root(&self, part: &[u8]) -> Option<Vec<Vec<u8>>>;
+    /// Wait for every rank.
+    fn barrier(&self);
+
+    /// The sum of `local` over all ranks.
+    fn sum(&self, local: f64) -> f64 {
+        let mut v = [local];
+        self.sum_many(&mut v);
+        v[0]
+    }
+    /// The largest `local` over all ranks.
+    fn max(&self, local: f64) -> f64 {
+        let mut v = [local];
+        self.max_many(&mut v);
+        v[0]
+    }
+}
+
+fn records<T: Pod>(bytes: &[u8]) -> Vec<T> {
+    bytemuck::pod_collect_to_vec(bytes)
+}
+
+/// Send the records `send[r]` to rank r; return the records every rank sent to this one, by source rank.
+pub fn all_to_all<T: Pod>(comm: &dyn Comm, send: &[Vec<T>]) -> Vec<Vec<T>> {
+    debug_assert_eq!(send.len(), comm.size());
+    let bytes: Vec<Vec<u8>> = send.iter().map(|s| bytemuck::cast_slice(s).to_vec()).collect();
+    comm.all_to_all_bytes(&bytes).iter().map(|b| records(b)).collect()
+}
+
+/// Every rank's records `mine`, by rank, on every rank.
+pub fn all_gather<T: Pod>(comm: &dyn Comm, mine: &[T]) -> Vec<Vec<T>> {
+    comm.all_gather_bytes(bytemuck::cast_slice(mine)).iter().map(|b| records(b)).collect()
+}
+
+/// Every rank's records `part` on rank 0, by rank (see [`Comm::gather_bytes_to_root`]); None on the others.
+pub fn gather_to_root<T: Pod>(comm: &dyn Comm, part: &[T]) -> Option<Vec<Vec<T>>> {
+    comm.gather_bytes_to_root(bytemuck::cast_slice(part)).map(|parts| parts.iter().map(|b| records(b)).collect())
+}
+
+/// Tags the patches towards the same neighbour by their order (both sides list them in the same order).
+fn patch_tags(mesh: &MeshGraph) -> Vec<i32> {
+    let mut seen = std::collections::HashMap::new();
+    mesh.processor_patches()
+        .iter()
+        .map(|p| {
+            let t = seen.entry(p.neighbour_rank).or_insert(0);
+            *t += 1;
+            *t - 1
+        })
+        .collect()
+}

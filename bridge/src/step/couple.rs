@@ -1,0 +1,215 @@
+//! The coupling step itself: route the grains, average the particle phase onto the mesh, compute the grains'
+//! forces, send them back to LAMMPS, and average their reaction for the fluid.
+
+use super::routing::{owned_grains, reply, route, GrainState, Particles, StepAt};
+use super::Bridge;
+use crate::averaging::{deposit, fluid_fraction, Smoother};
+use crate::closures::{grain_forces, CellFlow, GrainForces, Grains};
+use crate::error::{BridgeError, Result};
+use crate::geom::{norm, sphere_volume};
+use crate::host::LocalAtoms;
+use crate::io::timing::SediTimer;
+use crate::mesh::MeshGraph;
+use crate::parallel::{Comm, RankBoxes};
+use std::time::Instant;
+
+impl CellFlow<'_> {
+    fn check(&self, n_cells: usize) -> Result<()> {
+        let sizes = [self.u.len(), self.grad_u.len(), self.grad_p.len(), self.ddt_u.len()];
+        if sizes.iter().any(|&n| n != n_cells) {
+            return Err(BridgeError::usage(format!("couple: {n_cells} cells, but fields of sizes {sizes:?} given")));
+        }
+        if let Some(i) = self.u.iter().position(|v| v.iter().any(|c| !c.is_finite())) {
+            return Err(BridgeError::usage(format!("couple: cell {i} has fluid velocity {:?}", self.u[i])));
+        }
+        Ok(())
+    }
+}
+
+/// Deposit the extensive per-grain `amounts` into their cells, turn them into densities and smooth them together,
+/// with the cell fields `alongside` sampled through the same kernels.
+fn average(
+    smoother: &mut Smoother,
+    mesh: &MeshGraph,
+    comm: &dyn Comm,
+    cells: &[i32],
+    amounts: &[Vec<f64>],
+    alongside: &mut [Vec<f64>],
+) -> Result<Vec<Vec<f64>>> {
+    let volumes = mesh.volumes();
+    let mut fields: Vec<Vec<f64>> = amounts
+        .iter()
+        .map(|amount| {
+            let mut field = vec![0.0; mesh.n_cells()];
+            deposit(cells, amount, &mut field);
+            for (f, v) in field.iter_mut().zip(volumes) {
+                *f /= v;
+            }
+            field
+        })
+        .collect();
+    let mut views: Vec<&mut [f64]> = fields.iter_mut().map(|f| f.as_mut_slice()).collect();
+    let mut along: Vec<&mut [f64]> = alongside.iter_mut().map(|f| f.as_mut_slice()).collect();
+    smoother.smooth_alongside(mesh, comm, &mut views, &mut along)?;
+    Ok(fields)
+}
+
+impl Bridge {
+    /// One coupling step at simulated time `time` (s), given this rank's cell fields: route the particles to the
+    /// ranks whose cells hold them, average them onto the mesh, compute their forces, and send the forces back to
+    /// LAMMPS's owner ranks, where `fix fluid/drag` takes them.
+    ///
+    /// The particle phase is averaged onto the mesh (deposition and diffusion smoothing): the solid fraction eps_s
+    /// (capped at maxPossibleAlpha), the solid velocity U_s and the drag coefficient Kd, for `cell_fields`; each
+    /// particle's drag uses eps_f = 1 − eps_s of its cell. On return, `force_density` (three per local cell) holds
+    /// the smoothed reaction of the particles' drag and lift on the fluid (N/m^3), whose integral is minus the
+    /// sum of those forces to 1e-10 (checked).
+    pub fn couple(&mut self, time: f64, flow: &CellFlow, force_density: &mut [[f64; 3]]) -> Result<()> {
+        let n_cells = self.mesh()?.n_cells();
+        flow.check(n_cells)?;
+        if force_density.len() != n_cells {
+            return Err(BridgeError::usage(format!("couple: {n_cells} cells but {} force densities", force_density.len())));
+        }
+        let at = StepAt { step: self.running()?.step, time };
+        let particles = self.route(at)?;
+        let (forces, eps_f) = self.couple_routed(at, &particles, flow, force_density)?;
+
+        let clock = Instant::now();
+        reply(self.comm.as_ref(), &particles, &forces.held, self.running()?.table());
+        self.timers.add(SediTimer::Routing, clock.elapsed().as_secs_f64());
+        self.write_trajectory(time, &particles, &forces, &eps_f)?;
+        self.running_mut()?.step += 1;
+        Ok(())
+    }
+
+    /// Route LAMMPS's atoms to the ranks whose cells hold them (see [`route`]), each searched from its cell at
+    /// the last step when this rank had it.
+    fn route(&mut self, at: StepAt) -> Result<Particles> {
+        let clock = Instant::now();
+        let (local, sim_box, natoms) = match self.running()?.lammps.as_ref() {
+            Some(lammps) => (lammps.local_atoms()?, Some(lammps.simulation_box()?), Some(lammps.natoms() as u64)),
+            None => (LocalAtoms::default(), None, None), // a prescribed bed: no discrete particles
+        };
+        let owned = owned_grains(&local, sim_box.as_ref())?;
+        if self.rank_boxes.is_none() {
+            self.rank_boxes = Some(RankBoxes::gather(self.comm.as_ref(), self.mesh_bounds));
+        }
+        self.timers.add(SediTimer::Routing, clock.elapsed().as_secs_f64());
+        let locator = self.locator.as_ref().ok_or_else(|| BridgeError::usage("the cells were not handed to the bridge"))?;
+        let last_cell = &self.last_cell;
+        let locate = |g: &GrainState| locator.locate(g.x, last_cell.get(&(g.tag as i32)).copied());
+        let boxes = self.rank_boxes.as_ref().expect("gathered above");
+        let particles = route(self.comm.as_ref(), boxes, &owned, natoms, at, locate, &mut self.timers)?;
+        self.most_grains = self.most_grains.max(particles.len());
+        self.last_cell = particles.tag.iter().copied().zip(particles.cell.iter().copied()).collect();
+        Ok(particles)
+    }
+
+    /// Average this rank's routed particles onto its cells and compute their forces (see `couple`); with them, the
+    /// fluid fraction at each particle.
+    fn couple_routed(
+        &mut self,
+        at: StepAt,
+        p: &Particles,
+        flow: &CellFlow,
+        force_density: &mut [[f64; 3]],
+    ) -> Result<(GrainForces, Vec<f64>)> {
+        let fluid = self.fluid.expect("checked at start");
+        let config = &self.config;
+        let mesh = self.mesh.as_ref().ok_or_else(|| BridgeError::usage("the mesh was not handed to the bridge"))?;
+        let n_cells = mesh.n_cells();
+        let comm = self.comm.as_ref();
+        let n = p.len();
+        let clock = Instant::now();
+        let cells: Vec<i32> = p.cell.iter().map(|&c| c as i32).collect();
+
+        // The averaging's bandwidth defaults to 4 times the largest diameter (the paper's b = 4 d).
+        if self.smoother.is_none() {
+            let bandwidth = match config.diffusion_bandwidth {
+                Some(b) => b,
+                None => 4.0 * comm.max(p.d.iter().cloned().fold(0.0, f64::max)),
+            };
+            let mut smoother = Smoother::new(mesh, &config.smoothing(bandwidth))?;
+            smoother.resume_layers(self.resumed.region_layers);
+            self.smoother = Some(smoother);
+        }
+        let smoother = self.smoother.as_mut().expect("built above");
+        let volumes = mesh.volumes();
+
+        // Solid fraction first, with the solid momentum: the drag of each particle depends on eps_f at it.
+        // Alongside, the pressure gradient the particles feel, sampled through the same kernels: the smoothing
+        // is self-adjoint (volume-weighted), so sum_i V_p (S grad p)(cell_i) = integral of eps_s grad p, and the
+        // particles' pressure force is exactly the complement of the fluid's −eps_f grad p: the mixture carries
+        // the whole gradient (a fluidised bed's pressure drop is its weight).
+        let particle_volume: Vec<f64> = p.d.iter().map(|d| sphere_volume(*d)).collect();
+        let mut grad_p: Vec<Vec<f64>> = if config.particle_pressure_grad {
+            (0..3).map(|k| flow.grad_p.iter().map(|g| g[k]).collect()).collect()
+        } else {
+            Vec::new()
+        };
+        let momentum = |k: usize| (0..n).map(|i| particle_volume[i] * p.v[i][k]).collect();
+        let amounts = [particle_volume.clone(), momentum(0), momentum(1), momentum(2)];
+        let mut phase = average(smoother, mesh, comm, &cells, &amounts, &mut grad_p)?.into_iter();
+        let solid = phase.next().expect("four fields");
+        let momentum: Vec<Vec<f64>> = phase.collect();
+        let mut eps_f_cells = vec![0.0; n_cells];
+        // The smoothing's solution is exact to its tolerance, relative to the field: 100 times that is noise.
+        let largest = solid.iter().cloned().fold(0.0, f64::max);
+        fluid_fraction(&solid, config.max_possible_alpha, 100.0 * config.diffusion_tolerance * largest, &mut eps_f_cells)?;
+        let grad_p_seen: Vec<[f64; 3]> = if config.particle_pressure_grad {
+            (0..n_cells).map(|c| [grad_p[0][c], grad_p[1][c], grad_p[2][c]]).collect()
+        } else {
+            Vec::new()
+        };
+        self.timers.add(SediTimer::Averaging, clock.elapsed().as_secs_f64());
+
+        // Forces on the particles: drag (implicit coefficient K), lift, buoyancy, the pressure gradient.
+        let clock = Instant::now();
+        let grains = Grains { tag: &p.tag, x: &p.x, v: &p.v, d: &p.d, cell: &p.cell };
+        let drive_grad_p = self.drive_acceleration.map(|a| -fluid.rho * a);
+        let forces = grain_forces(&config.closures(), &fluid, &grains, flow, mesh.centres(), &eps_f_cells, &grad_p_seen, drive_grad_p)
+            .map_err(|e| BridgeError::from(e).at_step(at.step, at.time))?;
+        self.timers.add(SediTimer::Closures, clock.elapsed().as_secs_f64());
+
+        // The particle phase on the mesh: eps_s, U_s = (V_p u_p averaged) / eps_s, Kd = (K averaged) / rho_f,
+        // and the reaction, minus the averaged drag and lift.
+        let clock = Instant::now();
+        let reaction = |k: usize| forces.exchanged.iter().map(|f| -f[k]).collect();
+        let amounts = [forces.held.iter().map(|h| h.drag_coefficient).collect(), reaction(0), reaction(1), reaction(2)];
+        let mut exchanged = average(smoother, mesh, comm, &cells, &amounts, &mut [])?.into_iter();
+        let k_d = exchanged.next().expect("four fields");
+        let r: Vec<Vec<f64>> = exchanged.collect();
+        // The reaction conserves momentum: its integral is minus the sum of the forces, over all ranks.
+        let mut sums = [0.0; 7];
+        for j in 0..n_cells {
+            force_density[j] = [r[0][j], r[1][j], r[2][j]];
+            for c in 0..3 {
+                sums[c] += force_density[j][c] * volumes[j];
+            }
+        }
+        for f in &forces.exchanged {
+            for c in 0..3 {
+                sums[3 + c] += f[c];
+            }
+            sums[6] += norm(*f);
+        }
+        comm.sum_many(&mut sums);
+        let (integral, sum_forces, magnitude) = ([sums[0], sums[1], sums[2]], [sums[3], sums[4], sums[5]], sums[6]);
+        let imbalance = (0..3).map(|c| (integral[c] + sum_forces[c]).abs()).fold(0.0, f64::max);
+        if imbalance > 1e-10 * magnitude {
+            return Err(BridgeError::Numerical(format!(
+                "CFD step {}: the averaged reaction integrates to {integral:?} N but the particles' drag and \
+                 lift sum to {sum_forces:?} N (imbalance {imbalance:e} N, more than 1e-10 of {magnitude:e} N)",
+                at.step
+            )));
+        }
+        self.timers.add(SediTimer::Averaging, clock.elapsed().as_secs_f64());
+        for j in 0..n_cells {
+            self.eps_s[j] = (1.0 - eps_f_cells[j]).max(0.0);
+            self.k_d[j] = k_d[j] / fluid.rho;
+            self.u_s[j] = if solid[j] > 0.0 { std::array::from_fn(|c| momentum[c][j] / solid[j]) } else { [0.0; 3] };
+        }
+        let eps_f = p.cell.iter().map(|&c| eps_f_cells[c as usize]).collect();
+        Ok((forces, eps_f))
+    }
+}

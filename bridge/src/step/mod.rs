@@ -1,0 +1,267 @@
+//! One coupled run: the bridge's state, and the per-CFD-step exchange with the solver.
+//!
+//! A coupling step (after SediFoam's algorithm), driven by the solver, one room per hop:
+//! 1. [`routing`]: the grains' state at t_n goes from LAMMPS's owner ranks to the ranks whose part of the mesh
+//!    holds them, which find their cells;
+//! 2. [`couple`]: the particle phase averaged onto the mesh, the forces from the closures with the fluid the
+//!    solver handed over, and the reaction for the fluid; the forces go back to the owner ranks, where
+//!    `fix fluid/drag` takes them;
+//! 3. the solver advances the fluid to t_{n+1} with that source ([`cell_fields`] gives it the particle phase);
+//! 4. [`Bridge::evolve`]: LAMMPS runs the M = dt_CFD / dt_DEM sub-steps, the fix holding the forces of step 2.
+//!
+//! At the write times, [`writing`] writes LAMMPS's restart, the averaging's state beside it and the snapshot.
+
+mod cell_fields;
+mod couple;
+pub mod routing;
+mod run;
+mod writing;
+
+pub use run::{substeps, LAMMPS_RESTART_DIR};
+
+use crate::averaging::Smoother;
+use crate::closures::FluidProperties;
+use crate::config::CouplingConfig;
+use crate::error::{BridgeError, Result, CLOUD_PROPERTIES};
+use crate::geom::{bounds_of, norm, Bounds};
+use crate::io::heap;
+use crate::io::restart::{averaging_state_file, AveragingState};
+use crate::io::snapshot::CellShapes;
+use crate::io::timing::{SediTimer, Timers, TimingWriter};
+use crate::mesh::{CellLocator, MeshGraph, PolyMesh};
+use crate::parallel::{Comm, MpiComm, RankBoxes, SerialComm};
+use crate::tag_map::TagMap;
+use mpi::environment::Universe;
+use mpi::topology::{Communicator, SimpleCommunicator};
+use run::{CoupledRun, Start};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// The bridge of one solver process.
+pub struct Bridge {
+    case_dir: PathBuf,
+    config: CouplingConfig,
+    fluid: Option<FluidProperties>,
+    mesh: Option<MeshGraph>,
+    /// this rank's cells as polyhedra, for finding each particle's cell, and each local particle's last cell
+    locator: Option<CellLocator>,
+    /// this rank's cells for the snapshot file: vertical extents, and vertices and hexahedra when all are hexahedra
+    cell_shapes: Option<CellShapes>,
+    /// the bounding box of this rank's cells, and every rank's (gathered at the first coupling step)
+    mesh_bounds: Bounds,
+    rank_boxes: Option<RankBoxes>,
+    /// the cell of each particle this rank coupled at the last step, the start of the next step's search
+    last_cell: TagMap<u32>,
+    /// built at the first coupling step (its default bandwidth depends on the particles)
+    smoother: Option<Smoother>,
+    /// the averaging's state read back with a restart, for the smoother when it is built
+    resumed: AveragingState,
+    /// the particle phase of the last coupling step, per cell: eps_s, U_s (m/s), Kd (1/s)
+    eps_s: Vec<f64>,
+    u_s: Vec<[f64; 3]>,
+    k_d: Vec<f64>,
+    /// the drive's acceleration −grad(p_drive)/rho_f (m/s^2) of the current CFD step
+    drive_acceleration: [f64; 3],
+    timers: Timers,
+    /// the most grains this rank has coupled in a step
+    most_grains: usize,
+    timing: Option<TimingWriter>,
+    run: Option<CoupledRun>,
+    /// the solver's ranks for the bridge's own messages: MPI, or on one rank no MPI calls at all (the smoothing's
+    /// reductions dominate small meshes otherwise)
+    comm: Box<dyn Comm>,
+    /// the communicator LAMMPS runs on
+    world: SimpleCommunicator,
+    /// Set when the bridge itself initialised MPI (a serial solver run); finalises MPI when dropped, last.
+    _universe: Option<Universe>,
+}
+
+impl Bridge {
+    /// Create the bridge of the case in `case_dir`, initialising MPI if the solver did not (serial run).
+    pub fn new(case_dir: &Path) -> Result<Self> {
+        let universe = if mpi::is_initialized() { None } else { mpi::initialize() };
+        let world = SimpleCommunicator::world().duplicate();
+        let comm: Box<dyn Comm> =
+            if world.size() > 1 { Box::new(MpiComm::new(world.duplicate())) } else { Box::new(SerialComm) };
+        Ok(Bridge {
+            case_dir: case_dir.to_path_buf(),
+            config: CouplingConfig::default(),
+            fluid: None,
+            mesh: None,
+            locator: None,
+            cell_shapes: None,
+            mesh_bounds: bounds_of(&[]),
+            rank_boxes: None,
+            last_cell: TagMap::default(),
+            smoother: None,
+            resumed: AveragingState::default(),
+            eps_s: Vec::new(),
+            u_s: Vec::new(),
+            k_d: Vec::new(),
+            drive_acceleration: [0.0; 3],
+            timers: Timers::default(),
+            most_grains: 0,
+            timing: None,
+            run: None,
+            comm,
+            world,
+            _universe: universe,
+        })
+    }
+
+    pub fn config_mut(&mut self) -> Result<&mut CouplingConfig> {
+        if self.run.is_some() {
+            return Err(BridgeError::usage("the coupling dictionary cannot change once the run has started"));
+        }
+        Ok(&mut self.config)
+    }
+
+    pub fn set_fluid(&mut self, fluid: FluidProperties) {
+        self.fluid = Some(fluid);
+    }
+
+    /// The drive's acceleration a = −grad(p_drive)/rho_f (m/s^2) for the next coupling step.
+    pub fn set_drive_acceleration(&mut self, a: [f64; 3]) -> Result<()> {
+        if a.iter().any(|c| !c.is_finite()) {
+            return Err(BridgeError::usage(format!("drive acceleration {a:?} is not finite")));
+        }
+        self.drive_acceleration = a;
+        Ok(())
+    }
+
+    /// Hand the bridge this rank's part of the mesh.
+    pub fn set_mesh(&mut self, mesh: MeshGraph) {
+        let n = mesh.n_cells();
+        self.eps_s = vec![0.0; n];
+        self.u_s = vec![[0.0; 3]; n];
+        self.k_d = vec![0.0; n];
+        self.mesh = Some(mesh);
+        self.smoother = None;
+    }
+
+    /// Hand the bridge this rank's cells as polyhedra, for locating the particles.
+    pub fn set_polymesh(&mut self, mesh: &PolyMesh) -> Result<()> {
+        self.locator = Some(CellLocator::new(mesh)?);
+        self.cell_shapes = Some(CellShapes::of(mesh));
+        self.mesh_bounds = bounds_of(&mesh.points);
+        self.rank_boxes = None;
+        self.last_cell.clear();
+        Ok(())
+    }
+
+    fn mesh(&self) -> Result<&MeshGraph> {
+        self.mesh.as_ref().ok_or_else(|| BridgeError::usage("the mesh was not handed to the bridge"))
+    }
+
+    fn running(&self) -> Result<&CoupledRun> {
+        self.run.as_ref().ok_or_else(|| BridgeError::usage("the coupled run has not been started"))
+    }
+    fn running_mut(&mut self) -> Result<&mut CoupledRun> {
+        self.run.as_mut().ok_or_else(|| BridgeError::usage("the coupled run has not been started"))
+    }
+
+    /// Open LAMMPS, register `fix fluid/drag`, run the case's input script and check that the two codes agree.
+    /// `start_time` is the solver's start time as it names its time folders.
+    pub fn start(&mut self, dt_cfd: f64, start_time: &str) -> Result<()> {
+        if self.run.is_some() {
+            return Err(BridgeError::usage("the coupled run has already started"));
+        }
+        let Some(fluid) = self.fluid else {
+            return Err(BridgeError::usage("the fluid properties were not set before the start"));
+        };
+        // The averaging's settings are checked now, before LAMMPS starts (its bandwidth may wait for the
+        // particles' diameters).
+        let smoothing = self.config.smoothing(self.config.diffusion_bandwidth.unwrap_or(0.0));
+        Smoother::new(self.mesh()?, &smoothing)?;
+        if self.comm.rank() == 0 {
+            self.timing = Some(TimingWriter::create(&self.case_dir, start_time)?);
+        }
+        if self.config.prescribed() {
+            if self.config.prescribed_diameter <= 0.0 {
+                return Err(BridgeError::Dictionary {
+                    file: CLOUD_PROPERTIES.into(),
+                    entry: "prescribedDiameter".into(),
+                    message: "is needed with prescribedSolidFraction (the particle diameter, m)".into(),
+                });
+            }
+            if self.config.prescribed_bed_height.is_some() && norm(self.config.g) == 0.0 {
+                return Err(BridgeError::Dictionary {
+                    file: CLOUD_PROPERTIES.into(),
+                    entry: "prescribedBedHeight".into(),
+                    message: "is measured against gravity, but g is zero: give g its direction".into(),
+                });
+            }
+            self.run = Some(CoupledRun::prescribed());
+            return Ok(());
+        }
+        run::lammps_input(&self.case_dir, &self.config)?;
+        let restart = run::lammps_restart_file(&self.case_dir, start_time)?;
+        if let Some(file) = &restart {
+            self.resumed = AveragingState::read(&averaging_state_file(file))?;
+        }
+        let start = Start {
+            case_dir: &self.case_dir,
+            config: &self.config,
+            rho_f: fluid.rho,
+            dt_cfd,
+            start_time,
+            restart: restart.as_deref(),
+            rank: self.comm.rank(),
+        };
+        self.run = Some(CoupledRun::open(self.world.duplicate(), &start)?);
+        Ok(())
+    }
+
+    /// DEM sub-steps per CFD step.
+    pub fn substeps(&self) -> Result<u64> {
+        Ok(self.running()?.substeps)
+    }
+
+    /// Advance LAMMPS by the M sub-steps of one CFD step, with the forces of the last `couple` held.
+    pub fn evolve(&mut self) -> Result<()> {
+        let run = self.running_mut()?;
+        if run.table().generation() != run.step {
+            return Err(BridgeError::usage("evolve: couple the particles to the fluid first, once per CFD step"));
+        }
+        let pre = if run.needs_setup { "yes" } else { "no" };
+        run.needs_setup = false;
+        if let Some(lammps) = run.lammps.as_ref() {
+            let (clock, fetched) = (Instant::now(), run.table().lookup_seconds());
+            if let Some(fix) = run.fix_library.as_ref() {
+                fix.refresh_forces(lammps)?;
+            }
+            lammps.command(&format!("run {} pre {pre} post no", run.substeps))?;
+            let exchange = run.table().lookup_seconds() - fetched;
+            self.timers.add(SediTimer::FixExchange, exchange);
+            self.timers.add(SediTimer::Dem, clock.elapsed().as_secs_f64() - exchange);
+        }
+        Ok(())
+    }
+
+    /// Add wall time measured by the solver (the fluid, the cell location).
+    pub fn add_time(&mut self, part: SediTimer, seconds: f64) {
+        self.timers.add(part, seconds);
+    }
+
+    /// The bridge's heap (collective): the most any rank's has held (B), and the most per grain on a rank (its peak
+    /// over the most grains it coupled in a step, B; 0 before any).
+    pub fn heap(&self) -> [f64; 2] {
+        let peak = heap::bytes().1 as f64;
+        let per_grain = if self.most_grains > 0 { peak / self.most_grains as f64 } else { 0.0 };
+        let mut most = [peak, per_grain];
+        self.comm.max_many(&mut most);
+        most
+    }
+
+    /// The timing so far, the slowest rank's per part (collective): written as a row of the timing file at
+    /// simulated time `time` and returned.
+    pub fn timing(&mut self, time: f64) -> Result<Timers> {
+        let mut slowest = self.timers.clone();
+        self.comm.max_many(&mut slowest.seconds);
+        let steps = self.running()?.step;
+        if let Some(out) = self.timing.as_mut() {
+            out.write(time, steps, &slowest)?;
+        }
+        Ok(slowest)
+    }
+}

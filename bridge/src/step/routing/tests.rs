@@ -1,0 +1,162 @@
+use super::*;
+use crate::parallel::ThreadComm;
+use crate::testing::uniform;
+
+/// Three fluid ranks, rank r holding the slab r <= x <= r + 1 of a box 3 x 1 x 1 m, periodic along x, in cells
+/// 0.25 m long; LAMMPS's rank of a grain is its tag modulo 3, whatever its position.
+const RANKS: usize = 3;
+const CELL: f64 = 0.25;
+
+fn sim_box() -> SimulationBox {
+    SimulationBox { lo: [0.0; 3], hi: [3.0, 1.0, 1.0], periodic: [true, false, false] }
+}
+
+fn rank_boxes() -> RankBoxes {
+    RankBoxes::new((0..RANKS).map(|r| [[r as f64, 0.0, 0.0], [r as f64 + 1.0, 1.0, 1.0]]).collect())
+}
+
+/// The local cell of a point in rank r's slab, borders included (a grain on a border is found by both ranks).
+fn slab_cell(rank: usize, x: [f64; 3]) -> Option<u32> {
+    let s = x[0] - rank as f64;
+    ((0.0..=1.0).contains(&s) && (0.0..=1.0).contains(&x[1])).then(|| ((s / CELL) as u32).min(3))
+}
+
+fn atom(tag: i32, x: [f64; 3]) -> (i32, [f64; 3]) {
+    (tag, x)
+}
+
+/// The grains: one crossing to another rank than its owner's, one on the border of ranks 0 and 1, two outside
+/// the periodic box on either side, and random ones.
+fn grains() -> Vec<(i32, [f64; 3])> {
+    let mut g = vec![
+        atom(1, [0.5, 0.5, 0.5]),  // owned by rank 1, in rank 0's slab
+        atom(2, [1.0, 0.5, 0.5]),  // on the border of ranks 0 and 1
+        atom(3, [3.2, 0.5, 0.5]),  // beyond the periodic side: x = 0.2, rank 0
+        atom(4, [-0.1, 0.5, 0.5]), // before it: x = 2.9, rank 2
+        atom(5, [2.5, 0.5, 0.5]),  // owned by rank 2, in its own slab
+    ];
+    let mut rnd = uniform(7);
+    g.extend((6..60).map(|tag| atom(tag, [5.0 * rnd() - 1.0, rnd(), rnd()])));
+    g
+}
+
+fn local_atoms(rank: usize, all: &[(i32, [f64; 3])]) -> LocalAtoms {
+    let mine: Vec<&(i32, [f64; 3])> = all.iter().filter(|(tag, _)| *tag as usize % RANKS == rank).collect();
+    LocalAtoms {
+        tag: mine.iter().map(|a| a.0).collect(),
+        x: mine.iter().map(|a| a.1).collect(),
+        v: mine.iter().map(|a| [f64::from(a.0), 0.0, 0.0]).collect(),
+        radius: vec![1e-4; mine.len()],
+        mass: vec![2650.0 * sphere_volume(2e-4); mine.len()],
+    }
+}
+
+/// Route `all` on the thread ranks; each rank's particles, or its error.
+fn route_on_threads(all: &[(i32, [f64; 3])], at: StepAt) -> Vec<Result<Particles>> {
+    let boxes = rank_boxes();
+    std::thread::scope(|scope| {
+        let handles: Vec<_> = ThreadComm::group(RANKS)
+            .into_iter()
+            .enumerate()
+            .map(|(rank, comm)| {
+                let boxes = &boxes;
+                scope.spawn(move || {
+                    let owned = owned_grains(&local_atoms(rank, all), Some(&sim_box()))?;
+                    let mut timers = Timers::default();
+                    route(&comm, boxes, &owned, Some(all.len() as u64), at, |g| slab_cell(rank, g.x), &mut timers)
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    })
+}
+
+/// Every grain is coupled exactly once, by the lowest rank whose cells hold its position mapped into the periodic
+/// box, with the cell there, its state, and the LAMMPS rank its force must go back to.
+#[test]
+fn grains_cross_borders_wrap_and_are_coupled_once() {
+    let all = grains();
+    let parts: Vec<Particles> = route_on_threads(&all, StepAt { step: 3, time: 0.1 }).into_iter().map(|p| p.unwrap()).collect();
+    let mut coupled: Vec<i32> = parts.iter().flat_map(|p| p.tag.iter().copied()).collect();
+    coupled.sort_unstable();
+    assert_eq!(coupled, (1..60).collect::<Vec<i32>>(), "each grain once");
+    for (rank, p) in parts.iter().enumerate() {
+        assert!(p.tag.windows(2).all(|w| w[0] < w[1]), "sorted by tag");
+        for i in 0..p.len() {
+            let x = sim_box().wrap(all[(p.tag[i] - 1) as usize].1);
+            assert_eq!(p.x[i], x);
+            let lowest = (0..RANKS).find(|&r| slab_cell(r, x).is_some()).unwrap();
+            assert_eq!(rank, lowest, "grain {} at {x:?}", p.tag[i]);
+            assert_eq!(Some(p.cell[i]), slab_cell(rank, x));
+            assert_eq!(p.lammps_rank[i] as usize, p.tag[i] as usize % RANKS);
+            assert_eq!(p.v[i], [f64::from(p.tag[i]), 0.0, 0.0]);
+            assert!((p.d[i] - 2e-4).abs() < 1e-18 && (p.rho[i] - 2650.0).abs() < 1e-9);
+        }
+    }
+    let on = |tag: i32| parts.iter().position(|p| p.tag.contains(&tag)).unwrap();
+    assert_eq!((on(1), on(2), on(3), on(4), on(5)), (0, 0, 0, 2, 2));
+    let p0 = &parts[0];
+    let k = p0.tag.iter().position(|&t| t == 3).unwrap();
+    assert!((p0.x[k][0] - 0.2).abs() < 1e-12, "wrapped: {:?}", p0.x[k]);
+}
+
+/// A grain outside every rank's mesh, or inside a rank's box but in none of its cells, is an error that names it,
+/// its position, the step and the time, on every rank (none is left waiting in a collective).
+#[test]
+fn a_grain_outside_the_mesh_is_named() {
+    let at = StepAt { step: 7, time: 0.5 };
+    let mut all = grains();
+    all[10].1 = [1.5, 2.0, 0.5]; // above every slab (tag 11, owned by rank 2)
+    for result in route_on_threads(&all, at) {
+        let e = result.unwrap_err().to_string();
+        assert_eq!(e, "particle 11: at [1.5, 2.0, 0.5] m, outside the fluid mesh at CFD step 7 (t = 0.5 s)");
+    }
+}
+
+/// The held forces go back to the LAMMPS rank of each grain, whichever fluid rank coupled it.
+#[test]
+fn forces_reach_the_owner_ranks() {
+    let all = grains();
+    let boxes = rank_boxes();
+    std::thread::scope(|scope| {
+        for (rank, comm) in ThreadComm::group(RANKS).into_iter().enumerate() {
+            let (all, boxes) = (&all, &boxes);
+            scope.spawn(move || {
+                let local = local_atoms(rank, all);
+                let owned = owned_grains(&local, Some(&sim_box())).unwrap();
+                let at = StepAt { step: 0, time: 0.0 };
+                let mut timers = Timers::default();
+                let p = route(&comm, boxes, &owned, None, at, |g| slab_cell(rank, g.x), &mut timers).unwrap();
+                let held: Vec<HeldForce> =
+                    p.tag.iter().map(|&t| HeldForce { force: [f64::from(t), rank as f64, 0.0], ..Default::default() }).collect();
+                let table = ForceTable::default();
+                reply(&comm, &p, &held, &table);
+                let mut out = vec![HeldForce::default(); local.tag.len()];
+                table.lookup(&local.tag, &mut out).unwrap();
+                for (tag, h) in local.tag.iter().zip(&out) {
+                    assert_eq!(h.force[0], f64::from(*tag));
+                }
+            });
+        }
+    });
+}
+
+#[test]
+fn count_mismatch_names_the_step_and_counts() {
+    assert!(check_count(3, 10, 10, 10).is_ok());
+    let msg = check_count(7, 10, 10, 9).unwrap_err().to_string();
+    assert!(msg.contains("CFD step 7") && msg.contains("10 atoms") && msg.contains("coupled 9"), "{msg}");
+}
+
+#[test]
+fn non_finite_particle_state_names_the_tag() {
+    let local = LocalAtoms {
+        tag: vec![42],
+        x: vec![[f64::NAN, 0.0, 0.0]],
+        v: vec![[0.0; 3]],
+        radius: vec![1e-4],
+        mass: vec![1e-8],
+    };
+    let msg = owned_grains(&local, None).unwrap_err().to_string();
+    assert!(msg.starts_with("particle 42: non-finite"), "{msg}");
+}
