@@ -1,0 +1,45 @@
+//! `sedi-post profiles`: the horizontally averaged profiles at given wave phases.
+
+use super::fluid::{fluid_snapshots, layers_at, reference};
+use super::{after_spinup, phase_name, Result};
+use crate::ProfilesArgs;
+use sedipost::series::Series;
+use sedipost::{eulerian, table};
+
+/// Writes profiles_phase_<phase>.dat for each phase: the mean over the periods from the spin-up on.
+pub fn run(args: ProfilesArgs) -> Result<()> {
+    let ProfilesArgs { files, timing, phases, bed, out } = args;
+    let s = Series::open(&files.files)?;
+    let fl = fluid_snapshots(&s)?;
+    let r = reference(&s, &fl, &bed)?;
+    let with: Vec<usize> = after_spinup(&fl.with.iter().map(|&i| s.times()[i]).collect::<Vec<_>>(), timing.period, timing.spinup)
+        .into_iter()
+        .map(|k| fl.with[k])
+        .collect();
+    let times: Vec<f64> = with.iter().map(|&i| s.times()[i]).collect();
+    let tol = timing.tolerance.unwrap_or_else(|| eulerian::default_tolerance(&times, timing.period));
+    for &ph in &phases {
+        let hits = eulerian::at_phase(&times, timing.period, ph, tol).map_err(|e| format!("{}: {e}", s.label()))?;
+        let at_phase = hits.iter().map(|&h| layers_at(&s, &fl, with[h])).collect::<Result<Vec<_>>>()?;
+        let m = eulerian::mean_of(&at_phase);
+        let y_rel: Vec<f64> = m.y.iter().map(|y| y - r.y0).collect();
+        let comments = vec![
+            format!(
+                "sedi-post profiles {}: phase t/T = {ph} (period {} s), mean of {} snapshots at t = {:?} s",
+                s.label(),
+                timing.period,
+                hits.len(),
+                hits.iter().map(|&h| times[h]).collect::<Vec<_>>()
+            ),
+            r.comment.clone(),
+        ];
+        table::write(
+            &out.join(format!("profiles_phase_{}.dat", phase_name(ph))),
+            &comments,
+            &["y", "y_rel", "dy", "eps_s", "U_fx", "U_sx", "phi"],
+            &[&m.y, &y_rel, &m.dy, &m.eps_s, &m.u_f, &m.u_s, &m.flux],
+        )?;
+    }
+    println!("{}\nwrote {} phase profiles to {}", r.comment, phases.len(), out.display());
+    Ok(())
+}

@@ -1,0 +1,106 @@
+//! `sedi-post transport`: the transport rate q_sf(t), the fluxes beside it and their means over whole periods.
+
+use super::fluid::{fluid_snapshots, layers_at, reference};
+use super::{bed_area, write_text, Result};
+use crate::TransportArgs;
+use sedipost::series::Series;
+use sedipost::{eulerian, table};
+use std::path::Path;
+
+/// Writes transport.dat, with --period also transport_periods.dat, and transport_summary.txt; prints the summary.
+pub fn run(args: TransportArgs) -> Result<()> {
+    let TransportArgs { files, threshold, period, spinup, settle, bed, out } = args;
+    let s = Series::open(&files.files)?;
+    let fl = fluid_snapshots(&s)?;
+    let r = reference(&s, &fl, &bed)?;
+    let area = bed_area(&s);
+    let names = ["q_sf", "q_sf_grain_velocity", "grain_flux", "total_load", "still_bed_floor"];
+    let (mut t, mut ys, mut q): (Vec<f64>, Vec<f64>, [Vec<f64>; 5]) = Default::default();
+    for &i in &fl.with {
+        let f = eulerian::fluxes(&layers_at(&s, &fl, i)?, &r.still, threshold);
+        let g = eulerian::grain_flux(&s.particles(i)?, area);
+        t.push(s.times()[i]);
+        ys.push(f.y_s);
+        for (c, v) in q.iter_mut().zip([f.q_sf, f.q_sf_grain_velocity, g, f.total_load, f.still_bed_floor]) {
+            c.push(v);
+        }
+    }
+    let mut summary = vec![
+        format!("source {}", s.label()),
+        format!("files {}", s.files().len()),
+        format!("snapshots {}", t.len()),
+        format!("threshold {threshold}"),
+        format!("y0 {:e}", r.y0),
+        format!("d {:e}", r.d),
+    ];
+    let comments = vec![
+        format!("sedi-post transport {}: fluxes in m^2/s", s.label()),
+        format!("q_sf: Eq. 9, eps_s U_f,x from the bottom to y_s, the first height where eps_s < {threshold}; q_sf_grain_velocity: eps_s U_s,x to y_s; grain_flux: sum of V_p u_x / bed area ({area:e} m^2); total_load: eps_s U_f,x over the whole column; still_bed_floor: eps_s0 U_f,x by Eq. 9, eps_s0 the still bed's"),
+        r.comment.clone(),
+    ];
+    let phase: Vec<f64> = t.iter().map(|&ti| period.map_or(f64::NAN, |p| ti / p)).collect();
+    let y_rel: Vec<f64> = ys.iter().map(|y| y - r.y0).collect();
+    table::write(
+        &out.join("transport.dat"),
+        &comments,
+        &["t", "t_over_T", "y_s", "y_s_rel", "q_sf", "q_sf_grain_velocity", "grain_flux", "total_load", "still_bed_floor"],
+        &[&t, &phase, &ys, &y_rel, &q[0], &q[1], &q[2], &q[3], &q[4]],
+    )?;
+    if let Some(period) = period {
+        summary.extend(periods(&t, &q, &names, period, spinup, settle, &out)?);
+    }
+    println!("{}", summary.join("\n"));
+    write_text(&out.join("transport_summary.txt"), &summary)?;
+    Ok(())
+}
+
+/// The per-period part of `transport`: each whole period's means of the quantities `q` (named `names`) into
+/// transport_periods.dat, the spin-up (given, or automatic on q_sf = q[0] with relative change `settle`), and the
+/// summary lines: the net rate of each quantity over the measured periods with its standard error.
+fn periods(t: &[f64], q: &[Vec<f64>], names: &[&str], period: f64, spinup: Option<usize>, settle: f64, out: &Path) -> Result<Vec<String>> {
+    let whole = eulerian::whole_periods(t, period);
+    let means: Vec<Vec<f64>> = q.iter().map(|qi| whole.iter().map(|p| eulerian::period_mean(t, qi, p, period)).collect()).collect();
+    let mut lines = vec![format!("period {period:e}"), format!("whole_periods {}", whole.len())];
+    let skip = match spinup {
+        Some(n) => {
+            lines.push(format!("spinup_periods {n} given"));
+            Some(n)
+        }
+        None => {
+            let found = eulerian::spinup(&whole, &means[0], settle);
+            lines.push(match found {
+                Some(n) => {
+                    format!("spinup_periods {n} automatic: period {n} is the first (>= 1) whose mean q_sf the next period's is within {settle} of")
+                }
+                None => format!(
+                    "spinup_periods none automatic: no period >= 1 whose mean q_sf the next period's is within {settle} of ({} whole periods)",
+                    whole.len()
+                ),
+            });
+            found
+        }
+    };
+    let measured: Vec<bool> = whole.iter().map(|p| skip.is_some_and(|n| p.k >= n)).collect();
+    let n = measured.iter().filter(|&&m| m).count();
+    lines.push(format!("periods_measured {n}"));
+    for (name, m) in names.iter().zip(&means) {
+        let values: Vec<f64> = m.iter().zip(&measured).filter(|(_, &k)| k).map(|(v, _)| *v).collect();
+        let (mean, err) = if values.is_empty() { (f64::NAN, f64::NAN) } else { eulerian::mean_and_stderr(&values) };
+        lines.push(format!("net_{name} {mean:e} {err:e}"));
+    }
+    let col = |f: &dyn Fn(usize) -> f64| (0..whole.len()).map(f).collect::<Vec<f64>>();
+    let mut columns = vec![
+        col(&|j| whole[j].k as f64),
+        col(&|j| whole[j].k as f64 * period),
+        col(&|j| (whole[j].k + 1) as f64 * period),
+        col(&|j| whole[j].samples.len() as f64),
+        col(&|j| f64::from(u8::from(measured[j]))),
+    ];
+    columns.extend(means.iter().cloned());
+    let mut header = vec!["period", "t_start", "t_end", "samples", "measured"];
+    header.extend(names);
+    let refs: Vec<&[f64]> = columns.iter().map(|c| c.as_slice()).collect();
+    let comments = vec![format!("sedi-post transport: the mean of each quantity (m^2/s) over each whole period of {period} s (the rectangle rule on the snapshots); measured: after the spin-up")];
+    table::write(&out.join("transport_periods.dat"), &comments, &header, &refs)?;
+    Ok(lines)
+}
