@@ -29,7 +29,8 @@ fn closures(c: &mut Criterion) {
     let mut cell: Vec<u32> = (0..n).map(|_| (rnd() * n_cells as f64) as u32).collect();
     cell.sort_unstable();
     let x: Vec<[f64; 3]> = cell.iter().map(|&c| centres[c as usize]).collect();
-    let v: Vec<[f64; 3]> = cell.iter().map(|&c| std::array::from_fn(|k| u[c as usize][k] + 0.1 * (2.0 * rnd() - 1.0))).collect();
+    let v: Vec<[f64; 3]> =
+        cell.iter().map(|&c| std::array::from_fn(|k| u[c as usize][k] + 0.1 * (2.0 * rnd() - 1.0))).collect();
     let tag: Vec<i32> = (1..=n as i32).collect();
     let d = vec![0.27e-3; n];
     let grains = Grains { tag: &tag, x: &x, v: &v, d: &d, cell: &cell };
@@ -45,10 +46,14 @@ fn closures(c: &mut Criterion) {
     }
     let mut g = c.benchmark_group("closures");
     g.throughput(Throughput::Elements(n as u64));
-    for (name, config) in [("baseline: Stokes drag", &stokes), ("Syamlal-O'Brien drag + lift + buoyancy + pressure", &case)] {
+    for (name, config) in
+        [("baseline: Stokes drag", &stokes), ("Syamlal-O'Brien drag + lift + buoyancy + pressure", &case)]
+    {
         let settings = config.closures();
         g.bench_function(name, |b| {
-            b.iter(|| grain_forces(&settings, &fluid, black_box(&grains), &flow, &centres, &eps_f, &grad_p, [0.0; 3]).unwrap())
+            b.iter(|| {
+                grain_forces(&settings, &fluid, black_box(&grains), &flow, &centres, &eps_f, &grad_p, [0.0; 3]).unwrap()
+            })
         });
     }
     g.finish();
@@ -107,9 +112,8 @@ fn location_and_deposition(c: &mut Criterion) {
     let locator = CellLocator::new(&mesh).unwrap();
     let mut rnd = uniform(2);
     let np = 256_000;
-    let mut x: Vec<[f64; 3]> = (0..np)
-        .map(|_| [rnd() * n[0] as f64 * h[0], rnd() * 60.0 * h[1], rnd() * n[2] as f64 * h[2]])
-        .collect();
+    let mut x: Vec<[f64; 3]> =
+        (0..np).map(|_| [rnd() * n[0] as f64 * h[0], rnd() * 60.0 * h[1], rnd() * n[2] as f64 * h[2]]).collect();
     let mut last: Vec<i32> = x.iter().map(|p| locator.locate(*p, None).unwrap() as i32).collect();
     let mut order: Vec<usize> = (0..np).collect();
     order.sort_by_key(|&i| last[i]);
@@ -190,7 +194,8 @@ fn smoothing(c: &mut Criterion) {
     // are not (they border the other rank), z periodic.
     let graded = |length: f64, cells: usize, ratio: f64| -> Vec<f64> {
         let r = ratio.powf(1.0 / (cells as f64 - 1.0));
-        let first = if ratio == 1.0 { length / cells as f64 } else { length * (r - 1.0) / (r.powi(cells as i32) - 1.0) };
+        let first =
+            if ratio == 1.0 { length / cells as f64 } else { length * (r - 1.0) / (r.powi(cells as i32) - 1.0) };
         (0..cells).map(|i| first * r.powi(i as i32)).collect()
     };
     let y: Vec<f64> = graded(7.5e-3, 54, 1.0).into_iter().chain(graded(67.5e-3, 126, 8.0)).collect();

@@ -59,7 +59,9 @@ impl BridgeError {
             BridgeError::Particle { tag, message } => {
                 BridgeError::Particle { tag, message: format!("at CFD step {step} (t = {time} s): {message}") }
             }
-            BridgeError::Numerical(message) => BridgeError::Numerical(format!("CFD step {step} (t = {time} s): {message}")),
+            BridgeError::Numerical(message) => {
+                BridgeError::Numerical(format!("CFD step {step} (t = {time} s): {message}"))
+            }
             other => other,
         }
     }

@@ -17,17 +17,17 @@
 //!
 //! The C ABI that the solver and the fix call is the crate `sedibridge-capi` (libsedibridge.so).
 
+pub mod averaging;
+pub mod closures;
+pub mod config;
 pub mod error;
 pub mod geom;
-pub mod tag_map;
+pub mod host;
+pub mod io;
 pub mod mesh;
 pub mod parallel;
-pub mod closures;
-pub mod averaging;
-pub mod config;
-pub mod io;
-pub mod host;
 pub mod step;
+pub mod tag_map;
 #[doc(hidden)]
 pub mod testing;
 

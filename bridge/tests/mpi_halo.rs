@@ -2,8 +2,8 @@
 //! smoothed through `MpiComm`, against the serial smoothing of the whole mesh.
 
 use sedibridge::averaging::{Smoother, Smoothing};
-use sedibridge::parallel::{Comm, MpiComm, SerialComm};
 use sedibridge::mesh::{decompose, structured_box};
+use sedibridge::parallel::{Comm, MpiComm, SerialComm};
 use std::process::Command;
 
 const CHILD: &str = "SEDIBRIDGE_MPI_CHILD";

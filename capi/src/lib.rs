@@ -148,7 +148,11 @@ pub unsafe extern "C" fn sedi_bridge_create(case_dir: *const c_char, out: *mut *
 
 /// Set one entry of `constant/cloudProperties` from its text (the entry's tokens separated by blanks).
 #[no_mangle]
-pub unsafe extern "C" fn sedi_bridge_set_entry(b: *mut SediBridge, keyword: *const c_char, value: *const c_char) -> SediStatus {
+pub unsafe extern "C" fn sedi_bridge_set_entry(
+    b: *mut SediBridge,
+    keyword: *const c_char,
+    value: *const c_char,
+) -> SediStatus {
     guard(|| {
         let (k, v) = (text(keyword, "keyword")?, text(value, "value")?);
         bridge(b)?.config_mut()?.set(k, v)
@@ -218,7 +222,11 @@ pub unsafe extern "C" fn sedi_bridge_set_mesh(
         let pn = slice(proc_normals as *const [f64; 3], np, "proc_normals")?;
         let mut patches: Vec<ProcessorPatch> = Vec::new();
         for k in 0..np {
-            let face = ProcessorFace { cell: index(pc[k], &format!("the cell of processor face {k}"))?, coeff: pk[k], normal: pn[k] };
+            let face = ProcessorFace {
+                cell: index(pc[k], &format!("the cell of processor face {k}"))?,
+                coeff: pk[k],
+                normal: pn[k],
+            };
             match patches.last_mut().filter(|p| p.neighbour_rank == ranks[k]) {
                 Some(p) => p.faces.push(face),
                 None => patches.push(ProcessorPatch { neighbour_rank: ranks[k], faces: vec![face] }),
@@ -308,7 +316,8 @@ pub unsafe extern "C" fn sedi_bridge_set_polymesh(
             }
             faces.push(vertices[a..z].iter().map(|&v| index(v, "a face vertex")).collect::<Result<Vec<u32>>>()?);
         }
-        let owner = slice(owners, nf, "owners")?.iter().map(|&o| index(o, "a face owner")).collect::<Result<Vec<u32>>>()?;
+        let owner =
+            slice(owners, nf, "owners")?.iter().map(|&o| index(o, "a face owner")).collect::<Result<Vec<u32>>>()?;
         let mesh = PolyMesh {
             points: slice(points as *const [f64; 3], np, "points")?.to_vec(),
             faces,
@@ -447,7 +456,12 @@ pub unsafe extern "C" fn sedi_fix_generation(ctx: *const ForceTable, out: *mut u
 
 /// What the fix holds for the atoms `tags` (n of them) over this CFD step, written to `held` (n records).
 #[no_mangle]
-pub unsafe extern "C" fn sedi_fix_forces(ctx: *const ForceTable, n: i32, tags: *const i32, held: *mut HeldForce) -> SediStatus {
+pub unsafe extern "C" fn sedi_fix_forces(
+    ctx: *const ForceTable,
+    n: i32,
+    tags: *const i32,
+    held: *mut HeldForce,
+) -> SediStatus {
     guard(|| {
         let n = count(n, "n")?;
         let tags = slice(tags, n, "tags")?;

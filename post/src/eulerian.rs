@@ -23,8 +23,9 @@ pub struct Layers {
 /// The mean of profiles on the same layers (a phase average); `profiles` must not be empty.
 pub fn mean_of(profiles: &[Layers]) -> Layers {
     let n = profiles.len() as f64;
-    let mean =
-        |f: fn(&Layers) -> &Vec<f64>| -> Vec<f64> { (0..f(&profiles[0]).len()).map(|k| profiles.iter().map(|l| f(l)[k]).sum::<f64>() / n).collect() };
+    let mean = |f: fn(&Layers) -> &Vec<f64>| -> Vec<f64> {
+        (0..f(&profiles[0]).len()).map(|k| profiles.iter().map(|l| f(l)[k]).sum::<f64>() / n).collect()
+    };
     Layers {
         y: profiles[0].y.clone(),
         dy: profiles[0].dy.clone(),
@@ -41,7 +42,10 @@ pub fn mean_of(profiles: &[Layers]) -> Layers {
 pub fn layers_of(centre_y: &[f64]) -> Vec<Vec<usize>> {
     let mut order: Vec<usize> = (0..centre_y.len()).collect();
     order.sort_by(|&a, &b| centre_y[a].total_cmp(&centre_y[b]));
-    let (lo, hi) = (centre_y.iter().cloned().fold(f64::INFINITY, f64::min), centre_y.iter().cloned().fold(f64::NEG_INFINITY, f64::max));
+    let (lo, hi) = (
+        centre_y.iter().cloned().fold(f64::INFINITY, f64::min),
+        centre_y.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
+    );
     let tol = 1e-9 * (hi - lo).max(f64::MIN_POSITIVE);
     let mut out: Vec<Vec<usize>> = Vec::new();
     for i in order {
@@ -55,7 +59,15 @@ pub fn layers_of(centre_y: &[f64]) -> Vec<Vec<usize>> {
 
 /// The horizontal averages of one snapshot's fields: `volume` and `height` (vertical extent) per cell, `layers`
 /// from [`layers_of`].
-pub fn average(layers: &[Vec<usize>], centre_y: &[f64], volume: &[f64], height: &[f64], eps_s: &[f64], u_x: &[f64], us_x: &[f64]) -> Layers {
+pub fn average(
+    layers: &[Vec<usize>],
+    centre_y: &[f64],
+    volume: &[f64],
+    height: &[f64],
+    eps_s: &[f64],
+    u_x: &[f64],
+    us_x: &[f64],
+) -> Layers {
     let mut out = Layers::default();
     for cells in layers {
         let v: f64 = cells.iter().map(|&c| volume[c]).sum();
@@ -161,7 +173,8 @@ pub fn deposit(lo: &[f64], hi: &[f64], volume: &[f64], y: &[f64], d: &[f64]) -> 
 /// bottom of the layers to a first estimate of the top, where eps_s falls below half its maximum; the search for
 /// y0 starts from the highest of those layers. An error when the profile holds no solid.
 pub fn bed_top(y: &[f64], dy: &[f64], eps_s: &[f64]) -> Result<(f64, f64), String> {
-    let (top_of_max, max) = eps_s.iter().enumerate().fold((0, f64::NEG_INFINITY), |(k, m), (j, &e)| if e > m { (j, e) } else { (k, m) });
+    let (top_of_max, max) =
+        eps_s.iter().enumerate().fold((0, f64::NEG_INFINITY), |(k, m), (j, &e)| if e > m { (j, e) } else { (k, m) });
     if y.is_empty() || max.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
         return Err("the bed's profile holds no solid (eps_s is nowhere above 0)".into());
     }
@@ -201,7 +214,8 @@ pub fn at_phase(times: &[f64], period: f64, target: f64, tolerance: f64) -> Resu
     if !(0.0..1.0).contains(&target) {
         return Err(format!("phase {target}: a phase t/T must be in [0, 1)"));
     }
-    let hits: Vec<usize> = (0..times.len()).filter(|&i| phase_distance(phase(times[i], period), target) <= tolerance).collect();
+    let hits: Vec<usize> =
+        (0..times.len()).filter(|&i| phase_distance(phase(times[i], period), target) <= tolerance).collect();
     if hits.is_empty() {
         let (a, b) = (times.first().copied().unwrap_or(0.0) / period, times.last().copied().unwrap_or(0.0) / period);
         return Err(format!(
@@ -358,7 +372,11 @@ mod tests {
         let w = 2.0 * std::f64::consts::PI / period;
         let q: Vec<f64> = t
             .iter()
-            .map(|&t| a[((t / period - 1e-9).ceil() as usize).saturating_sub(1).min(2)] + 3.0 * (w * t).sin() + (2.0 * w * t).cos())
+            .map(|&t| {
+                a[((t / period - 1e-9).ceil() as usize).saturating_sub(1).min(2)]
+                    + 3.0 * (w * t).sin()
+                    + (2.0 * w * t).cos()
+            })
             .collect();
         let p = whole_periods(&t, period);
         assert_eq!(p.iter().map(|p| p.k).collect::<Vec<_>>(), vec![0, 1, 2]);

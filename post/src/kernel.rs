@@ -68,8 +68,15 @@ pub fn profiles(grid: &Grid, b: f64, y: &[f64], volume: &[f64], values: &[&[f64]
             }
         }
     }
-    let means = sums.into_iter().map(|s| s.iter().zip(&n).map(|(s, n)| if *n > 1e-12 { s / n } else { f64::NAN }).collect()).collect();
-    Profiles { number_density: n.iter().map(|c| c / cell_volume).collect(), solid_fraction: phi.iter().map(|c| c / cell_volume).collect(), means }
+    let means = sums
+        .into_iter()
+        .map(|s| s.iter().zip(&n).map(|(s, n)| if *n > 1e-12 { s / n } else { f64::NAN }).collect())
+        .collect();
+    Profiles {
+        number_density: n.iter().map(|c| c / cell_volume).collect(),
+        solid_fraction: phi.iter().map(|c| c / cell_volume).collect(),
+        means,
+    }
 }
 
 #[cfg(test)]

@@ -7,8 +7,8 @@
 //! grains is not a contact (touching lattice neighbours whose distance rounds below d); it is counted apart and
 //! left out of everything here.
 
-use sedibridge::io::snapshot::{Contacts, ParticleSnapshot};
 use sedibridge::geom::{dot, norm};
+use sedibridge::io::snapshot::{Contacts, ParticleSnapshot};
 
 /// Whether each grain of `p` moves: its type is not one of `fixed_types`.
 pub fn mobile(p: &ParticleSnapshot, fixed_types: &[i32]) -> Vec<bool> {
@@ -32,7 +32,9 @@ pub fn counted(p: &ParticleSnapshot, c: &Contacts, mobile: &[bool]) -> Result<Co
     let index = p.index_by_tag();
     let mut out = Counted::default();
     for (k, &[a, b]) in c.ids.iter().enumerate() {
-        let find = |t: i32| index.get(&t).copied().ok_or_else(|| format!("contact {k} names grain {t}, which the snapshot lacks"));
+        let find = |t: i32| {
+            index.get(&t).copied().ok_or_else(|| format!("contact {k} names grain {t}, which the snapshot lacks"))
+        };
         let (i, j) = (find(a)?, find(b)?);
         if mobile[i] || mobile[j] {
             out.pairs.push([i, j]);

@@ -20,7 +20,16 @@ type Result<T> = std::result::Result<T, String>;
 pub fn merge(times: &[Vec<f64>], tol: f64) -> std::result::Result<Vec<(usize, usize)>, (usize, String)> {
     for (f, t) in times.iter().enumerate() {
         if let Some(w) = t.windows(2).position(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater)) {
-            return Err((f, format!("snapshot times do not increase: snapshot {} at t = {} s, snapshot {} at t = {} s", w, t[w], w + 1, t[w + 1])));
+            return Err((
+                f,
+                format!(
+                    "snapshot times do not increase: snapshot {} at t = {} s, snapshot {} at t = {} s",
+                    w,
+                    t[w],
+                    w + 1,
+                    t[w + 1]
+                ),
+            ));
         }
     }
     let mut order: Vec<usize> = (0..times.len()).filter(|&f| !times[f].is_empty()).collect();
@@ -30,7 +39,10 @@ pub fn merge(times: &[Vec<f64>], tol: f64) -> std::result::Result<Vec<(usize, us
         let next_start = order.get(k + 1).map(|&g| times[g][0]);
         if let Some(s) = next_start {
             if (s - times[f][0]).abs() <= tol {
-                return Err((f, format!("starts at t = {} s as another file does: which one counts is unclear", times[f][0])));
+                return Err((
+                    f,
+                    format!("starts at t = {} s as another file does: which one counts is unclear", times[f][0]),
+                ));
             }
         }
         let end = next_start.map_or(f64::INFINITY, |s| s - tol);
@@ -106,7 +118,8 @@ impl Series {
     /// gravity and (where they have one) fluid mesh.
     pub fn open(inputs: &[PathBuf]) -> Result<Self> {
         let files = expand(inputs)?;
-        let readers = files.iter().map(|f| SnapshotReader::open(f).map_err(|e| e.to_string())).collect::<Result<Vec<_>>>()?;
+        let readers =
+            files.iter().map(|f| SnapshotReader::open(f).map_err(|e| e.to_string())).collect::<Result<Vec<_>>>()?;
         let first = readers.first().ok_or("no snapshot file given")?;
         let info = first.info().map_err(|e| e.to_string())?;
         let mut mesh: Option<(usize, FluidMesh)> = None;
@@ -135,8 +148,8 @@ impl Series {
                 match &mesh {
                     None => mesh = Some((f, m)),
                     Some((g, known)) => {
-                        let same =
-                            known.volume.len() == m.volume.len() && known.centre.iter().zip(&m.centre).all(|(a, b)| close(*a, *b, 1e-9 * scale));
+                        let same = known.volume.len() == m.volume.len()
+                            && known.centre.iter().zip(&m.centre).all(|(a, b)| close(*a, *b, 1e-9 * scale));
                         if !same {
                             return Err(format!(
                                 "{} and {}: different fluid meshes ({} and {} cells)",
@@ -151,7 +164,11 @@ impl Series {
             }
         }
         let times: Vec<Vec<f64>> = readers.iter().map(|r| r.times().to_vec()).collect();
-        let smallest_gap = times.iter().flat_map(|t| t.windows(2).map(|w| w[1] - w[0])).filter(|g| *g > 0.0).fold(f64::INFINITY, f64::min);
+        let smallest_gap = times
+            .iter()
+            .flat_map(|t| t.windows(2).map(|w| w[1] - w[0]))
+            .filter(|g| *g > 0.0)
+            .fold(f64::INFINITY, f64::min);
         let tol = if smallest_gap.is_finite() { 1e-3 * smallest_gap } else { 1e-12 };
         let pairs = merge(&times, tol).map_err(|(f, e)| format!("{}: {e}", readers[f].path().display()))?;
         let entries: Vec<Entry> = pairs.into_iter().map(|(file, index)| Entry { file, index }).collect();
@@ -206,10 +223,13 @@ impl Series {
     }
 
     fn at(&self, i: usize) -> Result<(&SnapshotReader, usize)> {
-        let e = self
-            .entries
-            .get(i)
-            .ok_or_else(|| format!("snapshot {i} does not exist: the series has {} (0 .. {})", self.len(), self.len().saturating_sub(1)))?;
+        let e = self.entries.get(i).ok_or_else(|| {
+            format!(
+                "snapshot {i} does not exist: the series has {} (0 .. {})",
+                self.len(),
+                self.len().saturating_sub(1)
+            )
+        })?;
         Ok((&self.readers[e.file], e.index))
     }
 

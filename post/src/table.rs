@@ -21,5 +21,7 @@ pub fn write(path: &Path, comments: &[String], names: &[&str], columns: &[&[f64]
     if let Some(dir) = path.parent() {
         std::fs::create_dir_all(dir).map_err(|e| format!("create {}: {e}", dir.display()))?;
     }
-    std::fs::File::create(path).and_then(|mut f| f.write_all(out.as_bytes())).map_err(|e| format!("write {}: {e}", path.display()))
+    std::fs::File::create(path)
+        .and_then(|mut f| f.write_all(out.as_bytes()))
+        .map_err(|e| format!("write {}: {e}", path.display()))
 }

@@ -17,7 +17,13 @@ use std::path::Path;
 
 /// The Voronoi solid fraction of each grain of `p` (in its order), with `cutoff` (m) the ghost-atom reach.
 /// LAMMPS's output goes to `log` only (an error there ends the process, after the checks made here).
-pub fn solid_fractions(comm: SimpleCommunicator, info: &RunInfo, p: &ParticleSnapshot, cutoff: f64, log: &Path) -> Result<Vec<f64>, String> {
+pub fn solid_fractions(
+    comm: SimpleCommunicator,
+    info: &RunInfo,
+    p: &ParticleSnapshot,
+    cutoff: f64,
+    log: &Path,
+) -> Result<Vec<f64>, String> {
     if p.is_empty() {
         return Err("the snapshot has no particles".into());
     }

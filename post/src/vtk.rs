@@ -6,13 +6,19 @@
 //! the force.
 
 use crate::micro;
-use sedibridge::io::snapshot::{Contacts, ParticleSnapshot};
 use sedibridge::geom::norm;
+use sedibridge::io::snapshot::{Contacts, ParticleSnapshot};
 use std::fmt::Write as _;
 use std::path::Path;
 
 /// Write the network of the `counted` contacts of `c` between the grains of `p` to `path`, |g| = `g` (m/s^2).
-pub fn write_network(path: &Path, p: &ParticleSnapshot, c: &Contacts, counted: &micro::Counted, g: f64) -> Result<(), String> {
+pub fn write_network(
+    path: &Path,
+    p: &ParticleSnapshot,
+    c: &Contacts,
+    counted: &micro::Counted,
+    g: f64,
+) -> Result<(), String> {
     let mut points = String::new();
     let (mut force, mut ratio) = (String::new(), String::new());
     for (&k, &pair) in counted.contact.iter().zip(&counted.pairs) {

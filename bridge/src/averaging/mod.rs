@@ -20,8 +20,8 @@
 //! concentrate the kernel (a higher peak) and give it heavier, exponential tails.
 
 use crate::error::{BridgeError, Result};
-use crate::parallel::Comm;
 use crate::mesh::MeshGraph;
+use crate::parallel::Comm;
 
 /// Add `amount[i]` to the cell `cells[i]` (PCM deposition of an extensive quantity: volume, momentum, force).
 /// Particles with no cell on this rank (`cells[i] < 0`) are skipped.
@@ -287,7 +287,8 @@ impl Lines {
                 order.push(c as u32);
                 self.lower.push(l);
                 self.inv_pivot.push(1.0 / pivot);
-                let step = (0..2).find(|&s| next[c][s] != NONE && next[c][s] != previous && !placed[next[c][s] as usize]);
+                let step =
+                    (0..2).find(|&s| next[c][s] != NONE && next[c][s] != previous && !placed[next[c][s] as usize]);
                 match step {
                     Some(s) => {
                         previous = c as u32;
@@ -446,7 +447,10 @@ impl Smoother {
             .flat_map(|p| p.faces.iter().map(|f| normal_coefficient(t, &f.normal) * f.coeff))
             .collect();
         if let Some(k) = a.iter().chain(&a_proc).position(|v| *v < 0.0) {
-            return Err(err("smoothDirection", format!("gives a negative diffusivity across face {k}: not positive semi-definite")));
+            return Err(err(
+                "smoothDirection",
+                format!("gives a negative diffusivity across face {k}: not positive semi-definite"),
+            ));
         }
         let dtau = if s.bandwidth > 0.0 { s.bandwidth * s.bandwidth / 4.0 / s.steps as f64 } else { 0.0 };
         let n = mesh.n_cells();
@@ -515,7 +519,12 @@ impl Smoother {
     /// per step for up to eight of them, so that the operator is read once per iteration for every field (the
     /// solve is bound by memory traffic). The region is the one around all fields' non-zero values. The report
     /// gives, per step, the iterations of the slowest field and the largest final residual.
-    pub fn smooth_many(&mut self, mesh: &MeshGraph, halo: &dyn Comm, fields: &mut [&mut [f64]]) -> Result<SmoothingReport> {
+    pub fn smooth_many(
+        &mut self,
+        mesh: &MeshGraph,
+        halo: &dyn Comm,
+        fields: &mut [&mut [f64]],
+    ) -> Result<SmoothingReport> {
         self.smooth_alongside(mesh, halo, fields, &mut [])
     }
 
@@ -557,8 +566,11 @@ impl Smoother {
             let m = op.n();
             let cells = &op.cells;
             // Every field on the solved cells.
-            let mut solved: Vec<Vec<f64>> =
-                fields.iter().chain(alongside.iter()).map(|phi| cells.iter().map(|&c| phi[c as usize]).collect()).collect();
+            let mut solved: Vec<Vec<f64>> = fields
+                .iter()
+                .chain(alongside.iter())
+                .map(|phi| cells.iter().map(|&c| phi[c as usize]).collect())
+                .collect();
             let mut report = SmoothingReport { cells_solved: m, ..SmoothingReport::default() };
             let region_volume: f64 = op.volume.iter().sum();
             let solve = Solve {
@@ -659,7 +671,13 @@ impl Smoother {
     /// solved, on every rank) if the mesh has fewer than REGION_MIN_CELLS cells or the region would cover more
     /// than 3/4 of it, on any rank. The last region is kept when no rank's seeds or layers changed (a coupling
     /// step's second smoothing deposits in the cells of its first). Collective.
-    fn build_region(&mut self, mesh: &MeshGraph, halo: &dyn Comm, nonzero: impl Fn(usize) -> bool, layers: u32) -> bool {
+    fn build_region(
+        &mut self,
+        mesh: &MeshGraph,
+        halo: &dyn Comm,
+        nonzero: impl Fn(usize) -> bool,
+        layers: u32,
+    ) -> bool {
         let n = mesh.n_cells();
         let small = halo.sum(if n < REGION_MIN_CELLS { 1.0 } else { 0.0 });
         if small > 0.0 {
@@ -722,7 +740,14 @@ impl Smoother {
 
 /// Breadth-first growth of face-layer distances: from `seeds` (whose `layer` is set), every cell within `layers`
 /// gets its distance in face layers to the nearest seed, or keeps a smaller one it had.
-fn grow(layer: &mut [u32], seeds: &[u32], layers: u32, faces: &[[u32; 2]], cell_face_start: &[u32], cell_faces: &[u32]) {
+fn grow(
+    layer: &mut [u32],
+    seeds: &[u32],
+    layers: u32,
+    faces: &[[u32; 2]],
+    cell_face_start: &[u32],
+    cell_faces: &[u32],
+) {
     // Buckets by layer: seeds may start at different layers (those seeded across processor faces).
     let mut buckets: Vec<Vec<u32>> = vec![Vec::new(); layers as usize + 1];
     for &c in seeds {
@@ -749,7 +774,14 @@ fn grow(layer: &mut [u32], seeds: &[u32], layers: u32, faces: &[[u32; 2]], cell_
 /// q += (M − diag M) p for the K interleaved fields of `p`: each face subtracts dtau a_f p_j from q_i; a
 /// processor face takes p_j from the neighbour. Returns what the faces take from each field's p·q on this rank,
 /// 2 dtau a_f p_i p_j per face.
-fn add_faces<const K: usize>(op: &Operator, p: &[f64], q: &mut [f64], bufs: &mut HaloBuffers, mesh: &MeshGraph, halo: &dyn Comm) -> [f64; K] {
+fn add_faces<const K: usize>(
+    op: &Operator,
+    p: &[f64],
+    q: &mut [f64],
+    bufs: &mut HaloBuffers,
+    mesh: &MeshGraph,
+    halo: &dyn Comm,
+) -> [f64; K] {
     exchange::<K>(op, mesh, halo, p, bufs);
     let (pc, qc) = (p.as_chunks::<K>().0, q.as_chunks_mut::<K>().0);
     let mut off = [0.0; K];
@@ -792,7 +824,13 @@ struct Solve {
 }
 
 /// One backward-Euler step of K interleaved fields: solve, then the conservative update.
-fn implicit_step<const K: usize>(op: &Operator, w: &mut Work, mesh: &MeshGraph, halo: &dyn Comm, solve: &Solve) -> Result<(u32, f64)> {
+fn implicit_step<const K: usize>(
+    op: &Operator,
+    w: &mut Work,
+    mesh: &MeshGraph,
+    halo: &dyn Comm,
+    solve: &Solve,
+) -> Result<(u32, f64)> {
     let mut mean = [0.0; K];
     for cell in w.region_phi.chunks_exact(K) {
         for j in 0..K {

@@ -1,6 +1,6 @@
 use super::*;
-use crate::parallel::{SerialComm, ThreadComm};
 use crate::mesh::{decompose, structured_box};
+use crate::parallel::{SerialComm, ThreadComm};
 use crate::testing::uniform;
 
 fn total(mesh: &MeshGraph, phi: &[f64]) -> f64 {
@@ -19,7 +19,13 @@ fn deposits(n: usize, seed: u64) -> Vec<f64> {
 
 /// Smooth `phi0` on the parts of `mesh` given by `rank_of`, each part on a thread standing in for a rank: the
 /// field put back together on the whole mesh, and the cells each part solved on.
-fn smooth_on_threads(mesh: &MeshGraph, rank_of: &[i32], n_ranks: i32, s: &Smoothing, phi0: &[f64]) -> (Vec<f64>, Vec<(usize, usize)>) {
+fn smooth_on_threads(
+    mesh: &MeshGraph,
+    rank_of: &[i32],
+    n_ranks: i32,
+    s: &Smoothing,
+    phi0: &[f64],
+) -> (Vec<f64>, Vec<(usize, usize)>) {
     let parts = decompose(mesh, rank_of, n_ranks);
     assert!(parts.iter().all(|(m, _)| m.n_processor_faces() > 0));
     let halos = ThreadComm::group(n_ranks as usize);
@@ -68,7 +74,8 @@ fn smoothing_conserves_across_walls_cyclics_and_processor_faces() {
     assert!((total(&mesh, &serial) - before).abs() <= 1e-12 * before);
 
     // Split along x, across the cyclic direction's interior, and along z, whose cyclic faces then join the parts.
-    let rank_of: Vec<i32> = mesh.centres().iter().map(|c| (c[0] > 6.0 * h) as i32 + 2 * (c[2] > 4.0 * h) as i32).collect();
+    let rank_of: Vec<i32> =
+        mesh.centres().iter().map(|c| (c[0] > 6.0 * h) as i32 + 2 * (c[2] > 4.0 * h) as i32).collect();
     let (decomposed, _) = smooth_on_threads(&mesh, &rank_of, 4, &s, &phi0);
     let after = total(&mesh, &decomposed);
     assert!((after - before).abs() <= 1e-12 * before, "relative change {}", (after - before) / before);
@@ -236,7 +243,10 @@ fn positivity_and_uniformity() {
     for (b, steps) in [(8.0, 1), (8.0, 3), (4.0, 6), (2.0, 20)] {
         let mut phi = deposits(mesh.n_cells(), 7);
         // at the default tolerance
-        Smoother::new(&mesh, &Smoothing::isotropic(b, steps, 1e-10)).unwrap().smooth(&mesh, &SerialComm, &mut phi).unwrap();
+        Smoother::new(&mesh, &Smoothing::isotropic(b, steps, 1e-10))
+            .unwrap()
+            .smooth(&mesh, &SerialComm, &mut phi)
+            .unwrap();
         let min = phi.iter().cloned().fold(f64::MAX, f64::min);
         assert!(min >= 0.0, "b = {b}, {steps} steps: minimum {min}");
     }
@@ -333,7 +343,6 @@ fn fluid_fraction_caps_the_solid_fraction() {
     assert!(e.contains("entry 'maxPossibleAlpha'"), "{e}");
 }
 
-
 /// The smoothing's regions start from the layers the last smoothing needed: fewer than the bound, and the only
 /// state carried from call to call. A smoother resumed with those layers (as a restart reads them back) smooths
 /// exactly as the one that went on.
@@ -367,7 +376,11 @@ fn regions_learn_their_layers_and_resume_exactly() {
 /// 1e-4 in at most 6 iterations (Jacobi needed 11 to 15 on the Case 1 slab), and the integral stays exact.
 #[test]
 fn lines_take_up_the_flat_cells_stiff_direction() {
-    let mesh = crate::mesh::graded_box([vec![0.4677e-3; 20], vec![0.1389e-3; 60], vec![0.54e-3; 6]], [0.0; 3], [true, false, true]);
+    let mesh = crate::mesh::graded_box(
+        [vec![0.4677e-3; 20], vec![0.1389e-3; 60], vec![0.54e-3; 6]],
+        [0.0; 3],
+        [true, false, true],
+    );
     let mut rnd = uniform(9);
     let mut phi: Vec<f64> = mesh.centres().iter().map(|x| if x[1] < 4.4e-3 { 0.6 * rnd() } else { 0.0 }).collect();
     let before = total(&mesh, &phi);

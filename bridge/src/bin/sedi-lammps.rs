@@ -95,7 +95,9 @@ fn main() -> ExitCode {
         }
         lammps.command("run 0 post no")?; // initialises the computes and builds the neighbour lists
         let step = lammps.step()?;
-        if let Some((particles, contacts)) = probe.gather(&lammps, &MpiComm::new(comm.duplicate()), |_| [0.0; 3], true)? {
+        if let Some((particles, contacts)) =
+            probe.gather(&lammps, &MpiComm::new(comm.duplicate()), |_| [0.0; 3], true)?
+        {
             let info = RunInfo { sim_box: lammps.simulation_box()?, gravity };
             let mut out = SnapshotWriter::create(&path, &info)?;
             let t = match time {
@@ -103,8 +105,12 @@ fn main() -> ExitCode {
                 None => lammps.time()?,
             };
             out.write(t, step, &particles, None, contacts.as_ref())?;
-            println!("sedi-lammps: wrote {} grains and {} contacts to {}", particles.len(),
-                     contacts.map_or(0, |c| c.len()), path.display());
+            println!(
+                "sedi-lammps: wrote {} grains and {} contacts to {}",
+                particles.len(),
+                contacts.map_or(0, |c| c.len()),
+                path.display()
+            );
         }
         Ok(())
     })();

@@ -351,16 +351,11 @@ impl CouplingConfig {
 
     /// Set one entry from its text form (the tokens of the OpenFOAM entry, separated by blanks).
     pub fn set(&mut self, keyword: &str, value: &str) -> Result<()> {
-        let err = |message: String| BridgeError::Dictionary {
-            file: CLOUD_PROPERTIES.into(),
-            entry: keyword.into(),
-            message,
-        };
+        let err =
+            |message: String| BridgeError::Dictionary { file: CLOUD_PROPERTIES.into(), entry: keyword.into(), message };
         let spec = KEYWORDS.iter().find(|k| k.name == keyword).ok_or_else(|| {
             let known: Vec<&str> = KEYWORDS.iter().map(|k| k.name).collect();
-            let hint = nearest(keyword, &known)
-                .map(|n| format!("did you mean '{n}'? "))
-                .unwrap_or_default();
+            let hint = nearest(keyword, &known).map(|n| format!("did you mean '{n}'? ")).unwrap_or_default();
             err(format!("unknown keyword; {hint}known keywords: {}", known.join(", ")))
         })?;
         (spec.set)(self, value).map_err(|m| err(format!("{m} (expected {})", spec.doc)))

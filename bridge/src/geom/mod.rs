@@ -83,7 +83,6 @@ impl SimulationBox {
     }
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;

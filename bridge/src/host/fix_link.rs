@@ -91,7 +91,9 @@ fn fix_library_path() -> Result<std::path::PathBuf> {
     let mut info: libc::Dl_info = unsafe { std::mem::zeroed() };
     let anchor = fix_library_path as *const libc::c_void;
     if unsafe { libc::dladdr(anchor, &mut info) } != 0 && !info.dli_fname.is_null() {
-        let loaded = std::path::PathBuf::from(unsafe { std::ffi::CStr::from_ptr(info.dli_fname) }.to_string_lossy().into_owned());
+        let loaded = std::path::PathBuf::from(
+            unsafe { std::ffi::CStr::from_ptr(info.dli_fname) }.to_string_lossy().into_owned(),
+        );
         if loaded.extension().is_some_and(|e| e == "so") {
             if let Some(dir) = loaded.parent() {
                 return Ok(dir.join(FIX_LIBRARY));

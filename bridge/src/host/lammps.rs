@@ -54,8 +54,9 @@ fn cstring(s: &str) -> Result<CString> {
 impl Lammps {
     /// Open LAMMPS on `comm` with command-line `args` (without the program name).
     pub fn open(comm: SimpleCommunicator, args: &[String]) -> Result<Self> {
-        let lib = unsafe { sys::LammpsLibrary::new(LAMMPS_LIBRARY) }
-            .map_err(|e| BridgeError::Lammps(format!("cannot load {LAMMPS_LIBRARY}: {e} (is the lammps package installed?)")))?;
+        let lib = unsafe { sys::LammpsLibrary::new(LAMMPS_LIBRARY) }.map_err(|e| {
+            BridgeError::Lammps(format!("cannot load {LAMMPS_LIBRARY}: {e} (is the lammps package installed?)"))
+        })?;
         let mut owned: Vec<CString> = vec![cstring("sedibridge")?];
         for a in args {
             owned.push(cstring(a)?);
@@ -127,7 +128,9 @@ impl Lammps {
             )
         };
         if xy != 0.0 || yz != 0.0 || xz != 0.0 {
-            return Err(BridgeError::Lammps("the simulation box is triclinic; the coupling needs an orthogonal box".into()));
+            return Err(BridgeError::Lammps(
+                "the simulation box is triclinic; the coupling needs an orthogonal box".into(),
+            ));
         }
         Ok(SimulationBox { lo, hi, periodic: periodic.map(|p| p != 0) })
     }
@@ -220,7 +223,11 @@ impl Lammps {
     pub fn compute_peratom_column(&self, id: &str, col: usize) -> Result<Vec<f64>> {
         let n = self.nlocal()?;
         let p = self.compute_ptr(id, LMP_STYLE_ATOM, LMP_TYPE_ARRAY)? as *const *const f64;
-        Ok(if n == 0 { Vec::new() } else { unsafe { std::slice::from_raw_parts(p, n).iter().map(|r| *r.add(col)).collect() } })
+        Ok(if n == 0 {
+            Vec::new()
+        } else {
+            unsafe { std::slice::from_raw_parts(p, n).iter().map(|r| *r.add(col)).collect() }
+        })
     }
 
     /// A local array compute's rows on this rank, flattened, and its number of columns.
@@ -242,7 +249,14 @@ impl Lammps {
 
     /// Create atoms of sphere style from tags, types and positions, and give them radii and masses (needs
     /// `atom_modify map array` before the box is created).
-    pub fn create_spheres(&self, tag: &[i32], kind: &[i32], x: &[[f64; 3]], radius: &[f64], mass: &[f64]) -> Result<()> {
+    pub fn create_spheres(
+        &self,
+        tag: &[i32],
+        kind: &[i32],
+        x: &[[f64; 3]],
+        radius: &[f64],
+        mass: &[f64],
+    ) -> Result<()> {
         let n = tag.len();
         let flat: Vec<f64> = x.iter().flatten().copied().collect();
         let created = unsafe {

@@ -8,11 +8,11 @@
 //! `granular` pair styles `fx fy fz` is the normal force on the first atom (its spring and dashpot) and `p1 p2 p3`
 //! the tangential force on it. Other pair styles have no contacts to report.
 
+use super::Lammps;
 use crate::error::{BridgeError, Result};
 use crate::geom::{sphere_volume, SimulationBox};
-use crate::parallel::{gather_to_root, Comm};
-use super::Lammps;
 use crate::io::snapshot::{Contacts, ParticleSnapshot};
+use crate::parallel::{gather_to_root, Comm};
 
 const PAIRS: &str = "sedi_snapshot_pairs";
 const PAIR_IDS: &str = "sedi_snapshot_pair_ids";
@@ -88,7 +88,8 @@ impl SnapshotProbe {
                 contact_rows.extend_from_slice(f);
             }
         }
-        let (Some(rows), Some(contact_rows)) = (gather_to_root(comm, &rows), gather_to_root(comm, &contact_rows)) else {
+        let (Some(rows), Some(contact_rows)) = (gather_to_root(comm, &rows), gather_to_root(comm, &contact_rows))
+        else {
             return Ok(None);
         };
         let (rows, contact_rows): (Vec<f64>, Vec<f64>) = (rows.concat(), contact_rows.concat());

@@ -298,7 +298,11 @@ impl SnapshotWriter {
         attr("box_hi", &info.sim_box.hi)?;
         attr("gravity", &info.gravity)?;
         let periodic: Vec<i32> = info.sim_box.periodic.iter().map(|&p| i32::from(p)).collect();
-        file.new_attr::<i32>().shape(3).create("periodic").and_then(|a| a.write(&periodic)).map_err(h5err(path, "periodic"))?;
+        file.new_attr::<i32>()
+            .shape(3)
+            .create("periodic")
+            .and_then(|a| a.write(&periodic))
+            .map_err(h5err(path, "periodic"))?;
         let format: hdf5::types::VarLenUnicode = FORMAT.parse().expect("ASCII");
         file.new_attr::<hdf5::types::VarLenUnicode>()
             .create("format")
@@ -394,11 +398,7 @@ impl SnapshotWriter {
             self.dataset(&cg, "branch", &flat3(&c.branch), 3)?;
         }
         self.file.flush().map_err(h5err(&self.path, "flush"))?;
-        self.written.push(SnapshotEntry {
-            time,
-            particles: particles.len(),
-            fluid: fluid.is_some(),
-        });
+        self.written.push(SnapshotEntry { time, particles: particles.len(), fluid: fluid.is_some() });
         self.write_xdmf()
     }
 
@@ -418,8 +418,15 @@ impl SnapshotWriter {
         for (k, e) in self.written.iter().enumerate() {
             let g = format!("/{}/particles", snapshot_group(k));
             let n = e.particles;
-            let _ = writeln!(x, "     <Grid Name=\"particles {k}\" GridType=\"Uniform\">\n      <Time Value=\"{:e}\"/>", e.time);
-            let _ = writeln!(x, "      <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"{n}\" NodesPerElement=\"1\"/>");
+            let _ = writeln!(
+                x,
+                "     <Grid Name=\"particles {k}\" GridType=\"Uniform\">\n      <Time Value=\"{:e}\"/>",
+                e.time
+            );
+            let _ = writeln!(
+                x,
+                "      <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"{n}\" NodesPerElement=\"1\"/>"
+            );
             x.push_str("      <Geometry GeometryType=\"XYZ\">\n");
             item(&mut x, &format!("{n} 3"), "Float", 8, &format!("{g}/x"));
             x.push_str("      </Geometry>\n");
@@ -443,7 +450,11 @@ impl SnapshotWriter {
             x.push_str("    <Grid Name=\"fluid\" GridType=\"Collection\" CollectionType=\"Temporal\">\n");
             for (k, e) in self.written.iter().enumerate().filter(|(_, e)| e.fluid) {
                 let g = format!("/{}/fluid", snapshot_group(k));
-                let _ = writeln!(x, "     <Grid Name=\"fluid {k}\" GridType=\"Uniform\">\n      <Time Value=\"{:e}\"/>", e.time);
+                let _ = writeln!(
+                    x,
+                    "     <Grid Name=\"fluid {k}\" GridType=\"Uniform\">\n      <Time Value=\"{:e}\"/>",
+                    e.time
+                );
                 let center = if hex {
                     let _ = writeln!(x, "      <Topology TopologyType=\"Hexahedron\" NumberOfElements=\"{cells}\">");
                     item(&mut x, &format!("{cells} 8"), "UInt", 4, "/mesh/hexahedra");
@@ -458,8 +469,10 @@ impl SnapshotWriter {
                 };
                 x.push_str("      </Geometry>\n");
                 for (name, cols) in [("eps_s", 0), ("U", 3), ("Us", 3), ("p", 0)] {
-                    let (kind, dims) = if cols == 3 { ("Vector", format!("{cells} 3")) } else { ("Scalar", cells.to_string()) };
-                    let _ = writeln!(x, "      <Attribute Name=\"{name}\" AttributeType=\"{kind}\" Center=\"{center}\">");
+                    let (kind, dims) =
+                        if cols == 3 { ("Vector", format!("{cells} 3")) } else { ("Scalar", cells.to_string()) };
+                    let _ =
+                        writeln!(x, "      <Attribute Name=\"{name}\" AttributeType=\"{kind}\" Center=\"{center}\">");
                     item(&mut x, &dims, "Float", 8, &format!("{g}/{name}"));
                     x.push_str("      </Attribute>\n");
                 }
@@ -483,13 +496,15 @@ pub struct SnapshotReader {
 impl SnapshotReader {
     pub fn open(path: &Path) -> Result<Self> {
         if !path.is_file() {
-            return Err(BridgeError::File { what: "snapshot file".into(), path: path.into(), reason: "does not exist".into() });
+            return Err(BridgeError::File {
+                what: "snapshot file".into(),
+                path: path.into(),
+                reason: "does not exist".into(),
+            });
         }
         let file = hdf5::File::open(path).map_err(h5err(path, "open"))?;
-        let format: hdf5::types::VarLenUnicode = file
-            .attr("format")
-            .and_then(|a| a.read_scalar())
-            .map_err(|_| BridgeError::Hdf5 {
+        let format: hdf5::types::VarLenUnicode =
+            file.attr("format").and_then(|a| a.read_scalar()).map_err(|_| BridgeError::Hdf5 {
                 path: path.into(),
                 object: "attribute 'format'".into(),
                 message: format!("missing: not a sediFoamRs snapshot file (expected '{FORMAT}')"),
@@ -506,7 +521,11 @@ impl SnapshotReader {
         let mut times = Vec::with_capacity(n);
         for k in 0..n {
             let name = snapshot_group(k);
-            let t: f64 = file.group(&name).and_then(|g| g.attr("time")).and_then(|a| a.read_scalar()).map_err(h5err(path, format!("/{name} attribute 'time'")))?;
+            let t: f64 = file
+                .group(&name)
+                .and_then(|g| g.attr("time"))
+                .and_then(|a| a.read_scalar())
+                .map_err(h5err(path, format!("/{name} attribute 'time'")))?;
             times.push(t);
         }
         Ok(SnapshotReader { path: path.into(), file, times })
@@ -523,15 +542,32 @@ impl SnapshotReader {
 
     pub fn info(&self) -> Result<RunInfo> {
         let v3 = |name: &str| -> Result<[f64; 3]> {
-            let v: Vec<f64> = self.file.attr(name).and_then(|a| a.read_raw()).map_err(h5err(&self.path, format!("attribute '{name}'")))?;
-            v.try_into().map_err(|_| BridgeError::Hdf5 { path: self.path.clone(), object: format!("attribute '{name}'"), message: "is not 3 numbers".into() })
+            let v: Vec<f64> = self
+                .file
+                .attr(name)
+                .and_then(|a| a.read_raw())
+                .map_err(h5err(&self.path, format!("attribute '{name}'")))?;
+            v.try_into().map_err(|_| BridgeError::Hdf5 {
+                path: self.path.clone(),
+                object: format!("attribute '{name}'"),
+                message: "is not 3 numbers".into(),
+            })
         };
-        let periodic: Vec<i32> = self.file.attr("periodic").and_then(|a| a.read_raw()).map_err(h5err(&self.path, "attribute 'periodic'"))?;
+        let periodic: Vec<i32> =
+            self.file.attr("periodic").and_then(|a| a.read_raw()).map_err(h5err(&self.path, "attribute 'periodic'"))?;
         if periodic.len() != 3 {
-            return Err(BridgeError::Hdf5 { path: self.path.clone(), object: "attribute 'periodic'".into(), message: "is not 3 flags".into() });
+            return Err(BridgeError::Hdf5 {
+                path: self.path.clone(),
+                object: "attribute 'periodic'".into(),
+                message: "is not 3 flags".into(),
+            });
         }
         Ok(RunInfo {
-            sim_box: SimulationBox { lo: v3("box_lo")?, hi: v3("box_hi")?, periodic: [periodic[0] != 0, periodic[1] != 0, periodic[2] != 0] },
+            sim_box: SimulationBox {
+                lo: v3("box_lo")?,
+                hi: v3("box_hi")?,
+                periodic: [periodic[0] != 0, periodic[1] != 0, periodic[2] != 0],
+            },
             gravity: v3("gravity")?,
         })
     }
@@ -548,9 +584,19 @@ impl SnapshotReader {
         Ok(self.file.group(&name).ok())
     }
 
-    fn read<T: hdf5::H5Type + Copy>(&self, g: &hdf5::Group, name: &str, cols: usize, rows: Option<usize>) -> Result<Vec<T>> {
+    fn read<T: hdf5::H5Type + Copy>(
+        &self,
+        g: &hdf5::Group,
+        name: &str,
+        cols: usize,
+        rows: Option<usize>,
+    ) -> Result<Vec<T>> {
         let object = format!("{}/{name}", g.name());
-        let ds = g.dataset(name).map_err(|_| BridgeError::Hdf5 { path: self.path.clone(), object: object.clone(), message: "missing dataset".into() })?;
+        let ds = g.dataset(name).map_err(|_| BridgeError::Hdf5 {
+            path: self.path.clone(),
+            object: object.clone(),
+            message: "missing dataset".into(),
+        })?;
         let shape = ds.shape();
         let ok_shape = match cols {
             0 => shape.len() == 1,
@@ -560,7 +606,11 @@ impl SnapshotReader {
             return Err(BridgeError::Hdf5 {
                 path: self.path.clone(),
                 object,
-                message: format!("has shape {shape:?}, expected ({}{})", rows.map_or("n".into(), |r| r.to_string()), if cols > 0 { format!(", {cols}") } else { String::new() }),
+                message: format!(
+                    "has shape {shape:?}, expected ({}{})",
+                    rows.map_or("n".into(), |r| r.to_string()),
+                    if cols > 0 { format!(", {cols}") } else { String::new() }
+                ),
             });
         }
         ds.read_raw::<T>().map_err(h5err(&self.path, object))
@@ -636,7 +686,14 @@ mod tests {
     fn unit_cube() -> PolyMesh {
         // One hexahedron, points of the unit cube, faces oriented outward (OpenFOAM's rule for boundary faces).
         let points = (0..8).map(|i| [(i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64]).collect();
-        let faces = vec![vec![0, 2, 3, 1], vec![4, 5, 7, 6], vec![0, 1, 5, 4], vec![2, 6, 7, 3], vec![0, 4, 6, 2], vec![1, 3, 7, 5]];
+        let faces = vec![
+            vec![0, 2, 3, 1],
+            vec![4, 5, 7, 6],
+            vec![0, 1, 5, 4],
+            vec![2, 6, 7, 3],
+            vec![0, 4, 6, 2],
+            vec![1, 3, 7, 5],
+        ];
         PolyMesh { points, faces, owner: vec![0; 6], neighbour: vec![-1; 6] }
     }
 

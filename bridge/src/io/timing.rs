@@ -2,8 +2,8 @@
 //! coupling. Cumulative seconds per part; written with the run's write times to
 //! `postProcessing/timing/<startTime>/timing.dat` and printed by the solver.
 
-use crate::error::{BridgeError, Result};
 use super::trajectory::create_table;
+use crate::error::{BridgeError, Result};
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::Path;

@@ -41,7 +41,13 @@ pub struct TrajectoryRow {
 
 /// Create `postProcessing/<folder>/<startTime>/<file>` in the case, as OpenFOAM's function objects lay out their
 /// output, and write its header lines.
-pub fn create_table(case_dir: &Path, folder: &str, start_time: &str, file: &str, header: &str) -> Result<(PathBuf, BufWriter<File>)> {
+pub fn create_table(
+    case_dir: &Path,
+    folder: &str,
+    start_time: &str,
+    file: &str,
+    header: &str,
+) -> Result<(PathBuf, BufWriter<File>)> {
     let dir = case_dir.join("postProcessing").join(folder).join(start_time);
     std::fs::create_dir_all(&dir).map_err(BridgeError::io(format!("create {}", dir.display())))?;
     let path = dir.join(file);

@@ -157,7 +157,12 @@ pub fn graded_box(widths: [Vec<f64>; 3], origin: [f64; 3], periodic: [bool; 3]) 
                     normal[d] = 1.0;
                     let area = w[(d + 1) % 3] * w[(d + 2) % 3];
                     let distance = 0.5 * (widths[d][ijk[d]] + widths[d][next[d]]);
-                    faces.push(Face { owner: index(i, j, k), neighbour: index(next[0], next[1], next[2]), coeff: area / distance, normal });
+                    faces.push(Face {
+                        owner: index(i, j, k),
+                        neighbour: index(next[0], next[1], next[2]),
+                        coeff: area / distance,
+                        normal,
+                    });
                 }
             }
         }
@@ -184,7 +189,11 @@ pub fn decompose(mesh: &MeshGraph, rank_of: &[i32], n_ranks: i32) -> Vec<(MeshGr
                 let (ro, rn) = (rank_of[f.owner as usize], rank_of[f.neighbour as usize]);
                 let (cell, other, normal) = match (ro == r, rn == r) {
                     (true, true) => {
-                        faces.push(Face { owner: local[f.owner as usize], neighbour: local[f.neighbour as usize], ..*f });
+                        faces.push(Face {
+                            owner: local[f.owner as usize],
+                            neighbour: local[f.neighbour as usize],
+                            ..*f
+                        });
                         continue;
                     }
                     (true, false) => (f.owner, rn, f.normal),

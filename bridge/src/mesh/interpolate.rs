@@ -16,7 +16,13 @@ pub enum Interpolation {
 
 /// A vector field at point `p` of a cell with centre `centre`, value `value` and gradient `grad`.
 #[inline]
-pub fn vector_at(scheme: Interpolation, value: [f64; 3], grad: &[[f64; 3]; 3], centre: [f64; 3], p: [f64; 3]) -> [f64; 3] {
+pub fn vector_at(
+    scheme: Interpolation,
+    value: [f64; 3],
+    grad: &[[f64; 3]; 3],
+    centre: [f64; 3],
+    p: [f64; 3],
+) -> [f64; 3] {
     match scheme {
         Interpolation::Cell => value,
         Interpolation::CellLinear => {
@@ -34,7 +40,9 @@ mod tests {
     #[test]
     fn linear_scheme_is_exact_for_linear_fields() {
         let g = [[0.5, -1.0, 2.0], [3.0, 0.25, -0.5], [0.0, 1.5, 1.0]];
-        let u = |x: [f64; 3]| -> [f64; 3] { std::array::from_fn(|j| 1.0 + j as f64 + (0..3).map(|i| x[i] * g[i][j]).sum::<f64>()) };
+        let u = |x: [f64; 3]| -> [f64; 3] {
+            std::array::from_fn(|j| 1.0 + j as f64 + (0..3).map(|i| x[i] * g[i][j]).sum::<f64>())
+        };
         let c = [0.2, -0.1, 0.4];
         for p in [[0.25, -0.05, 0.41], [0.1, 0.0, 0.3], c] {
             let got = vector_at(Interpolation::CellLinear, u(c), &g, c, p);

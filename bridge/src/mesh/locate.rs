@@ -20,7 +20,6 @@ pub struct PolyMesh {
     pub neighbour: Vec<i32>,
 }
 
-
 /// Centre and area vector of a polygon, by a fan of triangles about its mean point (as OpenFOAM computes them).
 fn face_geometry(points: &[[f64; 3]], face: &[u32]) -> ([f64; 3], [f64; 3]) {
     let n = face.len() as f64;

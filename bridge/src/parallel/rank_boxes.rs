@@ -51,7 +51,8 @@ mod tests {
 
     #[test]
     fn a_point_on_a_shared_border_has_both_ranks_as_candidates() {
-        let boxes = RankBoxes::new(vec![[[0.0; 3], [1.0, 1.0, 1.0]], [[1.0, 0.0, 0.0], [2.0, 1.0, 1.0]], bounds_of(&[])]);
+        let boxes =
+            RankBoxes::new(vec![[[0.0; 3], [1.0, 1.0, 1.0]], [[1.0, 0.0, 0.0], [2.0, 1.0, 1.0]], bounds_of(&[])]);
         let mut c = Vec::new();
         boxes.candidates([1.0, 0.5, 0.5], &mut c);
         assert_eq!(c, vec![0, 1]);

@@ -68,7 +68,10 @@ impl Bridge {
         let n_cells = self.mesh()?.n_cells();
         flow.check(n_cells)?;
         if force_density.len() != n_cells {
-            return Err(BridgeError::usage(format!("couple: {n_cells} cells but {} force densities", force_density.len())));
+            return Err(BridgeError::usage(format!(
+                "couple: {n_cells} cells but {} force densities",
+                force_density.len()
+            )));
         }
         let at = StepAt { step: self.running()?.step, time };
         let particles = self.route(at)?;
@@ -95,7 +98,8 @@ impl Bridge {
             self.rank_boxes = Some(RankBoxes::gather(self.comm.as_ref(), self.mesh_bounds));
         }
         self.timers.add(SediTimer::Routing, clock.elapsed().as_secs_f64());
-        let locator = self.locator.as_ref().ok_or_else(|| BridgeError::usage("the cells were not handed to the bridge"))?;
+        let locator =
+            self.locator.as_ref().ok_or_else(|| BridgeError::usage("the cells were not handed to the bridge"))?;
         let last_cell = &self.last_cell;
         let locate = |g: &GrainState| locator.locate(g.x, last_cell.get(&(g.tag as i32)).copied());
         let boxes = self.rank_boxes.as_ref().expect("gathered above");
@@ -155,7 +159,12 @@ impl Bridge {
         let mut eps_f_cells = vec![0.0; n_cells];
         // The smoothing's solution is exact to its tolerance, relative to the field: 100 times that is noise.
         let largest = solid.iter().cloned().fold(0.0, f64::max);
-        fluid_fraction(&solid, config.max_possible_alpha, 100.0 * config.diffusion_tolerance * largest, &mut eps_f_cells)?;
+        fluid_fraction(
+            &solid,
+            config.max_possible_alpha,
+            100.0 * config.diffusion_tolerance * largest,
+            &mut eps_f_cells,
+        )?;
         let grad_p_seen: Vec<[f64; 3]> = if config.particle_pressure_grad {
             (0..n_cells).map(|c| [grad_p[0][c], grad_p[1][c], grad_p[2][c]]).collect()
         } else {
@@ -167,8 +176,17 @@ impl Bridge {
         let clock = Instant::now();
         let grains = Grains { tag: &p.tag, x: &p.x, v: &p.v, d: &p.d, cell: &p.cell };
         let drive_grad_p = self.drive_acceleration.map(|a| -fluid.rho * a);
-        let forces = grain_forces(&config.closures(), &fluid, &grains, flow, mesh.centres(), &eps_f_cells, &grad_p_seen, drive_grad_p)
-            .map_err(|e| BridgeError::from(e).at_step(at.step, at.time))?;
+        let forces = grain_forces(
+            &config.closures(),
+            &fluid,
+            &grains,
+            flow,
+            mesh.centres(),
+            &eps_f_cells,
+            &grad_p_seen,
+            drive_grad_p,
+        )
+        .map_err(|e| BridgeError::from(e).at_step(at.step, at.time))?;
         self.timers.add(SediTimer::Closures, clock.elapsed().as_secs_f64());
 
         // The particle phase on the mesh: eps_s, U_s = (V_p u_p averaged) / eps_s, Kd = (K averaged) / rho_f,

@@ -14,7 +14,13 @@ use crate::parallel::gather_to_root;
 
 impl Bridge {
     /// Write the particle table at its interval.
-    pub(super) fn write_trajectory(&mut self, time: f64, p: &Particles, forces: &GrainForces, eps_f: &[f64]) -> Result<()> {
+    pub(super) fn write_trajectory(
+        &mut self,
+        time: f64,
+        p: &Particles,
+        forces: &GrainForces,
+        eps_f: &[f64],
+    ) -> Result<()> {
         let interval = self.config.trajectory_write_interval;
         let run = self.running_mut()?;
         // A prescribed bed has no particles to write.

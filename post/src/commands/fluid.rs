@@ -59,7 +59,10 @@ pub fn reference(s: &Series, fl: &Fluid, bed: &Bed) -> Result<Reference> {
             let lo: Vec<f64> = l.y.iter().zip(&l.dy).map(|(y, d)| y - 0.5 * d).collect();
             let hi: Vec<f64> = l.y.iter().zip(&l.dy).map(|(y, d)| y + 0.5 * d).collect();
             let y: Vec<f64> = p.x.iter().map(|x| x[1]).collect();
-            (eulerian::deposit(&lo, &hi, &l.volume, &y, &p.d), format!("the grains of {} deposited on the layers", path.display()))
+            (
+                eulerian::deposit(&lo, &hi, &l.volume, &y, &p.d),
+                format!("the grains of {} deposited on the layers", path.display()),
+            )
         }
         None => (l.eps_s.clone(), format!("the eps_s of {}", s.name(first))),
     };

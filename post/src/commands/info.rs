@@ -8,7 +8,10 @@ use sedipost::series::Series;
 pub fn run(files: Files) -> Result<()> {
     let s = Series::open(&files.files)?;
     let info = s.info();
-    println!("box {:?} .. {:?}, periodic {:?}, gravity {:?}", info.sim_box.lo, info.sim_box.hi, info.sim_box.periodic, info.gravity);
+    println!(
+        "box {:?} .. {:?}, periodic {:?}, gravity {:?}",
+        info.sim_box.lo, info.sim_box.hi, info.sim_box.periodic, info.gravity
+    );
     println!("fluid mesh: {}", s.mesh().map_or("none".into(), |m| format!("{} cells", m.volume.len())));
     println!("# file snapshots_counted snapshots_held path");
     for (f, path) in s.files().iter().enumerate() {

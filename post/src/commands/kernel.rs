@@ -24,14 +24,20 @@ pub fn run(args: KernelArgs, world: &SimpleCommunicator) -> Result<()> {
     let vol: Vec<f64> = (0..p.len()).map(|i| p.volume(i)).collect();
     let ux: Vec<f64> = p.v.iter().map(|v| v[0]).collect();
     let cn: Vec<f64> = sm.loads.cn.iter().map(|&c| f64::from(c)).collect();
-    let prof = kernel::profiles(&grid, b, &y, &vol, &[&sm.voronoi, &cn, &sm.loads.resultant, &sm.loads.normal_sum, &ux]);
+    let prof =
+        kernel::profiles(&grid, b, &y, &vol, &[&sm.voronoi, &cn, &sm.loads.resultant, &sm.loads.normal_sum, &ux]);
     let y0 = y0.unwrap_or(sm.surface);
     let yc: Vec<f64> = (0..cells).map(|k| grid.centre(k)).collect();
     let y_rel: Vec<f64> = yc.iter().map(|y| y - y0).collect();
     let top = grid.bottom + cells as f64 * h;
     let counted: f64 = prof.number_density.iter().map(|n| n * h * grid.area).sum();
     let comments = vec![
-        format!("sedi-post kernel {}: b = {b:e} m, {cells} cells of {h:e} m from y = {:e} m, area {:e} m^2", s.name(i), grid.bottom, grid.area),
+        format!(
+            "sedi-post kernel {}: b = {b:e} m, {cells} cells of {h:e} m from y = {:e} m, area {:e} m^2",
+            s.name(i),
+            grid.bottom,
+            grid.area
+        ),
         format!(
             "grains {} , integral of n over the grid {counted:.9e} (grains within 3b of the top {})",
             p.len(),
@@ -43,7 +49,17 @@ pub fn run(args: KernelArgs, world: &SimpleCommunicator) -> Result<()> {
         &out.join(format!("kernel_{i}.dat")),
         &comments,
         &["y", "y_rel", "n", "solid_fraction", "voronoi", "cn", "resultant", "normal_sum", "u_x"],
-        &[&yc, &y_rel, &prof.number_density, &prof.solid_fraction, &prof.means[0], &prof.means[1], &prof.means[2], &prof.means[3], &prof.means[4]],
+        &[
+            &yc,
+            &y_rel,
+            &prof.number_density,
+            &prof.solid_fraction,
+            &prof.means[0],
+            &prof.means[1],
+            &prof.means[2],
+            &prof.means[3],
+            &prof.means[4],
+        ],
     )?;
     println!("{}", comments.join("\n"));
     Ok(())

@@ -16,7 +16,17 @@ pub fn run(args: LayersArgs) -> Result<()> {
     for &i in &fl.with {
         let l = layers_at(&s, &fl, i)?;
         for k in 0..l.y.len() {
-            let row = [s.times()[i], l.y[k], l.y[k] - r.y0, l.dy[k], l.eps_s[k], 1.0 - l.eps_s[k], l.u_f[k], l.u_s[k], l.flux[k]];
+            let row = [
+                s.times()[i],
+                l.y[k],
+                l.y[k] - r.y0,
+                l.dy[k],
+                l.eps_s[k],
+                1.0 - l.eps_s[k],
+                l.u_f[k],
+                l.u_s[k],
+                l.flux[k],
+            ];
             for (c, v) in cols.iter_mut().zip(row) {
                 c.push(v);
             }
@@ -32,7 +42,12 @@ pub fn run(args: LayersArgs) -> Result<()> {
         r.comment.clone(),
     ];
     let refs: Vec<&[f64]> = cols.iter().map(|c| c.as_slice()).collect();
-    table::write(&out.join("layers.dat"), &comments, &["t", "y", "y_rel", "dy", "eps_s", "eps_f", "U_fx", "U_sx", "phi"], &refs)?;
+    table::write(
+        &out.join("layers.dat"),
+        &comments,
+        &["t", "y", "y_rel", "dy", "eps_s", "eps_f", "U_fx", "U_sx", "phi"],
+        &refs,
+    )?;
     println!("{}", comments.join("\n"));
     Ok(())
 }

@@ -64,11 +64,16 @@ pub fn run(args: MicroArgs, world: &SimpleCommunicator) -> Result<()> {
         format!("interior_mean_resultant {:e}", mean(interior.iter().map(|&k| sm.loads.resultant[k]))),
         format!("interior_mean_normal_sum {:e}", mean(interior.iter().map(|&k| sm.loads.normal_sum[k]))),
         format!("median_contact_force {:e}", micro::median(&sm.forces.over_weight)),
-        format!("median_resultant {:e}", micro::median(&mobile.iter().map(|&k| sm.loads.resultant[k]).collect::<Vec<_>>())),
+        format!(
+            "median_resultant {:e}",
+            micro::median(&mobile.iter().map(|&k| sm.loads.resultant[k]).collect::<Vec<_>>())
+        ),
         format!("fluid_density {fluid_density:e}"),
         format!(
             "median_resultant_over_submerged_weight {:e}",
-            micro::median(&mobile.iter().map(|&k| sm.loads.resultant[k] * p.mass(k) * gravity / submerged(k)).collect::<Vec<_>>())
+            micro::median(
+                &mobile.iter().map(|&k| sm.loads.resultant[k] * p.mass(k) * gravity / submerged(k)).collect::<Vec<_>>()
+            )
         ),
     ];
     if !g.fixed_types.is_empty() {

@@ -55,7 +55,12 @@ fn pick(s: &Series, p: &Pick) -> Result<usize> {
     let tol = eulerian::default_tolerance(times, 1.0).max(1e-12 * t.abs());
     let i = (0..n).min_by(|&a, &b| (times[a] - t).abs().total_cmp(&(times[b] - t).abs())).expect("n > 0");
     if (times[i] - t).abs() > tol {
-        return Err(format!("{}: no snapshot at t = {t} s (the snapshots span {} to {} s)", s.label(), times[0], times[n - 1]));
+        return Err(format!(
+            "{}: no snapshot at t = {t} s (the snapshots span {} to {} s)",
+            s.label(),
+            times[0],
+            times[n - 1]
+        ));
     }
     Ok(i)
 }

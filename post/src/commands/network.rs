@@ -13,7 +13,8 @@ pub fn run(args: NetworkArgs) -> Result<()> {
     let i = pick(&s, &which)?;
     let p = s.particles(i)?;
     let c = s.contacts(i)?.ok_or_else(|| format!("{}: has no contacts", s.name(i)))?;
-    let counted = micro::counted(&p, &c, &micro::mobile(&p, &fixed_types)).map_err(|e| format!("{}: {e}", s.name(i)))?;
+    let counted =
+        micro::counted(&p, &c, &micro::mobile(&p, &fixed_types)).map_err(|e| format!("{}: {e}", s.name(i)))?;
     if let Some(dir) = out.parent() {
         std::fs::create_dir_all(dir).map_err(|e| format!("create {}: {e}", dir.display()))?;
     }

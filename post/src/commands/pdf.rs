@@ -20,18 +20,29 @@ pub fn run(args: PdfArgs, world: &SimpleCommunicator) -> Result<()> {
         }
     }
     let times_all: Vec<f64> = with_contacts.iter().map(|&i| s.times()[i]).collect();
-    let with_contacts: Vec<usize> = after_spinup(&times_all, timing.period, timing.spinup).into_iter().map(|k| with_contacts[k]).collect();
+    let with_contacts: Vec<usize> =
+        after_spinup(&times_all, timing.period, timing.spinup).into_iter().map(|k| with_contacts[k]).collect();
     if with_contacts.is_empty() {
-        return Err(format!("{}: no snapshot from t = {} s on holds contacts", s.label(), timing.spinup as f64 * timing.period));
+        return Err(format!(
+            "{}: no snapshot from t = {} s on holds contacts",
+            s.label(),
+            timing.spinup as f64 * timing.period
+        ));
     }
     let times: Vec<f64> = with_contacts.iter().map(|&i| s.times()[i]).collect();
     let tol = timing.tolerance.unwrap_or_else(|| eulerian::default_tolerance(&times, timing.period));
     for &ph in &phases {
-        let hits = eulerian::at_phase(&times, timing.period, ph, tol).map_err(|e| format!("{}: snapshots with contacts: {e}", s.label()))?;
-        let samples = hits.iter().map(|&h| sample(&s, with_contacts[h], &g, world, &out)).collect::<Result<Vec<_>>>()?;
+        let hits = eulerian::at_phase(&times, timing.period, ph, tol)
+            .map_err(|e| format!("{}: snapshots with contacts: {e}", s.label()))?;
+        let samples =
+            hits.iter().map(|&h| sample(&s, with_contacts[h], &g, world, &out)).collect::<Result<Vec<_>>>()?;
         write_pdfs(
             &samples,
-            &format!("sedi-post pdf {}: phase {ph}, snapshots at t = {:?} s", s.label(), hits.iter().map(|&h| times[h]).collect::<Vec<_>>()),
+            &format!(
+                "sedi-post pdf {}: phase {ph}, snapshots at t = {:?} s",
+                s.label(),
+                hits.iter().map(|&h| times[h]).collect::<Vec<_>>()
+            ),
             &phase_name(ph),
             &out,
         )?;
@@ -60,13 +71,28 @@ fn write_pdfs(samples: &[Sample], what: &str, name: &str, out: &Path) -> Result<
     ];
     let (vx, vp, _) = micro::density(&vor, 0.0, 1.0, 200);
     let (_, vpi, _) = micro::density(&vor_in, 0.0, 1.0, 200);
-    table::write(&out.join(format!("pdf_voronoi_phase_{name}.dat")), &comments, &["voronoi", "pdf", "pdf_interior"], &[&vx, &vp, &vpi])?;
+    table::write(
+        &out.join(format!("pdf_voronoi_phase_{name}.dat")),
+        &comments,
+        &["voronoi", "pdf", "pdf_interior"],
+        &[&vx, &vp, &vpi],
+    )?;
     let cmax = cn.iter().cloned().fold(12.0, f64::max);
     let (cx, cp, _) = micro::density(&cn, -0.5, cmax + 0.5, cmax as usize + 1);
     let (_, cpi, _) = micro::density(&cn_in, -0.5, cmax + 0.5, cmax as usize + 1);
-    table::write(&out.join(format!("pdf_cn_phase_{name}.dat")), &comments, &["cn", "pdf", "pdf_interior"], &[&cx, &cp, &cpi])?;
+    table::write(
+        &out.join(format!("pdf_cn_phase_{name}.dat")),
+        &comments,
+        &["cn", "pdf", "pdf_interior"],
+        &[&cx, &cp, &cpi],
+    )?;
     let (fx, fp) = micro::linear_density(&forces, 0.5);
-    table::write(&out.join(format!("pdf_contact_force_phase_{name}.dat")), &comments, &["fn_over_mg", "pdf"], &[&fx, &fp])?;
+    table::write(
+        &out.join(format!("pdf_contact_force_phase_{name}.dat")),
+        &comments,
+        &["fn_over_mg", "pdf"],
+        &[&fx, &fp],
+    )?;
     let (lx, lp) = micro::log_density(&forces, 0.05);
     let lf: Vec<f64> = lx.iter().map(|x| 10f64.powf(*x)).collect();
     table::write(
@@ -78,10 +104,20 @@ fn write_pdfs(samples: &[Sample], what: &str, name: &str, out: &Path) -> Result<
     let (rx, rp) = micro::linear_density(&resultant, 0.01);
     table::write(&out.join(format!("pdf_resultant_phase_{name}.dat")), &comments, &["resultant", "pdf"], &[&rx, &rp])?;
     let (nx, np) = micro::linear_density(&normal_sum, 1.0);
-    table::write(&out.join(format!("pdf_normal_sum_phase_{name}.dat")), &comments, &["normal_sum", "pdf"], &[&nx, &np])?;
+    table::write(
+        &out.join(format!("pdf_normal_sum_phase_{name}.dat")),
+        &comments,
+        &["normal_sum", "pdf"],
+        &[&nx, &np],
+    )?;
     let (bx, bm, bc) = micro::binned_mean(&vor, &cn, 0.0, 1.0, 50);
     let bc: Vec<f64> = bc.iter().map(|&c| c as f64).collect();
-    table::write(&out.join(format!("cn_vs_voronoi_phase_{name}.dat")), &comments, &["voronoi", "mean_cn", "grains"], &[&bx, &bm, &bc])?;
+    table::write(
+        &out.join(format!("cn_vs_voronoi_phase_{name}.dat")),
+        &comments,
+        &["voronoi", "mean_cn", "grains"],
+        &[&bx, &bm, &bc],
+    )?;
     let summary = vec![
         format!("source {what}"),
         format!("snapshots {}", samples.len()),

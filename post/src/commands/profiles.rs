@@ -12,10 +12,11 @@ pub fn run(args: ProfilesArgs) -> Result<()> {
     let s = Series::open(&files.files)?;
     let fl = fluid_snapshots(&s)?;
     let r = reference(&s, &fl, &bed)?;
-    let with: Vec<usize> = after_spinup(&fl.with.iter().map(|&i| s.times()[i]).collect::<Vec<_>>(), timing.period, timing.spinup)
-        .into_iter()
-        .map(|k| fl.with[k])
-        .collect();
+    let with: Vec<usize> =
+        after_spinup(&fl.with.iter().map(|&i| s.times()[i]).collect::<Vec<_>>(), timing.period, timing.spinup)
+            .into_iter()
+            .map(|k| fl.with[k])
+            .collect();
     let times: Vec<f64> = with.iter().map(|&i| s.times()[i]).collect();
     let tol = timing.tolerance.unwrap_or_else(|| eulerian::default_tolerance(&times, timing.period));
     for &ph in &phases {

@@ -43,7 +43,17 @@ pub fn run(args: TransportArgs) -> Result<()> {
     table::write(
         &out.join("transport.dat"),
         &comments,
-        &["t", "t_over_T", "y_s", "y_s_rel", "q_sf", "q_sf_grain_velocity", "grain_flux", "total_load", "still_bed_floor"],
+        &[
+            "t",
+            "t_over_T",
+            "y_s",
+            "y_s_rel",
+            "q_sf",
+            "q_sf_grain_velocity",
+            "grain_flux",
+            "total_load",
+            "still_bed_floor",
+        ],
         &[&t, &phase, &ys, &y_rel, &q[0], &q[1], &q[2], &q[3], &q[4]],
     )?;
     if let Some(period) = period {
@@ -57,9 +67,18 @@ pub fn run(args: TransportArgs) -> Result<()> {
 /// The per-period part of `transport`: each whole period's means of the quantities `q` (named `names`) into
 /// transport_periods.dat, the spin-up (given, or automatic on q_sf = q[0] with relative change `settle`), and the
 /// summary lines: the net rate of each quantity over the measured periods with its standard error.
-fn periods(t: &[f64], q: &[Vec<f64>], names: &[&str], period: f64, spinup: Option<usize>, settle: f64, out: &Path) -> Result<Vec<String>> {
+fn periods(
+    t: &[f64],
+    q: &[Vec<f64>],
+    names: &[&str],
+    period: f64,
+    spinup: Option<usize>,
+    settle: f64,
+    out: &Path,
+) -> Result<Vec<String>> {
     let whole = eulerian::whole_periods(t, period);
-    let means: Vec<Vec<f64>> = q.iter().map(|qi| whole.iter().map(|p| eulerian::period_mean(t, qi, p, period)).collect()).collect();
+    let means: Vec<Vec<f64>> =
+        q.iter().map(|qi| whole.iter().map(|p| eulerian::period_mean(t, qi, p, period)).collect()).collect();
     let mut lines = vec![format!("period {period:e}"), format!("whole_periods {}", whole.len())];
     let skip = match spinup {
         Some(n) => {

@@ -1,6 +1,6 @@
 use super::*;
-use std::collections::HashMap;
 use crate::testing::uniform;
+use std::collections::HashMap;
 
 /// A mesh from cells given as vertex lists and their faces (vertex loops oriented out of the cell): faces shared
 /// by two cells are matched by their vertex sets, the first cell to list a face owning it.
@@ -40,7 +40,16 @@ fn grid_points(n: [usize; 3], map: impl Fn([f64; 3]) -> [f64; 3]) -> Vec<[f64; 3
 /// The 8 corner vertices of grid cell (i, j, k) in OpenFOAM's hex order.
 fn hex_vertices(n: [usize; 3], i: usize, j: usize, k: usize) -> [u32; 8] {
     let v = |a: usize, b: usize, c: usize| (a + (n[0] + 1) * (b + (n[1] + 1) * c)) as u32;
-    [v(i, j, k), v(i + 1, j, k), v(i + 1, j + 1, k), v(i, j + 1, k), v(i, j, k + 1), v(i + 1, j, k + 1), v(i + 1, j + 1, k + 1), v(i, j + 1, k + 1)]
+    [
+        v(i, j, k),
+        v(i + 1, j, k),
+        v(i + 1, j + 1, k),
+        v(i, j + 1, k),
+        v(i, j, k + 1),
+        v(i + 1, j, k + 1),
+        v(i + 1, j + 1, k + 1),
+        v(i, j + 1, k + 1),
+    ]
 }
 
 /// A hex mesh graded in y (cells shrinking toward y = 0) and sheared (non-orthogonal); its faces stay planar.
@@ -58,7 +67,14 @@ fn graded_sheared_hex_mesh(n: [usize; 3]) -> (PolyMesh, Vec<Vec<u32>>) {
             for i in 0..n[0] {
                 let h = hex_vertices(n, i, j, k);
                 let f = |a: [usize; 4]| a.iter().map(|&x| h[x]).collect::<Vec<u32>>();
-                cells.push(vec![f([0, 4, 7, 3]), f([1, 2, 6, 5]), f([0, 1, 5, 4]), f([3, 7, 6, 2]), f([0, 3, 2, 1]), f([4, 5, 6, 7])]);
+                cells.push(vec![
+                    f([0, 4, 7, 3]),
+                    f([1, 2, 6, 5]),
+                    f([0, 1, 5, 4]),
+                    f([3, 7, 6, 2]),
+                    f([0, 3, 2, 1]),
+                    f([4, 5, 6, 7]),
+                ]);
                 vertices.push(h.to_vec());
             }
         }

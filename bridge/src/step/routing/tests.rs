@@ -76,7 +76,8 @@ fn route_on_threads(all: &[(i32, [f64; 3])], at: StepAt) -> Vec<Result<Particles
 #[test]
 fn grains_cross_borders_wrap_and_are_coupled_once() {
     let all = grains();
-    let parts: Vec<Particles> = route_on_threads(&all, StepAt { step: 3, time: 0.1 }).into_iter().map(|p| p.unwrap()).collect();
+    let parts: Vec<Particles> =
+        route_on_threads(&all, StepAt { step: 3, time: 0.1 }).into_iter().map(|p| p.unwrap()).collect();
     let mut coupled: Vec<i32> = parts.iter().flat_map(|p| p.tag.iter().copied()).collect();
     coupled.sort_unstable();
     assert_eq!(coupled, (1..60).collect::<Vec<i32>>(), "each grain once");
@@ -127,8 +128,11 @@ fn forces_reach_the_owner_ranks() {
                 let at = StepAt { step: 0, time: 0.0 };
                 let mut timers = Timers::default();
                 let p = route(&comm, boxes, &owned, None, at, |g| slab_cell(rank, g.x), &mut timers).unwrap();
-                let held: Vec<HeldForce> =
-                    p.tag.iter().map(|&t| HeldForce { force: [f64::from(t), rank as f64, 0.0], ..Default::default() }).collect();
+                let held: Vec<HeldForce> = p
+                    .tag
+                    .iter()
+                    .map(|&t| HeldForce { force: [f64::from(t), rank as f64, 0.0], ..Default::default() })
+                    .collect();
                 let table = ForceTable::default();
                 reply(&comm, &p, &held, &table);
                 let mut out = vec![HeldForce::default(); local.tag.len()];
