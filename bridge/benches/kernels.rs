@@ -3,7 +3,7 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use sedibridge::averaging::{deposit, Smoother};
-use sedibridge::closures::{grain_forces, CellFlow, FluidProperties, Grains};
+use sedibridge::closures::{grain_forces, CellFlow, FluidAtCells, FluidProperties, Grains};
 use sedibridge::config::CouplingConfig;
 use sedibridge::mesh::{graded_box, structured_box, CellLocator, PolyMesh};
 use sedibridge::parallel::SerialComm;
@@ -35,6 +35,8 @@ fn closures(c: &mut Criterion) {
     let d = vec![0.27e-3; n];
     let grains = Grains { tag: &tag, x: &x, v: &v, d: &d, cell: &cell };
     let flow = CellFlow { u: &u, grad_u: &grad_u, grad_p: &grad_p, ddt_u: &ddt_u };
+    let at =
+        FluidAtCells { flow: &flow, centres: &centres, eps_f: &eps_f, grad_p_seen: &grad_p, drive_grad_p: [0.0; 3] };
     let fluid = FluidProperties::new(1000.0, 1e-6).unwrap();
     let mut case = CouplingConfig::default();
     for (keyword, value) in [("dragModel", "SyamlalOBrien"), ("particleLift", "on")] {
@@ -50,11 +52,7 @@ fn closures(c: &mut Criterion) {
         [("baseline: Stokes drag", &stokes), ("Syamlal-O'Brien drag + lift + buoyancy + pressure", &case)]
     {
         let settings = config.closures();
-        g.bench_function(name, |b| {
-            b.iter(|| {
-                grain_forces(&settings, &fluid, black_box(&grains), &flow, &centres, &eps_f, &grad_p, [0.0; 3]).unwrap()
-            })
-        });
+        g.bench_function(name, |b| b.iter(|| grain_forces(&settings, &fluid, black_box(&grains), &at).unwrap()));
     }
     g.finish();
 }
@@ -160,9 +158,10 @@ fn smoothing(c: &mut Criterion) {
     let phi0: Vec<f64> = mesh.centres().iter().map(|x| if x[1] < 60.0 * h { 0.6 * rnd() } else { 0.0 }).collect();
     let mut g = c.benchmark_group("smoothing");
     g.sample_size(10);
-    for steps in [6u32] {
-        // The coupling's averaging as a case has it by default, at b = 4 d.
-        let s = CouplingConfig { diffusion_steps: steps, ..CouplingConfig::default() }.smoothing(4.0 * 0.27e-3);
+    {
+        // The coupling's averaging as a case has it by default (6 steps), at b = 4 d.
+        let s = CouplingConfig::default().smoothing(4.0 * 0.27e-3);
+        let steps = s.steps;
         let mut smoother = Smoother::new(&mesh, &s).unwrap();
         g.bench_with_input(BenchmarkId::new("576k cells, b = 4d", steps), &steps, |b, _| {
             b.iter(|| {

@@ -86,20 +86,29 @@ pub fn vorticity(g: &[[f64; 3]; 3]) -> [f64; 3] {
     [g[1][2] - g[2][1], g[2][0] - g[0][2], g[0][1] - g[1][0]]
 }
 
-/// The forces on `grains` (see the module's equation), given the cell fields `flow`, the cell centres (m), the
-/// fluid fraction of each cell `eps_f`, the pressure gradient each cell's grains feel `grad_p_seen` (Pa/m: the
-/// solved pressure's, smoothed as the grains' volume is; used with the pressure force on) and the drive's
-/// gradient `drive_grad_p` (Pa/m).
+/// What the grains of each cell see of the fluid.
+pub struct FluidAtCells<'a> {
+    /// the solver's cell fields
+    pub flow: &'a CellFlow<'a>,
+    /// the cell centres (m)
+    pub centres: &'a [[f64; 3]],
+    /// the fluid fraction of each cell
+    pub eps_f: &'a [f64],
+    /// the pressure gradient each cell's grains feel (Pa/m): the solved pressure's, smoothed as the grains'
+    /// volume is; read with the pressure force on
+    pub grad_p_seen: &'a [[f64; 3]],
+    /// the drive's pressure gradient (Pa/m)
+    pub drive_grad_p: [f64; 3],
+}
+
+/// The forces on `grains` (see the module's equation), given the fluid at their cells.
 pub fn grain_forces(
     s: &ClosureSettings,
     fluid: &FluidProperties,
     grains: &Grains,
-    flow: &CellFlow,
-    centres: &[[f64; 3]],
-    eps_f: &[f64],
-    grad_p_seen: &[[f64; 3]],
-    drive_grad_p: [f64; 3],
+    at: &FluidAtCells,
 ) -> Result<GrainForces, ClosureError> {
+    let FluidAtCells { flow, centres, eps_f, grad_p_seen, drive_grad_p } = *at;
     let n = grains.tag.len();
     let mut out = GrainForces {
         held: Vec::with_capacity(n),

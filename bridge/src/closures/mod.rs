@@ -11,7 +11,9 @@ pub mod forces;
 mod grain_forces;
 
 pub use forces::{buoyancy, lift, pressure_gradient_force};
-pub use grain_forces::{grain_forces, vorticity, CellFlow, ClosureSettings, GrainForces, Grains, HeldForce};
+pub use grain_forces::{
+    grain_forces, vorticity, CellFlow, ClosureSettings, FluidAtCells, GrainForces, Grains, HeldForce,
+};
 
 use crate::error::{BridgeError, Result as BridgeResult};
 use crate::geom::sphere_volume;

@@ -138,7 +138,11 @@ fn grain_forces_reject_fluid_fractions_outside_the_unit_interval() {
     let grains = Grains { tag: &[4, 5, 6], x: &[[0.0; 3]; 3], v: &[[0.0; 3]; 3], d: &[1e-4; 3], cell: &[0, 1, 2] };
     let flow =
         CellFlow { u: &[[0.0; 3]; 3], grad_u: &[[[0.0; 3]; 3]; 3], grad_p: &[[0.0; 3]; 3], ddt_u: &[[0.0; 3]; 3] };
-    let forces = |eps_f: &[f64]| grain_forces(&settings, &fluid, &grains, &flow, &[[0.0; 3]; 3], eps_f, &[], [0.0; 3]);
+    let centres = [[0.0; 3]; 3];
+    let forces = |eps_f: &[f64]| {
+        let at = FluidAtCells { flow: &flow, centres: &centres, eps_f, grad_p_seen: &[], drive_grad_p: [0.0; 3] };
+        grain_forces(&settings, &fluid, &grains, &at)
+    };
     let ok = forces(&[0.5, 0.7, 1.0]).unwrap();
     assert!(ok.held.iter().all(|h| h.drag_coefficient > 0.0));
     for bad in [0.0, 1.2, f64::NAN] {

@@ -317,7 +317,7 @@ impl SnapshotWriter {
     }
 
     fn dataset<T: hdf5::H5Type>(&self, group: &hdf5::Group, name: &str, data: &[T], cols: usize) -> Result<()> {
-        let rows = if cols == 0 { data.len() } else { data.len() / cols };
+        let rows = data.len().checked_div(cols).unwrap_or(data.len());
         let object = format!("{}/{name}", group.name());
         let builder = group.new_dataset::<T>();
         let builder = if rows > 0 {

@@ -175,7 +175,7 @@ impl CellLocator {
         for f in 0..nf {
             let (c, s) = face_geometry(&mesh.points, &mesh.faces[f]);
             let m = norm(s);
-            if !(m > 0.0) {
+            if m.is_nan() || m <= 0.0 {
                 return Err(BridgeError::usage(format!("mesh: face {f} has no area")));
             }
             let n = s.map(|x| x / m);
@@ -294,10 +294,12 @@ impl CellLocator {
             let r = self.relative(c, p);
             for f in self.start[c] as usize..self.start[c + 1] as usize {
                 let other = self.across[f];
-                if other >= 0 && outside(&self.plane[f], r) > self.shared[f] && !holding.contains(&(other as u32)) {
-                    if self.contains(other as u32, p) {
-                        holding.push(other as u32);
-                    }
+                if other >= 0
+                    && outside(&self.plane[f], r) > self.shared[f]
+                    && !holding.contains(&(other as u32))
+                    && self.contains(other as u32, p)
+                {
+                    holding.push(other as u32);
                 }
             }
             k += 1;

@@ -4,7 +4,7 @@
 use super::routing::{owned_grains, reply, route, GrainState, Particles, StepAt};
 use super::Bridge;
 use crate::averaging::{deposit, fluid_fraction, Smoother};
-use crate::closures::{grain_forces, CellFlow, GrainForces, Grains};
+use crate::closures::{grain_forces, CellFlow, FluidAtCells, GrainForces, Grains};
 use crate::error::{BridgeError, Result};
 use crate::geom::{norm, sphere_volume};
 use crate::host::LocalAtoms;
@@ -175,18 +175,15 @@ impl Bridge {
         // Forces on the particles: drag (implicit coefficient K), lift, buoyancy, the pressure gradient.
         let clock = Instant::now();
         let grains = Grains { tag: &p.tag, x: &p.x, v: &p.v, d: &p.d, cell: &p.cell };
-        let drive_grad_p = self.drive_acceleration.map(|a| -fluid.rho * a);
-        let forces = grain_forces(
-            &config.closures(),
-            &fluid,
-            &grains,
+        let seen = FluidAtCells {
             flow,
-            mesh.centres(),
-            &eps_f_cells,
-            &grad_p_seen,
-            drive_grad_p,
-        )
-        .map_err(|e| BridgeError::from(e).at_step(at.step, at.time))?;
+            centres: mesh.centres(),
+            eps_f: &eps_f_cells,
+            grad_p_seen: &grad_p_seen,
+            drive_grad_p: self.drive_acceleration.map(|a| -fluid.rho * a),
+        };
+        let forces = grain_forces(&config.closures(), &fluid, &grains, &seen)
+            .map_err(|e| BridgeError::from(e).at_step(at.step, at.time))?;
         self.timers.add(SediTimer::Closures, clock.elapsed().as_secs_f64());
 
         // The particle phase on the mesh: eps_s, U_s = (V_p u_p averaged) / eps_s, Kd = (K averaged) / rho_f,
