@@ -8,8 +8,9 @@ use super::{Bridge, LAMMPS_RESTART_DIR};
 use crate::closures::{GrainForces, HeldForce};
 use crate::error::{BridgeError, Result};
 use crate::io::restart::{averaging_state_file, AveragingState};
-use crate::io::snapshot::{CellGeometry, CellShapes, FluidCell, FluidMesh, FluidSnapshot};
+use crate::io::snapshot::{CellGeometry, FluidCell, FluidMesh, FluidSnapshot};
 use crate::io::trajectory::TrajectoryRow;
+use crate::mesh::CellShapes;
 use crate::parallel::gather_to_root;
 
 impl Bridge {
