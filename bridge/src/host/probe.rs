@@ -16,10 +16,29 @@ use crate::parallel::{gather_to_root, Comm};
 
 const PAIRS: &str = "sedi_snapshot_pairs";
 const PAIR_IDS: &str = "sedi_snapshot_pair_ids";
-/// Doubles per particle row: tag, type, d, density, x (3), v (3), fluid force (3).
-const PARTICLE_ROW: usize = 13;
-/// Doubles per contact row: the two tags, normal force (3), tangential force (3).
-const CONTACT_ROW: usize = 8;
+/// One grain as each rank sends it to rank 0.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
+struct GrainRow {
+    tag: i64,
+    kind: i64,
+    /// diameter (m), density (kg/m^3), position (m), velocity (m/s), the fluid's force on it (N)
+    d: f64,
+    density: f64,
+    x: [f64; 3],
+    v: [f64; 3],
+    fluid_force: [f64; 3],
+}
+
+/// One contact as each rank sends it to rank 0: the two grains' tags (as `property/local` gives them) and the
+/// normal and tangential force on the first (N).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
+struct ContactRow {
+    ids: [f64; 2],
+    normal: [f64; 3],
+    tangential: [f64; 3],
+}
 
 /// Whether the pair style computes granular contacts whose forces `pair/local` can report.
 pub fn is_granular(pair_style: &str) -> bool {
@@ -61,17 +80,20 @@ impl SnapshotProbe {
     ) -> Result<Option<(ParticleSnapshot, Option<Contacts>)>> {
         let atoms = lammps.local_atoms()?;
         let kind = lammps.atom_types()?;
-        let mut rows: Vec<f64> = Vec::with_capacity(atoms.tag.len() * PARTICLE_ROW);
-        for i in 0..atoms.tag.len() {
-            let d = 2.0 * atoms.radius[i];
-            rows.push(f64::from(atoms.tag[i]));
-            rows.push(f64::from(kind[i]));
-            rows.push(d);
-            rows.push(atoms.mass[i] / sphere_volume(d));
-            rows.extend_from_slice(&atoms.x[i]);
-            rows.extend_from_slice(&atoms.v[i]);
-            rows.extend_from_slice(&fluid_force(atoms.tag[i]));
-        }
+        let rows: Vec<GrainRow> = (0..atoms.tag.len())
+            .map(|i| {
+                let d = 2.0 * atoms.radius[i];
+                GrainRow {
+                    tag: atoms.tag[i].into(),
+                    kind: kind[i].into(),
+                    d,
+                    density: atoms.mass[i] / sphere_volume(d),
+                    x: atoms.x[i],
+                    v: atoms.v[i],
+                    fluid_force: fluid_force(atoms.tag[i]),
+                }
+            })
+            .collect();
         let mut contact_rows = Vec::new();
         if self.granular {
             let (forces, fc) = lammps.compute_local_array(PAIRS)?;
@@ -84,24 +106,27 @@ impl SnapshotProbe {
                 )));
             }
             for (f, id) in forces.chunks_exact(6).zip(ids.chunks_exact(2)) {
-                contact_rows.extend_from_slice(id);
-                contact_rows.extend_from_slice(f);
+                contact_rows.push(ContactRow {
+                    ids: [id[0], id[1]],
+                    normal: [f[0], f[1], f[2]],
+                    tangential: [f[3], f[4], f[5]],
+                });
             }
         }
         let (Some(rows), Some(contact_rows)) = (gather_to_root(comm, &rows), gather_to_root(comm, &contact_rows))
         else {
             return Ok(None);
         };
-        let (rows, contact_rows): (Vec<f64>, Vec<f64>) = (rows.concat(), contact_rows.concat());
+        let (rows, contact_rows) = (rows.concat(), contact_rows.concat());
         let mut p = ParticleSnapshot::default();
-        for r in rows.chunks_exact(PARTICLE_ROW) {
-            p.tag.push(r[0] as i32);
-            p.kind.push(r[1] as i32);
-            p.d.push(r[2]);
-            p.density.push(r[3]);
-            p.x.push([r[4], r[5], r[6]]);
-            p.v.push([r[7], r[8], r[9]]);
-            p.fluid_force.push([r[10], r[11], r[12]]);
+        for r in &rows {
+            p.tag.push(r.tag as i32);
+            p.kind.push(r.kind as i32);
+            p.d.push(r.d);
+            p.density.push(r.density);
+            p.x.push(r.x);
+            p.v.push(r.v);
+            p.fluid_force.push(r.fluid_force);
             p.contacts.push(0);
         }
         p.sort_by_tag();
@@ -111,19 +136,19 @@ impl SnapshotProbe {
 }
 
 /// The contacts from gathered rows, with branch vectors from the particles' positions; counts each grain's.
-fn contacts_of(rows: &[f64], p: &mut ParticleSnapshot, sim_box: &SimulationBox) -> Result<Contacts> {
+fn contacts_of(rows: &[ContactRow], p: &mut ParticleSnapshot, sim_box: &SimulationBox) -> Result<Contacts> {
     let index = p.index_by_tag();
     let mut c = Contacts::default();
-    for r in rows.chunks_exact(CONTACT_ROW) {
-        let (a, b) = (r[0] as i32, r[1] as i32);
+    for r in rows {
+        let (a, b) = (r.ids[0] as i32, r.ids[1] as i32);
         let (Some(&i), Some(&j)) = (index.get(&a), index.get(&b)) else {
             return Err(BridgeError::Lammps(format!("a contact between atoms {a} and {b}, one of which no rank owns")));
         };
         p.contacts[i] += 1;
         p.contacts[j] += 1;
         c.ids.push([a, b]);
-        c.normal_force.push([r[2], r[3], r[4]]);
-        c.tangential_force.push([r[5], r[6], r[7]]);
+        c.normal_force.push(r.normal);
+        c.tangential_force.push(r.tangential);
         c.branch.push(sim_box.minimum_image(p.x[i], p.x[j]));
     }
     Ok(c)
