@@ -32,11 +32,12 @@ $(BRIDGE_LIB) $(HEADER) $(BUILD)/bin/sedi-lammps $(BUILD)/bin/sedi-post: bridge
 
 # ---- fix fluid/drag: a shared library that sedibridge loads and registers into the LAMMPS it opens ----------
 FIX_SRC := lammps-fix/fix_fluid_drag.cpp
-$(FIX_LIB): $(FIX_SRC) lammps-fix/fix_fluid_drag.h $(HEADER) $(BRIDGE_LIB)
+# It calls the bridge only through the table of functions handed to it at registration: no link to libsedibridge.
+$(FIX_LIB): $(FIX_SRC) lammps-fix/fix_fluid_drag.h $(HEADER)
 	$(CXX) -std=c++11 -O2 -g -fPIC -shared -Wall -Wextra -Wno-unused-parameter \
 	  $(MPI_CFLAGS) -I/usr/include/lammps -I$(LMP_INC) -I$(BUILD)/include -Ilammps-fix \
 	  $(FIX_SRC) -o $@ \
-	  -L$(BUILD)/lib -lsedibridge -llammps -Wl,-rpath,'$$ORIGIN'
+	  -llammps
 
 # ---- the solver ---------------------------------------------------------------------------------------------
 FOAM_LIBS_INC := OpenFOAM OSspecific_POSIX finiteVolume meshTools sampling fvOptions \

@@ -50,8 +50,13 @@ using namespace FixConst;
 using MathConst::MY_PI;
 
 namespace {
-// The force table of each LAMMPS instance that the bridge opened (null: opened without a fluid).
-std::map<LAMMPS *, const SediForceTable *> bridges;
+// The force table of each LAMMPS instance that the bridge opened, and the bridge's calls (both null: opened
+// without a fluid). The fix reaches the bridge only through these, so this library does not link to it.
+struct Bridge {
+  const SediForceTable *table;
+  const SediFixApi *api;
+};
+std::map<LAMMPS *, Bridge> bridges;
 
 Fix *create_fix_fluid_drag(LAMMPS *lmp, int narg, char **arg)
 {
@@ -64,7 +69,7 @@ static constexpr int HELD = sizeof(SediHeldForce) / sizeof(double);
 /* ---------------------------------------------------------------------- */
 
 FixFluidDrag::FixFluidDrag(LAMMPS *lmp, int narg, char **arg) :
-    Fix(lmp, narg, arg), bridge(nullptr), generation(0), rhof(0.0), cvm(0.5), substep(0), held(nullptr),
+    Fix(lmp, narg, arg), bridge(nullptr), api(nullptr), generation(0), rhof(0.0), cvm(0.5), substep(0), held(nullptr),
     fluid_force(nullptr)
 {
   if (!atom->sphere_flag)
@@ -94,14 +99,15 @@ FixFluidDrag::FixFluidDrag(LAMMPS *lmp, int narg, char **arg) :
     error->all(FLERR, "Fix fluid/drag: cvm is the added-mass coefficient; give the carrier density with rhof too");
 
   auto it = bridges.find(lmp);
-  if (it == bridges.end() || it->second == nullptr)
+  if (it == bridges.end() || it->second.table == nullptr || it->second.api == nullptr)
     error->all(FLERR,
                "Fix fluid/drag has no fluid: this LAMMPS was not started by a coupled solver. "
                "Run the case with sediFoamRs, which reads the LAMMPS input script named in "
                "constant/cloudProperties (lammpsInput)");
-  bridge = it->second;
-  check(sedi_fix_attach(bridge), "attach");
-  if (rhof > 0.0) check(sedi_fix_set_carrier_density(bridge, rhof), "rhof");
+  bridge = it->second.table;
+  api = it->second.api;
+  check(api->attach(bridge), "attach");
+  if (rhof > 0.0) check(api->set_carrier_density(bridge, rhof), "rhof");
 
   peratom_flag = 1;
   size_peratom_cols = 3;
@@ -122,7 +128,7 @@ FixFluidDrag::~FixFluidDrag()
   atom->delete_callback(id, Atom::GROW);
   memory->destroy(held);
   memory->destroy(fluid_force);
-  if (bridge) sedi_fix_detach(bridge);
+  if (bridge) api->detach(bridge);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -164,7 +170,7 @@ void FixFluidDrag::setup(int vflag)
 
 void FixFluidDrag::check(int status, const char *what)
 {
-  if (status != SEDI_STATUS_OK) error->one(FLERR, "Fix fluid/drag ({}): {}", what, sedi_last_error());
+  if (status != SEDI_STATUS_OK) error->one(FLERR, "Fix fluid/drag ({}): {}", what, api->last_error());
 }
 
 /* ----------------------------------------------------------------------
@@ -185,7 +191,7 @@ void FixFluidDrag::fetch_forces()
       tags.push_back(tag[i]);
     }
   std::vector<SediHeldForce> records(tags.size());
-  check(sedi_fix_forces(bridge, (int32_t) tags.size(), tags.data(), records.data()), "forces");
+  check(api->forces(bridge, (int32_t) tags.size(), tags.data(), records.data()), "forces");
   for (int i = 0; i < nlocal; i++)
     for (int k = 0; k < HELD; k++) held[i][k] = 0.0;
   for (size_t k = 0; k < index.size(); k++) memcpy(held[index[k]], &records[k], sizeof(SediHeldForce));
@@ -199,7 +205,7 @@ void FixFluidDrag::fetch_forces()
 bool FixFluidDrag::fetch_new_forces()
 {
   uint64_t current = 0;
-  check(sedi_fix_generation(bridge, &current), "generation");
+  check(api->generation(bridge, &current), "generation");
   if (current == generation) return false;
   fetch_forces();
   generation = current;
@@ -337,11 +343,11 @@ extern "C" const char *sedi_lammps_pair_style(void *handle)
    package does, which Debian's LAMMPS lacks) and remember the instance's force table (null without a fluid)
 ------------------------------------------------------------------------- */
 
-extern "C" int sedi_lammps_register_fix(void *handle, const SediForceTable *table)
+extern "C" int sedi_lammps_register_fix(void *handle, const SediForceTable *table, const SediFixApi *api)
 {
   auto lmp = static_cast<LAMMPS *>(handle);
   if (!lmp || !lmp->modify || !lmp->modify->fix_map) return 1;
   (*lmp->modify->fix_map)["fluid/drag"] = &create_fix_fluid_drag;
-  bridges[lmp] = table;
+  bridges[lmp] = Bridge{table, api};
   return 0;
 }

@@ -13,8 +13,7 @@ FixStyle(fluid/drag,FixFluidDrag);
 #define LMP_FIX_FLUID_DRAG_H
 
 #include "fix.h"
-
-struct SediForceTable;
+#include "sedibridge.h"
 
 namespace LAMMPS_NS {
 
@@ -39,6 +38,7 @@ class FixFluidDrag : public Fix {
 
  private:
   const SediForceTable *bridge;    // the coupled run's force table
+  const SediFixApi *api;           // the bridge's calls on it
   unsigned long long generation;   // generation of the records held in `held`
   double rhof;                     // carrier density (kg/m^3) for the added mass; 0: no added mass
   double cvm;                      // added-mass coefficient C_vm

@@ -7,7 +7,7 @@
 
 use sedibridge::closures::{CellFlow, FluidProperties, HeldForce};
 use sedibridge::error::{BridgeError, Result};
-use sedibridge::host::ForceTable;
+use sedibridge::host::{FixApi, ForceTable};
 use sedibridge::io::heap::Counting;
 use sedibridge::io::timing::SediTimer;
 use sedibridge::mesh::{Face, MeshGraph, PolyMesh, ProcessorFace, ProcessorPatch};
@@ -144,7 +144,7 @@ pub unsafe extern "C" fn sedi_bridge_create(case_dir: *const c_char, out: *mut *
             return Err(BridgeError::usage("sedi_bridge_create: out is a null pointer"));
         }
         let dir = text(case_dir, "case_dir")?;
-        *out = Box::into_raw(Box::new(SediBridge(Bridge::new(Path::new(dir))?)));
+        *out = Box::into_raw(Box::new(SediBridge(Bridge::new(Path::new(dir), &FIX_API)?)));
         Ok(())
     })
 }
@@ -494,9 +494,8 @@ unsafe fn table<'a>(ctx: *const ForceTable) -> Result<&'a ForceTable> {
 /// # Safety
 /// `ctx` is null or the force table handed to the fix library when its style was registered; every other
 /// pointer is null or valid for the number of elements given above.
-#[no_mangle]
-pub unsafe extern "C" fn sedi_fix_attach(ctx: *const ForceTable) -> SediStatus {
-    guard(|| {
+unsafe extern "C" fn fix_attach(ctx: *const ForceTable) -> i32 {
+    guard_status(|| {
         table(ctx)?.attach();
         Ok(())
     })
@@ -507,9 +506,8 @@ pub unsafe extern "C" fn sedi_fix_attach(ctx: *const ForceTable) -> SediStatus {
 /// # Safety
 /// `ctx` is null or the force table handed to the fix library when its style was registered; every other
 /// pointer is null or valid for the number of elements given above.
-#[no_mangle]
-pub unsafe extern "C" fn sedi_fix_detach(ctx: *const ForceTable) -> SediStatus {
-    guard(|| {
+unsafe extern "C" fn fix_detach(ctx: *const ForceTable) -> i32 {
+    guard_status(|| {
         table(ctx)?.detach();
         Ok(())
     })
@@ -520,9 +518,8 @@ pub unsafe extern "C" fn sedi_fix_detach(ctx: *const ForceTable) -> SediStatus {
 /// # Safety
 /// `ctx` is null or the force table handed to the fix library when its style was registered; every other
 /// pointer is null or valid for the number of elements given above.
-#[no_mangle]
-pub unsafe extern "C" fn sedi_fix_generation(ctx: *const ForceTable, out: *mut u64) -> SediStatus {
-    guard(|| {
+unsafe extern "C" fn fix_generation(ctx: *const ForceTable, out: *mut u64) -> i32 {
+    guard_status(|| {
         let g = table(ctx)?.generation();
         *out.as_mut().ok_or_else(|| BridgeError::usage("out is a null pointer"))? = g;
         Ok(())
@@ -534,14 +531,8 @@ pub unsafe extern "C" fn sedi_fix_generation(ctx: *const ForceTable, out: *mut u
 /// # Safety
 /// `ctx` is null or the force table handed to the fix library when its style was registered; every other
 /// pointer is null or valid for the number of elements given above.
-#[no_mangle]
-pub unsafe extern "C" fn sedi_fix_forces(
-    ctx: *const ForceTable,
-    n: i32,
-    tags: *const i32,
-    held: *mut HeldForce,
-) -> SediStatus {
-    guard(|| {
+unsafe extern "C" fn fix_forces(ctx: *const ForceTable, n: i32, tags: *const i32, held: *mut HeldForce) -> i32 {
+    guard_status(|| {
         let n = count(n, "n")?;
         let tags = slice(tags, n, "tags")?;
         let out = slice_mut(held, n, "held")?;
@@ -554,12 +545,26 @@ pub unsafe extern "C" fn sedi_fix_forces(
 /// # Safety
 /// `ctx` is null or the force table handed to the fix library when its style was registered; every other
 /// pointer is null or valid for the number of elements given above.
-#[no_mangle]
-pub unsafe extern "C" fn sedi_fix_set_carrier_density(ctx: *const ForceTable, rho: f64) -> SediStatus {
-    guard(|| {
+unsafe extern "C" fn fix_set_carrier_density(ctx: *const ForceTable, rho: f64) -> i32 {
+    guard_status(|| {
         table(ctx)?.set_carrier_density(rho);
         Ok(())
     })
+}
+
+/// What `fix fluid/drag` calls, handed to it at registration (see `FixApi`).
+static FIX_API: FixApi = FixApi {
+    attach: fix_attach,
+    detach: fix_detach,
+    generation: fix_generation,
+    forces: fix_forces,
+    set_carrier_density: fix_set_carrier_density,
+    last_error: sedi_last_error,
+};
+
+/// A fix call's status as the C enum's value.
+fn guard_status(f: impl FnOnce() -> Result<()>) -> i32 {
+    guard(f) as i32
 }
 
 #[cfg(test)]
@@ -582,6 +587,6 @@ mod tests {
     fn null_handles_are_usage_errors() {
         assert_eq!(unsafe { sedi_bridge_evolve(std::ptr::null_mut()) }, SediStatus::UsageError);
         let mut g = 0u64;
-        assert_eq!(unsafe { sedi_fix_generation(std::ptr::null(), &mut g) }, SediStatus::UsageError);
+        assert_eq!(unsafe { (FIX_API.generation)(std::ptr::null(), &mut g) }, SediStatus::UsageError as i32);
     }
 }

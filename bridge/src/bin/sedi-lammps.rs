@@ -86,7 +86,7 @@ fn main() -> ExitCode {
         use mpi::topology::Communicator;
         let comm = universe.world().duplicate();
         let lammps = Lammps::open(comm.duplicate(), &args)?;
-        let fixes = register_fix_styles(&lammps, std::ptr::null_mut())?;
+        let fixes = register_fix_styles(&lammps, std::ptr::null_mut(), std::ptr::null())?;
         lammps.file(&script)?;
         let Some(path) = snapshot else { return Ok(()) };
         let probe = SnapshotProbe::define(&lammps, fixes.pair_style(&lammps).as_deref())?;

@@ -82,6 +82,24 @@ impl ForceTable {
     }
 }
 
+/// The calls `fix fluid/drag` makes into the bridge (the C ABI's `SediFixApi`), handed to the fix library with
+/// the force table when its style is registered, so that the fix library needs no link to libsedibridge.so,
+/// which loads it. Each returns a `SediStatus`; on failure `last_error` gives the message.
+#[repr(C)]
+pub struct FixApi {
+    /// a fix instance is created (`attach`) or destroyed (`detach`)
+    pub attach: unsafe extern "C" fn(table: *const ForceTable) -> i32,
+    pub detach: unsafe extern "C" fn(table: *const ForceTable) -> i32,
+    /// the generation of the published forces, which changes once per CFD step
+    pub generation: unsafe extern "C" fn(table: *const ForceTable, out: *mut u64) -> i32,
+    /// the held forces of the atoms `tags` (n of them), into `held` (n records)
+    pub forces: unsafe extern "C" fn(table: *const ForceTable, n: i32, tags: *const i32, held: *mut HeldForce) -> i32,
+    /// the fix's carrier density (kg/m^3) for the added mass, which the bridge checks against the fluid's
+    pub set_carrier_density: unsafe extern "C" fn(table: *const ForceTable, rho: f64) -> i32,
+    /// the message of the last failed call on this thread
+    pub last_error: extern "C" fn() -> *const libc::c_char,
+}
+
 /// File name of the library that holds `fix fluid/drag`; it is installed beside libsedibridge.so.
 pub const FIX_LIBRARY: &str = "libsedi_lammps_fix.so";
 
@@ -129,9 +147,9 @@ impl FixLibrary {
 }
 
 /// Register the project's fix styles (`fluid/drag`) in a LAMMPS instance, so that its input scripts can use them.
-/// `ctx` is the force table of a coupled run, or null when LAMMPS runs without a fluid (the fix then refuses to be
-/// created, with a message that says why).
-pub fn register_fix_styles(lammps: &super::Lammps, ctx: *mut ForceTable) -> Result<FixLibrary> {
+/// `ctx` is the force table of a coupled run and `api` the calls the fix makes into it, or both null when LAMMPS
+/// runs without a fluid (the fix then refuses to be created, with a message that says why).
+pub fn register_fix_styles(lammps: &super::Lammps, ctx: *mut ForceTable, api: *const FixApi) -> Result<FixLibrary> {
     let path = fix_library_path()?;
     if !path.is_file() {
         return Err(BridgeError::File {
@@ -140,7 +158,7 @@ pub fn register_fix_styles(lammps: &super::Lammps, ctx: *mut ForceTable) -> Resu
             reason: "does not exist: build the project with scripts/install".into(),
         });
     }
-    type Register = unsafe extern "C" fn(*mut libc::c_void, *mut ForceTable) -> i32;
+    type Register = unsafe extern "C" fn(*mut libc::c_void, *mut ForceTable, *const FixApi) -> i32;
     type Refresh = unsafe extern "C" fn(*mut libc::c_void) -> i32;
     type PairStyle = unsafe extern "C" fn(*mut libc::c_void) -> *const libc::c_char;
     // The library stays loaded for the life of the process: LAMMPS keeps pointers to its fix creators.
@@ -151,7 +169,7 @@ pub fn register_fix_styles(lammps: &super::Lammps, ctx: *mut ForceTable) -> Resu
         let register: libloading::Symbol<Register> = lib.get(b"sedi_lammps_register_fix\0").map_err(symbol_error)?;
         let refresh: libloading::Symbol<Refresh> = lib.get(b"sedi_lammps_refresh_forces\0").map_err(symbol_error)?;
         let pair_style: libloading::Symbol<PairStyle> = lib.get(b"sedi_lammps_pair_style\0").map_err(symbol_error)?;
-        (register(lammps.raw(), ctx), *refresh, *pair_style)
+        (register(lammps.raw(), ctx, api), *refresh, *pair_style)
     };
     std::mem::forget(lib);
     if status != 0 {

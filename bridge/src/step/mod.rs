@@ -24,6 +24,7 @@ use crate::closures::FluidProperties;
 use crate::config::CouplingConfig;
 use crate::error::{BridgeError, Result, CLOUD_PROPERTIES};
 use crate::geom::{bounds_of, norm, Bounds};
+use crate::host::FixApi;
 use crate::io::heap;
 use crate::io::restart::{averaging_state_file, AveragingState};
 use crate::io::timing::{SediTimer, Timers, TimingWriter};
@@ -72,13 +73,16 @@ pub struct Bridge {
     comm: Box<dyn Comm>,
     /// the communicator LAMMPS runs on
     world: SimpleCommunicator,
+    /// the calls `fix fluid/drag` makes into the bridge (the C ABI's)
+    fix_api: &'static FixApi,
     /// Set when the bridge itself initialised MPI (a serial solver run); finalises MPI when dropped, last.
     _universe: Option<Universe>,
 }
 
 impl Bridge {
-    /// Create the bridge of the case in `case_dir`, initialising MPI if the solver did not (serial run).
-    pub fn new(case_dir: &Path) -> Result<Self> {
+    /// Create the bridge of the case in `case_dir`, initialising MPI if the solver did not (serial run);
+    /// `fix_api` is what `fix fluid/drag` will call.
+    pub fn new(case_dir: &Path, fix_api: &'static FixApi) -> Result<Self> {
         let universe = if mpi::is_initialized() { None } else { mpi::initialize() };
         let world = SimpleCommunicator::world().duplicate();
         let comm: Box<dyn Comm> =
@@ -105,6 +109,7 @@ impl Bridge {
             run: None,
             comm,
             world,
+            fix_api,
             _universe: universe,
         })
     }
@@ -207,6 +212,7 @@ impl Bridge {
             start_time,
             restart: restart.as_deref(),
             rank: self.comm.rank(),
+            fix_api: self.fix_api,
         };
         self.run = Some(CoupledRun::open(self.world.duplicate(), &start)?);
         Ok(())

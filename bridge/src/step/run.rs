@@ -3,7 +3,7 @@
 
 use crate::config::CouplingConfig;
 use crate::error::{BridgeError, Result, CLOUD_PROPERTIES};
-use crate::host::{register_fix_styles, FixLibrary, ForceTable, Lammps, SnapshotProbe};
+use crate::host::{register_fix_styles, FixApi, FixLibrary, ForceTable, Lammps, SnapshotProbe};
 use crate::io::snapshot::{RunInfo, SnapshotWriter};
 use crate::io::trajectory::TrajectoryWriter;
 use mpi::topology::SimpleCommunicator;
@@ -62,6 +62,8 @@ pub(super) struct Start<'a> {
     pub start_time: &'a str,
     pub restart: Option<&'a Path>,
     pub rank: usize,
+    /// the calls `fix fluid/drag` makes into the bridge
+    pub fix_api: &'static FixApi,
 }
 
 impl CoupledRun {
@@ -102,7 +104,7 @@ impl CoupledRun {
         }
         let mut run = CoupledRun::new(Some(Lammps::open(comm, &args)?));
         let lammps = run.lammps.as_ref().expect("opened above");
-        run.fix_library = Some(register_fix_styles(lammps, run.forces)?);
+        run.fix_library = Some(register_fix_styles(lammps, run.forces, s.fix_api)?);
         lammps.file(&input)?;
 
         let script_error = |message: String| BridgeError::LammpsInput { path: input.clone(), message };
