@@ -4,6 +4,13 @@
 //! Every entry point returns a `SediStatus`; on failure the message is available from `sedi_last_error` (per
 //! thread, valid until the next failure). No Rust panic crosses this boundary: a panic becomes
 //! `SEDI_STATUS_INTERNAL_ERROR` with its message.
+//!
+//! # Safety
+//! The contract of every entry point, stated once: a bridge handle `b` is null or one that `sedi_bridge_create`
+//! returned and `sedi_bridge_destroy` has not freed; a force table is null or the one handed to the fix library
+//! with its style; every other pointer is null or valid for the number of elements its documentation gives, and
+//! strings are NUL-terminated. Null pointers are reported as usage errors, not dereferenced.
+#![allow(clippy::missing_safety_doc)] // the contract above holds for every function
 
 use sedibridge::closures::{CellFlow, FluidProperties, HeldForce};
 use sedibridge::error::{BridgeError, Result};
@@ -134,9 +141,6 @@ pub extern "C" fn sedi_last_error() -> *const c_char {
 
 /// Create the bridge of the case folder `case_dir`. Initialises MPI if the caller has not (serial solver runs)
 /// and then finalises it in `sedi_bridge_destroy`.
-///
-/// # Safety
-/// `case_dir` is null or a NUL-terminated string, `out` null or writable.
 #[no_mangle]
 pub unsafe extern "C" fn sedi_bridge_create(case_dir: *const c_char, out: *mut *mut SediBridge) -> SediStatus {
     guard(|| {
@@ -150,10 +154,6 @@ pub unsafe extern "C" fn sedi_bridge_create(case_dir: *const c_char, out: *mut *
 }
 
 /// Set one entry of `constant/cloudProperties` from its text (the entry's tokens separated by blanks).
-///
-/// # Safety
-/// `b` is null or a handle from `sedi_bridge_create` not yet destroyed; every other pointer is null or
-/// valid for the number of elements given above (strings NUL-terminated).
 #[no_mangle]
 pub unsafe extern "C" fn sedi_bridge_set_entry(
     b: *mut SediBridge,
@@ -167,10 +167,6 @@ pub unsafe extern "C" fn sedi_bridge_set_entry(
 }
 
 /// Set the fluid's density `rho` (kg/m^3) and kinematic viscosity `nu` (m^2/s).
-///
-/// # Safety
-/// `b` is null or a handle from `sedi_bridge_create` not yet destroyed; every other pointer is null or
-/// valid for the number of elements given above (strings NUL-terminated).
 #[no_mangle]
 pub unsafe extern "C" fn sedi_bridge_set_fluid(b: *mut SediBridge, rho: f64, nu: f64) -> SediStatus {
     guard(|| {
@@ -181,10 +177,6 @@ pub unsafe extern "C" fn sedi_bridge_set_fluid(b: *mut SediBridge, rho: f64, nu:
 }
 
 /// The drive's acceleration a = −grad(p_drive)/rho_f (m/s^2, three components) for the next coupling step.
-///
-/// # Safety
-/// `b` is null or a handle from `sedi_bridge_create` not yet destroyed; every other pointer is null or
-/// valid for the number of elements given above (strings NUL-terminated).
 #[no_mangle]
 pub unsafe extern "C" fn sedi_bridge_set_drive_acceleration(b: *mut SediBridge, a: *const f64) -> SediStatus {
     guard(|| {
@@ -198,10 +190,6 @@ pub unsafe extern "C" fn sedi_bridge_set_drive_acceleration(b: *mut SediBridge, 
 /// coefficient |S_f|/|d| (m) and unit normal from the first to the second cell (3 n_faces); `n_proc` processor
 /// faces with the neighbour's rank, this rank's cell, the coefficient and the outward unit normal, grouped by
 /// patch in the order both ranks list them. Walls are zero-flux and are not listed.
-///
-/// # Safety
-/// `b` is null or a handle from `sedi_bridge_create` not yet destroyed; every other pointer is null or
-/// valid for the number of elements given above (strings NUL-terminated).
 #[no_mangle]
 pub unsafe extern "C" fn sedi_bridge_set_mesh(
     b: *mut SediBridge,
@@ -259,10 +247,6 @@ pub unsafe extern "C" fn sedi_bridge_set_mesh(
 
 /// Open LAMMPS, run the case's input script and check it against the CFD step `dt_cfd` (s). `start_time` is the
 /// name of the solver's start time folder.
-///
-/// # Safety
-/// `b` is null or a handle from `sedi_bridge_create` not yet destroyed; every other pointer is null or
-/// valid for the number of elements given above (strings NUL-terminated).
 #[no_mangle]
 pub unsafe extern "C" fn sedi_bridge_start(b: *mut SediBridge, dt_cfd: f64, start_time: *const c_char) -> SediStatus {
     guard(|| {
@@ -272,10 +256,6 @@ pub unsafe extern "C" fn sedi_bridge_start(b: *mut SediBridge, dt_cfd: f64, star
 }
 
 /// The number of DEM sub-steps per CFD step.
-///
-/// # Safety
-/// `b` is null or a handle from `sedi_bridge_create` not yet destroyed; every other pointer is null or
-/// valid for the number of elements given above (strings NUL-terminated).
 #[no_mangle]
 pub unsafe extern "C" fn sedi_bridge_substeps(b: *mut SediBridge, out: *mut u64) -> SediStatus {
     guard(|| {
@@ -291,10 +271,6 @@ pub unsafe extern "C" fn sedi_bridge_substeps(b: *mut SediBridge, out: *mut u64)
 /// (3 per cell, m/s^2). The bridge routes the particles to the ranks holding their cells, averages them onto the
 /// mesh and computes their forces; on return `force_density` (3 n_cells) holds their drag's reaction on the fluid
 /// (N/m^3) and `fix fluid/drag` has the new forces. Collective.
-///
-/// # Safety
-/// `b` is null or a handle from `sedi_bridge_create` not yet destroyed; every other pointer is null or
-/// valid for the number of elements given above (strings NUL-terminated).
 #[no_mangle]
 pub unsafe extern "C" fn sedi_bridge_couple(
     b: *mut SediBridge,
@@ -322,10 +298,6 @@ pub unsafe extern "C" fn sedi_bridge_couple(
 /// Hand over this rank's cells as polyhedra, for locating the particles: `n_points` points (3 each, m), `n_faces`
 /// faces, face k's vertices at `face_vertices[face_offsets[k]..face_offsets[k + 1]]` (ordered so that the normal
 /// points out of the owner), its owner cell and its neighbour cell (−1 on a boundary, processor faces included).
-///
-/// # Safety
-/// `b` is null or a handle from `sedi_bridge_create` not yet destroyed; every other pointer is null or
-/// valid for the number of elements given above (strings NUL-terminated).
 #[no_mangle]
 pub unsafe extern "C" fn sedi_bridge_set_polymesh(
     b: *mut SediBridge,
@@ -366,10 +338,6 @@ pub unsafe extern "C" fn sedi_bridge_set_polymesh(
 /// The particle phase as cell fields (see `Bridge::cell_fields`): from the fluid velocity `u` (3 n_cells, m/s),
 /// the solid fraction `eps_s` (n_cells), solid velocity `u_s` (3 n_cells, m/s), drag coefficient `k_d`
 /// (n_cells, 1/s) and drag velocity `u_d` (3 n_cells, m/s): the fluid gets −k_d (U − u_d).
-///
-/// # Safety
-/// `b` is null or a handle from `sedi_bridge_create` not yet destroyed; every other pointer is null or
-/// valid for the number of elements given above (strings NUL-terminated).
 #[no_mangle]
 pub unsafe extern "C" fn sedi_bridge_cell_fields(
     b: *mut SediBridge,
@@ -392,10 +360,6 @@ pub unsafe extern "C" fn sedi_bridge_cell_fields(
 }
 
 /// Add `seconds` of wall time spent by the solver on `part` (the fluid, or the cell location).
-///
-/// # Safety
-/// `b` is null or a handle from `sedi_bridge_create` not yet destroyed; every other pointer is null or
-/// valid for the number of elements given above (strings NUL-terminated).
 #[no_mangle]
 pub unsafe extern "C" fn sedi_bridge_add_time(b: *mut SediBridge, part: SediTimer, seconds: f64) -> SediStatus {
     guard(|| {
@@ -406,10 +370,6 @@ pub unsafe extern "C" fn sedi_bridge_add_time(b: *mut SediBridge, part: SediTime
 
 /// The cumulative wall seconds per part (7 values, in the order of `SediTimer`), the slowest rank's; also written
 /// to postProcessing/timing at simulated time `time`. Collective: every rank calls it.
-///
-/// # Safety
-/// `b` is null or a handle from `sedi_bridge_create` not yet destroyed; every other pointer is null or
-/// valid for the number of elements given above (strings NUL-terminated).
 #[no_mangle]
 pub unsafe extern "C" fn sedi_bridge_timing(b: *mut SediBridge, time: f64, seconds: *mut f64) -> SediStatus {
     guard(|| {
@@ -422,10 +382,6 @@ pub unsafe extern "C" fn sedi_bridge_timing(b: *mut SediBridge, time: f64, secon
 
 /// The bridge's own heap (2 values, see `Bridge::heap`): the most any rank's has held, and the most per grain
 /// coupled on a rank (bytes). Collective.
-///
-/// # Safety
-/// `b` is null or a handle from `sedi_bridge_create` not yet destroyed; every other pointer is null or
-/// valid for the number of elements given above (strings NUL-terminated).
 #[no_mangle]
 pub unsafe extern "C" fn sedi_bridge_heap(b: *mut SediBridge, bytes: *mut f64) -> SediStatus {
     guard(|| {
@@ -438,10 +394,6 @@ pub unsafe extern "C" fn sedi_bridge_heap(b: *mut SediBridge, bytes: *mut f64) -
 /// At a write time (collective): LAMMPS's restart and the snapshot (see `Bridge::write`), at simulated time
 /// `time` whose folder the solver names `time_name`, with the fluid velocity `u` (3 n_cells, m/s) and kinematic
 /// pressure `p` (n_cells, m^2/s^2) of this rank's cells.
-///
-/// # Safety
-/// `b` is null or a handle from `sedi_bridge_create` not yet destroyed; every other pointer is null or
-/// valid for the number of elements given above (strings NUL-terminated).
 #[no_mangle]
 pub unsafe extern "C" fn sedi_bridge_write(
     b: *mut SediBridge,
@@ -461,20 +413,12 @@ pub unsafe extern "C" fn sedi_bridge_write(
 }
 
 /// Run LAMMPS over the sub-steps of one CFD step.
-///
-/// # Safety
-/// `b` is null or a handle from `sedi_bridge_create` not yet destroyed; every other pointer is null or
-/// valid for the number of elements given above (strings NUL-terminated).
 #[no_mangle]
 pub unsafe extern "C" fn sedi_bridge_evolve(b: *mut SediBridge) -> SediStatus {
     guard(|| bridge(b)?.evolve())
 }
 
 /// Close LAMMPS, free the bridge, and finalise MPI if the bridge initialised it.
-///
-/// # Safety
-/// `b` is null or a handle from `sedi_bridge_create` not yet destroyed; every other pointer is null or
-/// valid for the number of elements given above (strings NUL-terminated).
 #[no_mangle]
 pub unsafe extern "C" fn sedi_bridge_destroy(b: *mut SediBridge) -> SediStatus {
     guard(|| {
@@ -490,10 +434,6 @@ unsafe fn table<'a>(ctx: *const ForceTable) -> Result<&'a ForceTable> {
 }
 
 /// Called by each `fix fluid/drag` instance when it is created.
-///
-/// # Safety
-/// `ctx` is null or the force table handed to the fix library when its style was registered; every other
-/// pointer is null or valid for the number of elements given above.
 unsafe extern "C" fn fix_attach(ctx: *const ForceTable) -> i32 {
     guard_status(|| {
         table(ctx)?.attach();
@@ -502,10 +442,6 @@ unsafe extern "C" fn fix_attach(ctx: *const ForceTable) -> i32 {
 }
 
 /// Called by each `fix fluid/drag` instance when it is destroyed.
-///
-/// # Safety
-/// `ctx` is null or the force table handed to the fix library when its style was registered; every other
-/// pointer is null or valid for the number of elements given above.
 unsafe extern "C" fn fix_detach(ctx: *const ForceTable) -> i32 {
     guard_status(|| {
         table(ctx)?.detach();
@@ -514,10 +450,6 @@ unsafe extern "C" fn fix_detach(ctx: *const ForceTable) -> i32 {
 }
 
 /// The generation of the published forces: it changes once per CFD step.
-///
-/// # Safety
-/// `ctx` is null or the force table handed to the fix library when its style was registered; every other
-/// pointer is null or valid for the number of elements given above.
 unsafe extern "C" fn fix_generation(ctx: *const ForceTable, out: *mut u64) -> i32 {
     guard_status(|| {
         let g = table(ctx)?.generation();
@@ -527,10 +459,6 @@ unsafe extern "C" fn fix_generation(ctx: *const ForceTable, out: *mut u64) -> i3
 }
 
 /// What the fix holds for the atoms `tags` (n of them) over this CFD step, written to `held` (n records).
-///
-/// # Safety
-/// `ctx` is null or the force table handed to the fix library when its style was registered; every other
-/// pointer is null or valid for the number of elements given above.
 unsafe extern "C" fn fix_forces(ctx: *const ForceTable, n: i32, tags: *const i32, held: *mut HeldForce) -> i32 {
     guard_status(|| {
         let n = count(n, "n")?;
@@ -541,10 +469,6 @@ unsafe extern "C" fn fix_forces(ctx: *const ForceTable, n: i32, tags: *const i32
 }
 
 /// A fix gives the carrier density `rho` (kg/m^3) for the added mass; the bridge checks it against the fluid's.
-///
-/// # Safety
-/// `ctx` is null or the force table handed to the fix library when its style was registered; every other
-/// pointer is null or valid for the number of elements given above.
 unsafe extern "C" fn fix_set_carrier_density(ctx: *const ForceTable, rho: f64) -> i32 {
     guard_status(|| {
         table(ctx)?.set_carrier_density(rho);
