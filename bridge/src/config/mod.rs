@@ -4,6 +4,10 @@
 //! entry's tokens); the bridge knows the schema: which keywords exist, their types, units and defaults. An unknown
 //! keyword is an error that suggests the nearest known one, so a misspelling never silently falls back to a default.
 //! Where a keyword means the same as in SediFoam's `cloudProperties`, it has SediFoam's name.
+//!
+//! The schema is written once, in the `schema!` invocation below: one entry per keyword, from which the struct
+//! [`CouplingConfig`] (with its field docs), its `Default`, the keyword table [`KEYWORDS`] (name, doc, default text)
+//! and each keyword's setter are generated. README.md's keyword table is checked against it by a unit test.
 
 use crate::averaging::Smoothing;
 use crate::closures::{ClosureSettings, DragModel};
@@ -12,314 +16,223 @@ use crate::error::{BridgeError, Result};
 use crate::mesh::Interpolation;
 use std::path::PathBuf;
 
-/// Settings of the coupling, all in SI units.
-#[derive(Clone, Debug, PartialEq)]
-pub struct CouplingConfig {
-    /// `lammpsInput`: the LAMMPS input script, relative to the case folder. Default `in.lammps`.
-    pub lammps_input: PathBuf,
-    /// `dragModel`: the drag law. Default `Stokes`.
-    pub drag_model: DragModel,
-    /// `particleDrag`: apply the drag force to the particles (and its reaction to the fluid). Default `on`.
-    pub particle_drag: bool,
-    /// `particleBuoyancy`: apply the buoyancy −rho_f V_p g to the particles. Default `on`.
-    /// The fluid's pressure carries no hydrostatic part in this solver, so buoyancy must be added here.
-    pub particle_buoyancy: bool,
-    /// `particlePressureGrad`: the pressure-gradient force −V_p grad(p_total) on the particles, p_total being the
-    /// solved pressure (its gradient at the particle's cell) plus the drive's, grad(p_drive) = −rho_f a_drive
-    /// (constant/driveProperties). Default `on`: the drag laws are written for this form.
-    pub particle_pressure_grad: bool,
-    /// `particleLift`: Saffman lift on the particles (van Rijn's form, as SediFoam). Default `off`; the paper's
-    /// sheet-flow runs have it on with C_l = 1.6 (its Eq. for f^lift), and so do the sheet-flow cases.
-    pub particle_lift: bool,
-    /// `Cl`: the lift coefficient C_l. Default 1.6 (Saffman).
-    pub lift_coefficient: f64,
-    /// `interpolation`: how the fluid velocity reaches the particles: `cell` (default; the value of the particle's
-    /// cell, what SediFoam does and what PCM deposition mirrors) or `cellLinear` (the cell value corrected by the
-    /// cell's gradient to the particle's position: second order).
-    pub interpolation: Interpolation,
-    /// `g`: gravitational acceleration (m/s^2) used for buoyancy; it must match the LAMMPS script's gravity.
-    /// Default `(0 -9.81 0)` (y vertical, as in the paper's cases).
-    pub g: [f64; 3],
-    /// `trajectoryWriteInterval`: write the particle table every this many CFD steps (0: never). Default 1.
-    pub trajectory_write_interval: u64,
-    /// `snapshots`: write the HDF5 snapshot file (`postProcessing/snapshots/<startTime>/snapshots.h5`) at the
-    /// solver's write times. Default on.
-    pub snapshots: bool,
-    /// `contactWriteInterval`: put the contacts into every this many snapshots (0: never). Default 1.
-    pub contact_write_interval: u64,
-    /// `lammpsRestart`: write LAMMPS's state (`write_restart`, contact history included) to
-    /// `lammpsRestart/<time>` at the solver's write times, so that a run can continue from any of them. Default on.
-    pub lammps_restart: bool,
-    /// `diffusionBandWidth`: bandwidth b (m) of the diffusion-based averaging of the particle fields; 0 gives
-    /// PCM. Default (None): 4 times the largest particle diameter (the paper's bandwidth for its post-processing
-    /// kernel; it does not give the coupling's).
-    pub diffusion_bandwidth: Option<f64>,
-    /// `diffusionSteps`: backward-Euler steps of the averaging. Default 6, as SediFoam's example cases.
-    pub diffusion_steps: u32,
-    /// `diffusionTolerance`: convergence of each implicit step of the averaging, OpenFOAM's normalised residual
-    /// (as `tolerance` in fvSolution). Default 1e-4. The averaging conserves each field to round-off whatever
-    /// the tolerance (its update is in flux form); the tolerance sets how closely the kernel is the exact
-    /// backward-Euler one, which itself departs from a Gaussian by 18% (L2, 6 steps): 1e-4 is far below that,
-    /// and costs a third less than 1e-6 on Case 1's mesh.
-    pub diffusion_tolerance: f64,
-    /// `smoothDirection`: the averaging's diffusion tensor, row-major. Default the unit tensor (isotropic).
-    pub smooth_direction: [[f64; 3]; 3],
-    /// `maxPossibleAlpha`: cap of the solid fraction, so that eps_f >= 1 − maxPossibleAlpha. Default 0.64, the
-    /// random close packing of spheres.
-    pub max_possible_alpha: f64,
-    /// `prescribedSolidFraction`: a fixed, uniform bed of particles at this solid fraction, without LAMMPS
-    /// (fixed porous beds, and verification of the fluid solver). Default 0: off, LAMMPS moves the particles.
-    pub prescribed_solid_fraction: f64,
-    /// `prescribedDiameter`: the diameter (m) of the prescribed bed's particles. Needed when
-    /// `prescribedSolidFraction` is set.
-    pub prescribed_diameter: f64,
-    /// `prescribedBedHeight`: the prescribed bed fills only the cells whose centre lies below this height (m),
-    /// measured against gravity (along −`g`) from the origin: a bed with clear fluid above it, as under a wave.
-    /// Default: none, the bed fills every cell.
-    pub prescribed_bed_height: Option<f64>,
-}
-
-impl Default for CouplingConfig {
-    fn default() -> Self {
-        CouplingConfig {
-            lammps_input: PathBuf::from("in.lammps"),
-            drag_model: DragModel::Stokes,
-            particle_drag: true,
-            particle_buoyancy: true,
-            particle_pressure_grad: true,
-            particle_lift: false,
-            lift_coefficient: 1.6,
-            interpolation: Interpolation::Cell,
-            g: [0.0, -9.81, 0.0],
-            trajectory_write_interval: 1,
-            snapshots: true,
-            contact_write_interval: 1,
-            lammps_restart: true,
-            diffusion_bandwidth: None,
-            diffusion_steps: 6,
-            diffusion_tolerance: 1e-4,
-            smooth_direction: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
-            max_possible_alpha: 0.64,
-            prescribed_solid_fraction: 0.0,
-            prescribed_diameter: 0.0,
-            prescribed_bed_height: None,
-        }
-    }
+/// A keyword's default, as the keyword table, its doc and README.md show it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DefaultText {
+    /// A value in the dictionary's own syntax, what one would write after the keyword; the default value is this
+    /// text read by the keyword's own parser (range check included), so value and text cannot disagree.
+    Entry(&'static str),
+    /// Words, for a default that is not a value one could write (computed from the grains, or none); the value
+    /// is given as a Rust expression beside them.
+    Prose(&'static str),
 }
 
 type Setter = fn(&mut CouplingConfig, &str) -> std::result::Result<(), String>;
 
-/// One keyword of the dictionary: its name, what it means (with its default), and how it is read.
+/// One keyword of the dictionary: its name, what it means (with its default), its default, and how it is read.
 pub struct Keyword {
     pub name: &'static str,
+    /// What the keyword means, ending with its default: "(default ...)". Error messages quote it.
     pub doc: &'static str,
+    pub default: DefaultText,
     set: Setter,
 }
 
-/// The schema of `constant/cloudProperties`.
-pub const KEYWORDS: &[Keyword] = &[
-    Keyword {
-        name: "lammpsInput",
-        doc: "LAMMPS input script, relative to the case folder (default \"in.lammps\")",
-        set: |c, v| {
-            c.lammps_input = PathBuf::from(parse_word(v)?);
-            Ok(())
-        },
-    },
-    Keyword {
-        name: "dragModel",
-        doc: "drag law, one of: Stokes (default), SchillerNaumann, SyamlalOBrien, DiFelice, Gidaspow, Beetstra",
-        set: |c, v| {
-            c.drag_model = parse_word(v)?.parse()?;
-            Ok(())
-        },
-    },
-    Keyword {
-        name: "particleDrag",
-        doc: "switch: drag on the particles and its reaction on the fluid (default on)",
-        set: |c, v| {
-            c.particle_drag = parse_switch(v)?;
-            Ok(())
-        },
-    },
-    Keyword {
-        name: "particleBuoyancy",
-        doc: "switch: buoyancy -rho_f V_p g on the particles (default on)",
-        set: |c, v| {
-            c.particle_buoyancy = parse_switch(v)?;
-            Ok(())
-        },
-    },
-    Keyword {
-        name: "particlePressureGrad",
-        doc: "switch: the pressure-gradient force -V_p grad(p + p_drive) on the particles (default on)",
-        set: |c, v| {
-            c.particle_pressure_grad = parse_switch(v)?;
-            Ok(())
-        },
-    },
-    Keyword {
-        name: "particleLift",
-        doc: "switch: Saffman lift C_l rho_f nu^0.5 d^2 (U_r x w)/sqrt|w| on the particles (default off)",
-        set: |c, v| {
-            c.particle_lift = parse_switch(v)?;
-            Ok(())
-        },
-    },
-    Keyword {
-        name: "Cl",
-        doc: "lift coefficient C_l, non-negative (default 1.6)",
-        set: |c, v| {
-            let x = parse_scalar(v)?;
-            if x < 0.0 {
-                return Err(format!("{x} is negative"));
+/// Generates the struct, its `Default`, `KEYWORDS` and the setters from one list of entries:
+///
+/// ```text
+/// /// field doc (units, what it does, SediFoam's meaning)
+/// field: Type = "keyword", parser, default "text", "meaning, for the error messages";
+/// field: Type = "keyword", parser(|x| check, "message"), default (value, "prose"), "meaning";
+/// ```
+///
+/// `parser` is a function of `mod parse` (`&str` to its value, then converted into `Type` by `TryFrom`); the
+/// optional check is a condition on the parsed value `x`, and its message follows the value, as in "-1 is
+/// negative". `default "text"` is an entry in the dictionary's syntax, read by the parser; `default (value,
+/// "prose")` a Rust value and the words that describe it.
+macro_rules! schema {
+    ($(
+        $(#[doc = $field_doc:literal])*
+        $field:ident: $ty:ty = $name:literal, $parser:ident $((|$x:ident| $check:expr, $why:literal))?,
+            default $default:tt, $meaning:literal;
+    )*) => {
+        /// Settings of the coupling, all in SI units; each field is a keyword of the dictionary.
+        #[derive(Clone, Debug, PartialEq)]
+        pub struct CouplingConfig {
+            $(
+                #[doc = concat!("`", $name, "` (default ", schema!(@doc $default), "):")]
+                $(#[doc = $field_doc])*
+                pub $field: $ty,
+            )*
+        }
+
+        impl Default for CouplingConfig {
+            fn default() -> Self {
+                CouplingConfig {
+                    $($field: schema!(@value $name, $ty, $parser $((|$x| $check, $why))?, $default),)*
+                }
             }
-            c.lift_coefficient = x;
-            Ok(())
-        },
-    },
-    Keyword {
-        name: "interpolation",
-        doc: "fluid velocity at the particles: cell (default, the cell's value) or cellLinear (with the cell gradient)",
-        set: |c, v| {
-            c.interpolation = match parse_word(v)?.as_str() {
-                "cell" => Interpolation::Cell,
-                "cellLinear" => Interpolation::CellLinear,
-                other => return Err(format!("unknown interpolation '{other}' (known: cell, cellLinear)")),
-            };
-            Ok(())
-        },
-    },
-    Keyword {
-        name: "g",
-        doc: "gravitational acceleration in m/s^2, a vector (default (0 -9.81 0))",
-        set: |c, v| {
-            c.g = parse_vector(v)?;
-            Ok(())
-        },
-    },
-    Keyword {
-        name: "trajectoryWriteInterval",
-        doc: "write postProcessing/particles every this many CFD steps, 0 for never (default 1)",
-        set: |c, v| {
-            c.trajectory_write_interval = parse_count(v)?;
-            Ok(())
-        },
-    },
-    Keyword {
-        name: "snapshots",
-        doc: "on/off: write postProcessing/snapshots/<startTime>/snapshots.h5 (particles, fluid fields, contacts) at the write times (default on)",
-        set: |c, v| {
-            c.snapshots = parse_switch(v)?;
-            Ok(())
-        },
-    },
-    Keyword {
-        name: "contactWriteInterval",
-        doc: "put the grain contacts into every this many snapshots, 0 for never (default 1)",
-        set: |c, v| {
-            c.contact_write_interval = parse_count(v)?;
-            Ok(())
-        },
-    },
-    Keyword {
-        name: "lammpsRestart",
-        doc: "on/off: write LAMMPS's state to lammpsRestart/<time> at the write times, for restarts (default on)",
-        set: |c, v| {
-            c.lammps_restart = parse_switch(v)?;
-            Ok(())
-        },
-    },
-    Keyword {
-        name: "diffusionBandWidth",
-        doc: "bandwidth in m of the averaging, 0 for PCM (default 4 times the largest particle diameter)",
-        set: |c, v| {
-            let x = parse_scalar(v)?;
-            if x < 0.0 {
-                return Err(format!("{x} is negative"));
-            }
-            c.diffusion_bandwidth = Some(x);
-            Ok(())
-        },
-    },
-    Keyword {
-        name: "diffusionSteps",
-        doc: "backward-Euler steps of the averaging, at least 1 (default 6)",
-        set: |c, v| {
-            let n = parse_count(v)?;
-            if n == 0 || n > 10_000 {
-                return Err(format!("{n} is not between 1 and 10000"));
-            }
-            c.diffusion_steps = n as u32;
-            Ok(())
-        },
-    },
-    Keyword {
-        name: "diffusionTolerance",
-        doc: "normalised residual of each implicit step of the averaging, in (0, 0.1] (default 1e-4)",
-        set: |c, v| {
-            let x = parse_scalar(v)?;
-            if !(x > 0.0 && x <= 0.1) {
-                return Err(format!("{x} is not in (0, 0.1]"));
-            }
-            c.diffusion_tolerance = x;
-            Ok(())
-        },
-    },
-    Keyword {
-        name: "smoothDirection",
-        doc: "the averaging's diffusion tensor (xx xy xz yx yy yz zx zy zz) (default the unit tensor)",
-        set: |c, v| {
-            let t = parse_tensor(v)?;
-            c.smooth_direction = t;
-            Ok(())
-        },
-    },
-    Keyword {
-        name: "maxPossibleAlpha",
-        doc: "cap of the solid fraction, in (0, 1) (default 0.64)",
-        set: |c, v| {
-            let x = parse_scalar(v)?;
-            if !(x > 0.0 && x < 1.0) {
-                return Err(format!("{x} is not in (0, 1)"));
-            }
-            c.max_possible_alpha = x;
-            Ok(())
-        },
-    },
-    Keyword {
-        name: "prescribedSolidFraction",
-        doc: "solid fraction in [0, 1) of a fixed uniform bed without LAMMPS (default 0: off)",
-        set: |c, v| {
-            let x = parse_scalar(v)?;
-            if !(0.0..1.0).contains(&x) {
-                return Err(format!("{x} is not in [0, 1)"));
-            }
-            c.prescribed_solid_fraction = x;
-            Ok(())
-        },
-    },
-    Keyword {
-        name: "prescribedDiameter",
-        doc: "particle diameter in m of the prescribed bed (no default)",
-        set: |c, v| {
-            let x = parse_scalar(v)?;
-            if x <= 0.0 {
-                return Err(format!("{x} is not a positive length"));
-            }
-            c.prescribed_diameter = x;
-            Ok(())
-        },
-    },
-    Keyword {
-        name: "prescribedBedHeight",
-        doc: "height in m (along -g) below which the prescribed bed fills the cells (default: every cell)",
-        set: |c, v| {
-            c.prescribed_bed_height = Some(parse_scalar(v)?);
-            Ok(())
-        },
-    },
-];
+        }
+
+        /// The schema of `constant/cloudProperties`.
+        pub const KEYWORDS: &[Keyword] = &[$(
+            Keyword {
+                name: $name,
+                doc: concat!($meaning, " (default ", schema!(@text $default), ")"),
+                default: schema!(@default $default),
+                set: |c, v| {
+                    c.$field = schema!(@parse $ty, $parser $((|$x| $check, $why))?, v)?;
+                    Ok(())
+                },
+            },
+        )*];
+    };
+
+    // The entry's value from its text: parse, check, convert to the field's type.
+    (@parse $ty:ty, $parser:ident $((|$x:ident| $check:expr, $why:literal))?, $v:expr) => {{
+        fn read(v: &str) -> std::result::Result<$ty, String> {
+            let value = parse::$parser(v)?;
+            $(
+                let $x = value;
+                let within: bool = $check;
+                if !within {
+                    return Err(format!("{} {}", $x, $why));
+                }
+            )?
+            value.try_into().map_err(|_| format!("'{}' is out of range", v.trim()))
+        }
+        read($v)
+    }};
+
+    (@value $name:literal, $ty:ty, $parser:ident $((|$x:ident| $check:expr, $why:literal))?,
+        ($value:expr, $prose:literal)) => {
+        $value
+    };
+    (@value $name:literal, $ty:ty, $parser:ident $((|$x:ident| $check:expr, $why:literal))?, $text:literal) => {
+        schema!(@parse $ty, $parser $((|$x| $check, $why))?, $text)
+            .expect(concat!("the schema's default of ", $name, " is not a valid entry"))
+    };
+
+    (@text ($value:expr, $prose:literal)) => { $prose };
+    (@text $text:literal) => { $text };
+    (@doc ($value:expr, $prose:literal)) => { $prose };
+    (@doc $text:literal) => { concat!("`", $text, "`") };
+    (@default ($value:expr, $prose:literal)) => { DefaultText::Prose($prose) };
+    (@default $text:literal) => { DefaultText::Entry($text) };
+}
+
+schema! {
+    /// the LAMMPS input script, relative to the case folder.
+    lammps_input: PathBuf = "lammpsInput", word, default "\"in.lammps\"",
+        "LAMMPS input script, relative to the case folder";
+
+    /// the drag law.
+    drag_model: DragModel = "dragModel", drag_model, default "Stokes",
+        "drag law, one of: Stokes, SchillerNaumann, SyamlalOBrien, DiFelice, Gidaspow, Beetstra";
+
+    /// apply the drag force to the particles (and its reaction to the fluid).
+    particle_drag: bool = "particleDrag", switch, default "on",
+        "switch: drag on the particles and its reaction on the fluid";
+
+    /// apply the buoyancy −rho_f V_p g to the particles.
+    /// The fluid's pressure carries no hydrostatic part in this solver, so buoyancy must be added here.
+    particle_buoyancy: bool = "particleBuoyancy", switch, default "on",
+        "switch: buoyancy -rho_f V_p g on the particles";
+
+    /// the pressure-gradient force −V_p grad(p_total) on the particles, p_total being the solved pressure (its
+    /// gradient at the particle's cell) plus the drive's, grad(p_drive) = −rho_f a_drive
+    /// (constant/driveProperties). The drag laws are written for this form.
+    particle_pressure_grad: bool = "particlePressureGrad", switch, default "on",
+        "switch: the pressure-gradient force -V_p grad(p + p_drive) on the particles";
+
+    /// Saffman lift on the particles (van Rijn's form, as SediFoam). The paper's sheet-flow runs have it on with
+    /// C_l = 1.6 (its Eq. for f^lift), and so do the sheet-flow cases.
+    particle_lift: bool = "particleLift", switch, default "off",
+        "switch: Saffman lift C_l rho_f nu^0.5 d^2 (U_r x w)/sqrt|w| on the particles";
+
+    /// the lift coefficient C_l; the default is Saffman's.
+    lift_coefficient: f64 = "Cl", scalar(|x| x >= 0.0, "is negative"), default "1.6",
+        "lift coefficient C_l, non-negative";
+
+    /// how the fluid velocity reaches the particles: `cell` (the value of the particle's cell, what SediFoam does
+    /// and what PCM deposition mirrors) or `cellLinear` (the cell value corrected by the cell's gradient to the
+    /// particle's position: second order).
+    interpolation: Interpolation = "interpolation", interpolation, default "cell",
+        "fluid velocity at the particles: cell (the cell's value) or cellLinear (with the cell gradient)";
+
+    /// gravitational acceleration (m/s^2) used for buoyancy; it must match the LAMMPS script's gravity. The
+    /// default has y vertical, as in the paper's cases.
+    g: [f64; 3] = "g", vector, default "(0 -9.81 0)",
+        "gravitational acceleration in m/s^2, a vector";
+
+    /// write the particle table every this many CFD steps (0: never).
+    trajectory_write_interval: u64 = "trajectoryWriteInterval", count, default "1",
+        "write postProcessing/particles every this many CFD steps, 0 for never";
+
+    /// write the HDF5 snapshot file (`postProcessing/snapshots/<startTime>/snapshots.h5`) at the solver's write
+    /// times.
+    snapshots: bool = "snapshots", switch, default "on",
+        "on/off: write postProcessing/snapshots/<startTime>/snapshots.h5 (particles, fluid fields, contacts) at \
+         the write times";
+
+    /// put the contacts into every this many snapshots (0: never).
+    contact_write_interval: u64 = "contactWriteInterval", count, default "1",
+        "put the grain contacts into every this many snapshots, 0 for never";
+
+    /// write LAMMPS's state (`write_restart`, contact history included) to `lammpsRestart/<time>` at the
+    /// solver's write times, so that a run can continue from any of them.
+    lammps_restart: bool = "lammpsRestart", switch, default "on",
+        "on/off: write LAMMPS's state to lammpsRestart/<time> at the write times, for restarts";
+
+    /// bandwidth b (m) of the diffusion-based averaging of the particle fields; 0 gives PCM. `None` stands for
+    /// the default, the paper's bandwidth for its post-processing kernel (it does not give the coupling's).
+    diffusion_bandwidth: Option<f64> = "diffusionBandWidth", scalar(|x| x >= 0.0, "is negative"),
+        default (None, "4 times the largest particle diameter"),
+        "bandwidth in m of the averaging, 0 for PCM";
+
+    /// backward-Euler steps of the averaging; the default is that of SediFoam's example cases.
+    diffusion_steps: u32 = "diffusionSteps", count(|n| (1..=10_000).contains(&n), "is not between 1 and 10000"),
+        default "6",
+        "backward-Euler steps of the averaging, at least 1";
+
+    /// convergence of each implicit step of the averaging, OpenFOAM's normalised residual (as `tolerance` in
+    /// fvSolution). The averaging conserves each field to round-off whatever the tolerance (its update is in flux
+    /// form); the tolerance sets how closely the kernel is the exact backward-Euler one, which itself departs from
+    /// a Gaussian by 18% (L2, 6 steps): the default is far below that, and costs a third less than 1e-6 on Case
+    /// 1's mesh.
+    diffusion_tolerance: f64 = "diffusionTolerance", scalar(|x| x > 0.0 && x <= 0.1, "is not in (0, 0.1]"),
+        default "1e-4",
+        "normalised residual of each implicit step of the averaging, in (0, 0.1]";
+
+    /// the averaging's diffusion tensor, row-major; the unit tensor is isotropic.
+    smooth_direction: [[f64; 3]; 3] = "smoothDirection", tensor,
+        default ([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], "the unit tensor"),
+        "the averaging's diffusion tensor (xx xy xz yx yy yz zx zy zz)";
+
+    /// cap of the solid fraction, so that eps_f >= 1 − maxPossibleAlpha. The default is the random close packing
+    /// of spheres.
+    max_possible_alpha: f64 = "maxPossibleAlpha", scalar(|x| x > 0.0 && x < 1.0, "is not in (0, 1)"),
+        default "0.64",
+        "cap of the solid fraction, in (0, 1)";
+
+    /// a fixed, uniform bed of particles at this solid fraction, without LAMMPS (fixed porous beds, and
+    /// verification of the fluid solver); 0: off, LAMMPS moves the particles.
+    prescribed_solid_fraction: f64 = "prescribedSolidFraction",
+        scalar(|x| (0.0..1.0).contains(&x), "is not in [0, 1)"), default "0",
+        "solid fraction in [0, 1) of a fixed uniform bed without LAMMPS, 0 for off";
+
+    /// the diameter (m) of the prescribed bed's particles. Needed when `prescribedSolidFraction` is set; 0 while
+    /// unset.
+    prescribed_diameter: f64 = "prescribedDiameter", scalar(|x| x > 0.0, "is not a positive length"),
+        default (0.0, "none"),
+        "particle diameter in m of the prescribed bed, needed with prescribedSolidFraction";
+
+    /// the prescribed bed fills only the cells whose centre lies below this height (m), measured against gravity
+    /// (along −`g`) from the origin: a bed with clear fluid above it, as under a wave. `None`: the bed fills every
+    /// cell.
+    prescribed_bed_height: Option<f64> = "prescribedBedHeight", scalar, default (None, "every cell"),
+        "height in m (along -g) below which the prescribed bed fills the cells";
+}
 
 impl CouplingConfig {
     /// The averaging's settings, for bandwidth `bandwidth` (m).
@@ -362,73 +275,95 @@ impl CouplingConfig {
     }
 }
 
-/// A word or a quoted string.
-fn parse_word(v: &str) -> std::result::Result<String, String> {
-    let t = v.trim();
-    let t = t.strip_prefix('"').and_then(|s| s.strip_suffix('"')).unwrap_or(t);
-    if t.is_empty() || t.contains(char::is_whitespace) {
-        return Err(format!("'{v}' is not a single word"));
-    }
-    Ok(t.to_string())
-}
+/// The parsers of the schema's entries: each reads an entry's text (its tokens, separated by blanks).
+mod parse {
+    use super::{DragModel, Interpolation};
 
-/// OpenFOAM's Switch words.
-fn parse_switch(v: &str) -> std::result::Result<bool, String> {
-    match v.trim() {
-        "on" | "true" | "yes" | "y" | "t" => Ok(true),
-        "off" | "false" | "no" | "n" | "f" | "none" => Ok(false),
-        other => Err(format!("'{other}' is not a switch (on/off, true/false, yes/no)")),
-    }
-}
+    type Parsed<T> = std::result::Result<T, String>;
 
-fn parse_scalar(v: &str) -> std::result::Result<f64, String> {
-    let x: f64 = v.trim().parse().map_err(|_| format!("'{v}' is not a number"))?;
-    if x.is_finite() {
-        Ok(x)
-    } else {
-        Err(format!("'{v}' is not finite"))
+    /// A word or a quoted string.
+    pub fn word(v: &str) -> Parsed<String> {
+        let t = v.trim();
+        let t = t.strip_prefix('"').and_then(|s| s.strip_suffix('"')).unwrap_or(t);
+        if t.is_empty() || t.contains(char::is_whitespace) {
+            return Err(format!("'{v}' is not a single word"));
+        }
+        Ok(t.to_string())
     }
-}
 
-/// A non-negative integer count.
-fn parse_count(v: &str) -> std::result::Result<u64, String> {
-    v.trim().parse().map_err(|_| format!("'{v}' is not a non-negative integer"))
-}
+    /// OpenFOAM's Switch words.
+    pub fn switch(v: &str) -> Parsed<bool> {
+        match v.trim() {
+            "on" | "true" | "yes" | "y" | "t" => Ok(true),
+            "off" | "false" | "no" | "n" | "f" | "none" => Ok(false),
+            other => Err(format!("'{other}' is not a switch (on/off, true/false, yes/no)")),
+        }
+    }
 
-/// A vector in OpenFOAM's form `(x y z)`.
-fn parse_vector(v: &str) -> std::result::Result<[f64; 3], String> {
-    let inner = v
-        .trim()
-        .strip_prefix('(')
-        .and_then(|s| s.strip_suffix(')'))
-        .ok_or_else(|| format!("'{v}' is not a vector (x y z)"))?;
-    let parts: Vec<&str> = inner.split_whitespace().collect();
-    if parts.len() != 3 {
-        return Err(format!("'{v}' has {} components, not 3", parts.len()));
+    /// A finite number.
+    pub fn scalar(v: &str) -> Parsed<f64> {
+        let x: f64 = v.trim().parse().map_err(|_| format!("'{v}' is not a number"))?;
+        if x.is_finite() {
+            Ok(x)
+        } else {
+            Err(format!("'{v}' is not finite"))
+        }
     }
-    let mut out = [0.0; 3];
-    for (o, p) in out.iter_mut().zip(parts) {
-        *o = parse_scalar(p)?;
-    }
-    Ok(out)
-}
 
-/// A tensor in OpenFOAM's form `(xx xy xz yx yy yz zx zy zz)`.
-fn parse_tensor(v: &str) -> std::result::Result<[[f64; 3]; 3], String> {
-    let inner = v
-        .trim()
-        .strip_prefix('(')
-        .and_then(|s| s.strip_suffix(')'))
-        .ok_or_else(|| format!("'{v}' is not a tensor (xx xy xz yx yy yz zx zy zz)"))?;
-    let parts: Vec<&str> = inner.split_whitespace().collect();
-    if parts.len() != 9 {
-        return Err(format!("'{v}' has {} components, not 9", parts.len()));
+    /// A non-negative integer count.
+    pub fn count(v: &str) -> Parsed<u64> {
+        v.trim().parse().map_err(|_| format!("'{v}' is not a non-negative integer"))
     }
-    let mut t = [[0.0; 3]; 3];
-    for (k, p) in parts.into_iter().enumerate() {
-        t[k / 3][k % 3] = parse_scalar(p)?;
+
+    /// A vector in OpenFOAM's form `(x y z)`.
+    pub fn vector(v: &str) -> Parsed<[f64; 3]> {
+        let inner = v
+            .trim()
+            .strip_prefix('(')
+            .and_then(|s| s.strip_suffix(')'))
+            .ok_or_else(|| format!("'{v}' is not a vector (x y z)"))?;
+        let parts: Vec<&str> = inner.split_whitespace().collect();
+        if parts.len() != 3 {
+            return Err(format!("'{v}' has {} components, not 3", parts.len()));
+        }
+        let mut out = [0.0; 3];
+        for (o, p) in out.iter_mut().zip(parts) {
+            *o = scalar(p)?;
+        }
+        Ok(out)
     }
-    Ok(t)
+
+    /// A tensor in OpenFOAM's form `(xx xy xz yx yy yz zx zy zz)`.
+    pub fn tensor(v: &str) -> Parsed<[[f64; 3]; 3]> {
+        let inner = v
+            .trim()
+            .strip_prefix('(')
+            .and_then(|s| s.strip_suffix(')'))
+            .ok_or_else(|| format!("'{v}' is not a tensor (xx xy xz yx yy yz zx zy zz)"))?;
+        let parts: Vec<&str> = inner.split_whitespace().collect();
+        if parts.len() != 9 {
+            return Err(format!("'{v}' has {} components, not 9", parts.len()));
+        }
+        let mut t = [[0.0; 3]; 3];
+        for (k, p) in parts.into_iter().enumerate() {
+            t[k / 3][k % 3] = scalar(p)?;
+        }
+        Ok(t)
+    }
+
+    /// A drag law by name.
+    pub fn drag_model(v: &str) -> Parsed<DragModel> {
+        word(v)?.parse()
+    }
+
+    /// How the fluid velocity reaches the particles.
+    pub fn interpolation(v: &str) -> Parsed<Interpolation> {
+        match word(v)?.as_str() {
+            "cell" => Ok(Interpolation::Cell),
+            "cellLinear" => Ok(Interpolation::CellLinear),
+            other => Err(format!("unknown interpolation '{other}' (known: cell, cellLinear)")),
+        }
+    }
 }
 
 /// The known name nearest to `word` by edit distance, if it is plausibly a misspelling of it.
@@ -492,5 +427,95 @@ mod tests {
         assert!(msg.contains("'maybe' is not a switch"), "{msg}");
         let msg = c.set("dragModel", "Stoke").unwrap_err().to_string();
         assert!(msg.contains("unknown drag model 'Stoke'"), "{msg}");
+    }
+
+    #[test]
+    fn messages_quote_the_keyword_doc_with_its_default() {
+        let mut c = CouplingConfig::default();
+        let msg = c.set("Cl", "-1").unwrap_err().to_string();
+        assert_eq!(
+            msg,
+            "constant/cloudProperties: entry 'Cl': -1 is negative (expected lift coefficient C_l, non-negative \
+             (default 1.6))"
+        );
+        let msg = c.set("diffusionSteps", "0").unwrap_err().to_string();
+        let expected = "0 is not between 1 and 10000 (expected backward-Euler steps of the averaging, at least 1 \
+                        (default 6))";
+        assert!(msg.ends_with(expected), "{msg}");
+        let msg = c.set("particleBouyancy", "on").unwrap_err().to_string();
+        let expected = "unknown keyword; did you mean 'particleBuoyancy'? known keywords: lammpsInput, dragModel, ";
+        assert!(msg.contains(expected), "{msg}");
+        c.set("diffusionBandWidth", "1e-3").unwrap();
+        assert_eq!(c.diffusion_bandwidth, Some(1e-3));
+        c.set("diffusionSteps", "8").unwrap();
+        assert_eq!(c.diffusion_steps, 8);
+    }
+
+    #[test]
+    fn every_entry_default_is_what_the_default_config_holds() {
+        // Default reads each Entry default with the keyword's own parser; setting the same text again must
+        // leave the configuration as it is, and the drag laws listed in the doc must be all of them.
+        let default = CouplingConfig::default();
+        for k in KEYWORDS {
+            if let DefaultText::Entry(text) = k.default {
+                let mut c = default.clone();
+                c.set(k.name, text).unwrap();
+                assert_eq!(c, default, "{}", k.name);
+            }
+        }
+        let drag = KEYWORDS.iter().find(|k| k.name == "dragModel").unwrap();
+        for m in DragModel::ALL {
+            assert!(drag.doc.contains(m.name()), "dragModel's doc misses {}", m.name());
+        }
+    }
+
+    /// The rows (keyword, default cell) of README.md's `constant/cloudProperties` table.
+    fn readme_rows(readme: &str) -> Vec<(String, String)> {
+        let intro = readme
+            .find("`constant/cloudProperties`, the coupling dictionary")
+            .expect("README.md: no \"`constant/cloudProperties`, the coupling dictionary\" before the table");
+        let rest = &readme[intro..];
+        let header = rest.find("| keyword | meaning | default |").expect("README.md: no cloudProperties table");
+        rest[header..]
+            .lines()
+            .skip(2)
+            .take_while(|l| l.starts_with('|'))
+            .map(|l| {
+                let cells: Vec<&str> = l.trim().trim_matches('|').split(" | ").map(str::trim).collect();
+                (cells[0].trim_matches('`').to_string(), cells[cells.len() - 1].to_string())
+            })
+            .collect()
+    }
+
+    #[test]
+    fn readme_table_lists_the_schema() {
+        let readme = include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/../README.md"));
+        let rows = readme_rows(readme);
+        let cell = |k: &Keyword| match k.default {
+            DefaultText::Entry(text) => format!("`{text}`"),
+            DefaultText::Prose(words) => words.to_string(),
+        };
+        let mut wrong = Vec::new();
+        for k in KEYWORDS {
+            match rows.iter().filter(|(name, _)| name == k.name).collect::<Vec<_>>()[..] {
+                [] => wrong.push(format!("missing row: | `{}` | <meaning> | {} |", k.name, cell(k))),
+                [(_, default)] if *default == cell(k) => {}
+                [(_, default)] => wrong.push(format!("`{}`: default column '{default}', schema '{}'", k.name, cell(k))),
+                _ => wrong.push(format!("`{}`: more than one row", k.name)),
+            }
+        }
+        for (name, _) in &rows {
+            if !KEYWORDS.iter().any(|k| k.name == name) {
+                wrong.push(format!("row for '{name}', which is not a keyword of the schema"));
+            }
+        }
+        assert!(
+            wrong.is_empty(),
+            "README.md's constant/cloudProperties table (| keyword | meaning | default |) disagrees with the schema in \
+             bridge/src/config/mod.rs (the schema! entries):\n  {}\nFix the table: one row per keyword, its default \
+             column the schema's default text (in backticks when it is a dictionary value, as is when it is words); \
+             or fix the schema if the README is right.",
+            wrong.join("\n  ")
+        );
     }
 }
