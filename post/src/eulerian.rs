@@ -4,6 +4,7 @@
 //! The cells of a layer share their centre height (the paper's meshes are structured in y); a layer's value is
 //! the volume-weighted mean over its cells, and its thickness the mean vertical extent of its cells.
 
+use crate::error::{PostError, Result};
 use sedibridge::io::snapshot::ParticleSnapshot;
 
 /// The horizontal layers of cells, bottom to top: each layer's centre height, thickness (m) and volume (m^3), the
@@ -171,12 +172,16 @@ pub fn deposit(lo: &[f64], hi: &[f64], volume: &[f64], y: &[f64], d: &[f64]) -> 
 /// thicknesses `dy`, bottom to top, linear between centres) falls to half its interior value. The interior value
 /// is the mean (weighted by thickness) over the layers whose centres lie in the middle third of the bed, from the
 /// bottom of the layers to a first estimate of the top, where eps_s falls below half its maximum; the search for
-/// y0 starts from the highest of those layers. An error when the profile holds no solid.
-pub fn bed_top(y: &[f64], dy: &[f64], eps_s: &[f64]) -> Result<(f64, f64), String> {
+/// y0 starts from the highest of those layers. An error when the profile holds no solid (of data whose source the
+/// caller names, [`PostError::at`]).
+pub fn bed_top(y: &[f64], dy: &[f64], eps_s: &[f64]) -> Result<(f64, f64)> {
     let (top_of_max, max) =
         eps_s.iter().enumerate().fold((0, f64::NEG_INFINITY), |(k, m), (j, &e)| if e > m { (j, e) } else { (k, m) });
     if y.is_empty() || max.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
-        return Err("the bed's profile holds no solid (eps_s is nowhere above 0)".into());
+        return Err(PostError::Data {
+            what: None,
+            message: "the bed's profile holds no solid (eps_s is nowhere above 0)".into(),
+        });
     }
     let bottom = y[0] - 0.5 * dy[0];
     let estimate = first_below(y, dy, eps_s, 0.5 * max, top_of_max);
@@ -209,18 +214,20 @@ pub fn phase_distance(a: f64, b: f64) -> f64 {
 }
 
 /// The snapshots (indices into `times`) at phase `target`: those within `tolerance` (in t/T) of it. An error
-/// says which phases the run covers when none is.
-pub fn at_phase(times: &[f64], period: f64, target: f64, tolerance: f64) -> Result<Vec<usize>, String> {
+/// (of `--phases`, whose series the caller names, [`PostError::at`]) says which phases the run covers when none
+/// is.
+pub fn at_phase(times: &[f64], period: f64, target: f64, tolerance: f64) -> Result<Vec<usize>> {
+    let phases = |message: String| PostError::Input { option: "--phases".into(), what: None, message };
     if !(0.0..1.0).contains(&target) {
-        return Err(format!("phase {target}: a phase t/T must be in [0, 1)"));
+        return Err(phases(format!("phase {target}: a phase t/T must be in [0, 1)")));
     }
     let hits: Vec<usize> =
         (0..times.len()).filter(|&i| phase_distance(phase(times[i], period), target) <= tolerance).collect();
     if hits.is_empty() {
         let (a, b) = (times.first().copied().unwrap_or(0.0) / period, times.last().copied().unwrap_or(0.0) / period);
-        return Err(format!(
+        return Err(phases(format!(
             "phase {target}: no snapshot within ±{tolerance:.3} of it (the snapshots span t/T = {a:.4} to {b:.4} with period {period} s)"
-        ));
+        )));
     }
     Ok(hits)
 }
@@ -399,7 +406,7 @@ mod tests {
     fn phases_outside_the_run_are_named() {
         let times: Vec<f64> = (0..=10).map(|i| i as f64 * 0.1).collect(); // t/T up to 0.25 for T = 4
         assert_eq!(at_phase(&times, 4.0, 0.2, 0.0126).unwrap(), vec![8]);
-        let msg = at_phase(&times, 4.0, 0.71, 0.0126).unwrap_err();
+        let msg = at_phase(&times, 4.0, 0.71, 0.0126).unwrap_err().to_string();
         assert!(msg.contains("0.71") && msg.contains("t/T = 0.0000 to 0.2500"), "{msg}");
     }
 

@@ -7,8 +7,10 @@
 //! - [`series`]: a run's snapshot files (one per start) read as one series in time order;
 //! - [`voronoi`]: Voronoi solid fractions through LAMMPS's `compute voronoi/atom` (voro++);
 //! - [`vtk`]: the contact-force network as VTK polydata;
-//! - [`table`]: the whitespace-separated tables the commands write.
+//! - [`table`]: the whitespace-separated tables the commands write;
+//! - [`error`]: the errors, typed by what went wrong.
 
+pub mod error;
 pub mod eulerian;
 pub mod kernel;
 pub mod micro;

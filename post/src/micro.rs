@@ -7,6 +7,7 @@
 //! grains is not a contact (touching lattice neighbours whose distance rounds below d); it is counted apart and
 //! left out of everything here.
 
+use crate::error::{PostError, Result};
 use sedibridge::geom::{dot, norm};
 use sedibridge::io::snapshot::{Contacts, ParticleSnapshot};
 
@@ -27,13 +28,17 @@ pub struct Counted {
     pub fixed_fixed: usize,
 }
 
-/// The contacts of `c` that count (see [`Counted`]). A contact naming a grain the snapshot lacks is an error.
-pub fn counted(p: &ParticleSnapshot, c: &Contacts, mobile: &[bool]) -> Result<Counted, String> {
+/// The contacts of `c` that count (see [`Counted`]). A contact naming a grain the snapshot lacks is an error (of
+/// data whose snapshot the caller names, [`PostError::at`]).
+pub fn counted(p: &ParticleSnapshot, c: &Contacts, mobile: &[bool]) -> Result<Counted> {
     let index = p.index_by_tag();
     let mut out = Counted::default();
     for (k, &[a, b]) in c.ids.iter().enumerate() {
         let find = |t: i32| {
-            index.get(&t).copied().ok_or_else(|| format!("contact {k} names grain {t}, which the snapshot lacks"))
+            index.get(&t).copied().ok_or_else(|| PostError::Data {
+                what: None,
+                message: format!("contact {k} names grain {t}, which the snapshot lacks"),
+            })
         };
         let (i, j) = (find(a)?, find(b)?);
         if mobile[i] || mobile[j] {

@@ -7,28 +7,28 @@
 //! snapshot that repeats the previous file's last one is counted once, and a restart from an earlier write
 //! time replaces what the earlier file wrote after that time.
 
+use crate::error::{PostError, Result};
 use sedibridge::io::snapshot::{Contacts, FluidMesh, FluidSnapshot, ParticleSnapshot, RunInfo, SnapshotReader};
 use std::path::{Path, PathBuf};
-
-type Result<T> = std::result::Result<T, String>;
 
 /// Which snapshots of each file count: the files' snapshot times in the files' order, and the result is the
 /// (file, snapshot) pairs in time order. A file's snapshot counts if it comes before the start (first time) of
 /// the next file that starts later, by more than `tol` (s); files without snapshots count nothing. Times must
 /// increase within a file, and two files may not start at the same time: the errors name the file by its
-/// position.
-pub fn merge(times: &[Vec<f64>], tol: f64) -> std::result::Result<Vec<(usize, usize)>, (usize, String)> {
+/// position, for the caller to name it in the error ([`PostError::at`]).
+pub fn merge(times: &[Vec<f64>], tol: f64) -> std::result::Result<Vec<(usize, usize)>, (usize, PostError)> {
+    let data = |message: String| PostError::Data { what: None, message };
     for (f, t) in times.iter().enumerate() {
         if let Some(w) = t.windows(2).position(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater)) {
             return Err((
                 f,
-                format!(
+                data(format!(
                     "snapshot times do not increase: snapshot {} at t = {} s, snapshot {} at t = {} s",
                     w,
                     t[w],
                     w + 1,
                     t[w + 1]
-                ),
+                )),
             ));
         }
     }
@@ -41,7 +41,7 @@ pub fn merge(times: &[Vec<f64>], tol: f64) -> std::result::Result<Vec<(usize, us
             if (s - times[f][0]).abs() <= tol {
                 return Err((
                     f,
-                    format!("starts at t = {} s as another file does: which one counts is unclear", times[f][0]),
+                    data(format!("starts at t = {} s as another file does: which one counts is unclear", times[f][0])),
                 ));
             }
         }
@@ -54,7 +54,7 @@ pub fn merge(times: &[Vec<f64>], tol: f64) -> std::result::Result<Vec<(usize, us
 /// The snapshot files that `inputs` name: files as they are; a folder of a run (its
 /// `postProcessing/snapshots/*/snapshots.h5`), of those start folders (`*/snapshots.h5`) or of one
 /// (`snapshots.h5`); a pattern with `*`, `?` or `[` that names no file itself is expanded (quote it for the
-/// shell to pass it on). Each file once.
+/// shell to pass it on). Each file once. A folder or a pattern that names no file is an error of `FILES`.
 pub fn expand(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
     let mut out: Vec<PathBuf> = Vec::new();
     let mut push = |p: PathBuf| {
@@ -69,14 +69,20 @@ pub fn expand(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
                 .iter()
                 .map(|pattern| glob_files(&input.join(pattern).to_string_lossy()))
                 .find(|f| !f.is_empty())
-                .ok_or_else(|| {
-                    format!("{}: a folder without snapshot files (expected postProcessing/snapshots/<startTime>/snapshots.h5 in it)", input.display())
+                .ok_or_else(|| PostError::Input {
+                    option: "FILES".into(),
+                    what: Some(input.display().to_string()),
+                    message: "a folder without snapshot files (expected postProcessing/snapshots/<startTime>/snapshots.h5 in it)".into(),
                 })?;
             found.into_iter().for_each(&mut push);
         } else if !input.exists() && text.contains(['*', '?', '[']) {
             let found = glob_files(&text);
             if found.is_empty() {
-                return Err(format!("{text}: no file matches"));
+                return Err(PostError::Input {
+                    option: "FILES".into(),
+                    what: Some(text.into_owned()),
+                    message: "no file matches".into(),
+                });
             }
             found.into_iter().for_each(&mut push);
         } else {
@@ -118,13 +124,16 @@ impl Series {
     /// gravity and (where they have one) fluid mesh.
     pub fn open(inputs: &[PathBuf]) -> Result<Self> {
         let files = expand(inputs)?;
-        let readers =
-            files.iter().map(|f| SnapshotReader::open(f).map_err(|e| e.to_string())).collect::<Result<Vec<_>>>()?;
-        let first = readers.first().ok_or("no snapshot file given")?;
-        let info = first.info().map_err(|e| e.to_string())?;
+        let readers = files.iter().map(|f| SnapshotReader::open(f)).collect::<sedibridge::error::Result<Vec<_>>>()?;
+        let first = readers.first().ok_or_else(|| PostError::Input {
+            option: "FILES".into(),
+            what: None,
+            message: "no snapshot file given".into(),
+        })?;
+        let info = first.info()?;
         let mut mesh: Option<(usize, FluidMesh)> = None;
         for (f, r) in readers.iter().enumerate() {
-            let other = r.info().map_err(|e| e.to_string())?;
+            let other = r.info()?;
             let scale = (0..3).map(|d| info.sim_box.hi[d] - info.sim_box.lo[d]).fold(0.0, f64::max);
             let close = |a: [f64; 3], b: [f64; 3], tol: f64| (0..3).all(|d| (a[d] - b[d]).abs() <= tol);
             if !(close(other.sim_box.lo, info.sim_box.lo, 1e-9 * scale)
@@ -132,31 +141,29 @@ impl Series {
                 && other.sim_box.periodic == info.sim_box.periodic
                 && close(other.gravity, info.gravity, 0.0))
             {
-                return Err(format!(
-                    "{} and {}: not the same run (box {:?} .. {:?}, gravity {:?} against box {:?} .. {:?}, gravity {:?})",
-                    first.path().display(),
-                    r.path().display(),
-                    info.sim_box.lo,
-                    info.sim_box.hi,
-                    info.gravity,
-                    other.sim_box.lo,
-                    other.sim_box.hi,
-                    other.gravity
+                return Err(PostError::data(
+                    format_args!("{} and {}", first.path().display(), r.path().display()),
+                    format!(
+                        "not the same run (box {:?} .. {:?}, gravity {:?} against box {:?} .. {:?}, gravity {:?})",
+                        info.sim_box.lo,
+                        info.sim_box.hi,
+                        info.gravity,
+                        other.sim_box.lo,
+                        other.sim_box.hi,
+                        other.gravity
+                    ),
                 ));
             }
-            if let Some(m) = r.mesh().map_err(|e| e.to_string())? {
+            if let Some(m) = r.mesh()? {
                 match &mesh {
                     None => mesh = Some((f, m)),
                     Some((g, known)) => {
                         let same = known.volume.len() == m.volume.len()
                             && known.centre.iter().zip(&m.centre).all(|(a, b)| close(*a, *b, 1e-9 * scale));
                         if !same {
-                            return Err(format!(
-                                "{} and {}: different fluid meshes ({} and {} cells)",
-                                readers[*g].path().display(),
-                                r.path().display(),
-                                known.volume.len(),
-                                m.volume.len()
+                            return Err(PostError::data(
+                                format_args!("{} and {}", readers[*g].path().display(), r.path().display()),
+                                format!("different fluid meshes ({} and {} cells)", known.volume.len(), m.volume.len()),
                             ));
                         }
                     }
@@ -170,7 +177,7 @@ impl Series {
             .filter(|g| *g > 0.0)
             .fold(f64::INFINITY, f64::min);
         let tol = if smallest_gap.is_finite() { 1e-3 * smallest_gap } else { 1e-12 };
-        let pairs = merge(&times, tol).map_err(|(f, e)| format!("{}: {e}", readers[f].path().display()))?;
+        let pairs = merge(&times, tol).map_err(|(f, e)| e.at(readers[f].path().display()))?;
         let entries: Vec<Entry> = pairs.into_iter().map(|(file, index)| Entry { file, index }).collect();
         let times = entries.iter().map(|e| times[e.file][e.index]).collect();
         Ok(Series { readers, entries, times, info, mesh: mesh.map(|(_, m)| m) })
@@ -223,12 +230,14 @@ impl Series {
     }
 
     fn at(&self, i: usize) -> Result<(&SnapshotReader, usize)> {
-        let e = self.entries.get(i).ok_or_else(|| {
-            format!(
+        let e = self.entries.get(i).ok_or_else(|| PostError::Input {
+            option: "index".into(),
+            what: None,
+            message: format!(
                 "snapshot {i} does not exist: the series has {} (0 .. {})",
                 self.len(),
                 self.len().saturating_sub(1)
-            )
+            ),
         })?;
         Ok((&self.readers[e.file], e.index))
     }
@@ -236,15 +245,15 @@ impl Series {
     /// How many grains snapshot `i` holds.
     pub fn particle_count(&self, i: usize) -> Result<usize> {
         let (r, k) = self.at(i)?;
-        Ok(r.particles(k).map_err(|e| e.to_string())?.len())
+        Ok(r.particles(k)?.len())
     }
 
     /// The grains of snapshot `i`; an error if it has none.
     pub fn particles(&self, i: usize) -> Result<ParticleSnapshot> {
         let (r, k) = self.at(i)?;
-        let p = r.particles(k).map_err(|e| e.to_string())?;
+        let p = r.particles(k)?;
         if p.is_empty() {
-            return Err(format!("{}: has no particles", self.name(i)));
+            return Err(PostError::data(self.name(i), "has no particles"));
         }
         Ok(p)
     }
@@ -252,14 +261,14 @@ impl Series {
     /// The contacts of snapshot `i`, if written then.
     pub fn contacts(&self, i: usize) -> Result<Option<Contacts>> {
         let (r, k) = self.at(i)?;
-        r.contacts(k).map_err(|e| e.to_string())
+        Ok(r.contacts(k)?)
     }
 
     /// The fluid fields of snapshot `i`, if written then.
     pub fn fluid(&self, i: usize) -> Result<Option<FluidSnapshot>> {
         let (r, k) = self.at(i)?;
         match &self.mesh {
-            Some(m) => r.fluid(k, m.volume.len()).map_err(|e| e.to_string()),
+            Some(m) => Ok(r.fluid(k, m.volume.len())?),
             None => Ok(None),
         }
     }
@@ -288,7 +297,8 @@ mod tests {
     #[test]
     fn files_that_start_together_or_go_back_in_time_are_errors() {
         assert_eq!(merge(&[vec![1.0, 2.0], vec![1.0, 3.0]], 1e-3).unwrap_err().0, 0);
-        let (f, msg) = merge(&[vec![1.0, 2.0], vec![5.0, 4.0]], 1e-3).unwrap_err();
-        assert!(f == 1 && msg.contains("do not increase"), "{msg}");
+        let (f, e) = merge(&[vec![1.0, 2.0], vec![5.0, 4.0]], 1e-3).unwrap_err();
+        let msg = e.at("b.h5").to_string();
+        assert!(f == 1 && msg.starts_with("b.h5: snapshot times do not increase"), "{msg}");
     }
 }

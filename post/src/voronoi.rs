@@ -10,28 +10,34 @@
 //! otherwise search the empty domain above the bed, the most of its time), and whatever the top, those cells are
 //! a matter of convention.
 
+use crate::error::{PostError, Result};
 use mpi::topology::SimpleCommunicator;
 use sedibridge::host::Lammps;
 use sedibridge::io::snapshot::{ParticleSnapshot, RunInfo};
 use std::path::Path;
 
 /// The Voronoi solid fraction of each grain of `p` (in its order), with `cutoff` (m) the ghost-atom reach.
-/// LAMMPS's output goes to `log` only (an error there ends the process, after the checks made here).
+/// LAMMPS's output goes to `log` only (an error there ends the process, after the checks made here). A snapshot
+/// without grains, or with one outside the box, is an error of data that does not name the snapshot (a caller may,
+/// with [`PostError::at`]); LAMMPS's own failures are [`PostError::Lammps`].
 pub fn solid_fractions(
     comm: SimpleCommunicator,
     info: &RunInfo,
     p: &ParticleSnapshot,
     cutoff: f64,
     log: &Path,
-) -> Result<Vec<f64>, String> {
+) -> Result<Vec<f64>> {
     if p.is_empty() {
-        return Err("the snapshot has no particles".into());
+        return Err(PostError::Data { what: None, message: "the snapshot has no particles".into() });
     }
     let args = ["-log".into(), log.to_string_lossy().into_owned(), "-screen".into(), "none".into(), "-nocite".into()];
-    let lmp = Lammps::open(comm, &args).map_err(|e| e.to_string())?;
+    let lmp = Lammps::open(comm, &args).map_err(PostError::Lammps)?;
     let (lo, mut hi) = (info.sim_box.lo, info.sim_box.hi);
     if let Some(i) = (0..p.len()).find(|&i| (0..3).any(|d| !(p.x[i][d] >= lo[d] && p.x[i][d] <= hi[d]))) {
-        return Err(format!("grain {} at {:?} is outside the run's box {lo:?} .. {hi:?}", p.tag[i], p.x[i]));
+        return Err(PostError::Data {
+            what: None,
+            message: format!("grain {} at {:?} is outside the run's box {lo:?} .. {hi:?}", p.tag[i], p.x[i]),
+        });
     }
     for d in (0..3).filter(|&d| !info.sim_box.periodic[d]) {
         let highest = (0..p.len()).map(|i| p.x[i][d] + 0.5 * p.d[i]).fold(f64::NEG_INFINITY, f64::max);
@@ -39,7 +45,7 @@ pub fn solid_fractions(
     }
     let boundary: Vec<&str> = info.sim_box.periodic.iter().map(|&b| if b { "p" } else { "f" }).collect();
     let types = p.kind.iter().copied().max().unwrap_or(1).max(1);
-    let run = |c: &str| lmp.command(c).map_err(|e| e.to_string());
+    let run = |c: &str| lmp.command(c).map_err(PostError::Lammps);
     for c in [
         "units si".to_string(),
         "atom_style sphere".into(),
@@ -54,7 +60,7 @@ pub fn solid_fractions(
     // This LAMMPS only tessellates: its masses are the grains' volumes (density 1), from which an atom-style
     // variable gives the radii (a variable cannot read a compute of radii between runs).
     let mass: Vec<f64> = (0..p.len()).map(|i| p.volume(i)).collect();
-    lmp.create_spheres(&p.tag, &p.kind, &p.x, &radius, &mass).map_err(|e| e.to_string())?;
+    lmp.create_spheres(&p.tag, &p.kind, &p.x, &radius, &mass).map_err(PostError::Lammps)?;
     for c in [
         format!("comm_modify cutoff {cutoff}"),
         "variable sedi_r atom (3*mass/(4*PI))^(1/3)".into(),
@@ -63,8 +69,8 @@ pub fn solid_fractions(
     ] {
         run(&c)?;
     }
-    let volume = lmp.compute_peratom_column("sedi_voronoi", 0).map_err(|e| e.to_string())?;
-    let atoms = lmp.local_atoms().map_err(|e| e.to_string())?;
+    let volume = lmp.compute_peratom_column("sedi_voronoi", 0).map_err(PostError::Lammps)?;
+    let atoms = lmp.local_atoms().map_err(PostError::Lammps)?;
     let index = p.index_by_tag();
     let mut fraction = vec![f64::NAN; p.len()];
     for (k, t) in atoms.tag.iter().enumerate() {

@@ -5,6 +5,7 @@
 //! [`micro::pair_weight`]; negative for a tensile contact), as cell data. In ParaView: the Tube filter, scaled by
 //! the force.
 
+use crate::error::{PostError, Result};
 use crate::micro;
 use sedibridge::geom::norm;
 use sedibridge::io::snapshot::{Contacts, ParticleSnapshot};
@@ -12,13 +13,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 /// Write the network of the `counted` contacts of `c` between the grains of `p` to `path`, |g| = `g` (m/s^2).
-pub fn write_network(
-    path: &Path,
-    p: &ParticleSnapshot,
-    c: &Contacts,
-    counted: &micro::Counted,
-    g: f64,
-) -> Result<(), String> {
+pub fn write_network(path: &Path, p: &ParticleSnapshot, c: &Contacts, counted: &micro::Counted, g: f64) -> Result<()> {
     let mut points = String::new();
     let (mut force, mut ratio) = (String::new(), String::new());
     for (&k, &pair) in counted.contact.iter().zip(&counted.pairs) {
@@ -42,5 +37,5 @@ pub fn write_network(
 </Piece>\n</PolyData>\n</VTKFile>\n",
         np = 2 * m
     );
-    std::fs::write(path, xml).map_err(|e| format!("write {}: {e}", path.display()))
+    std::fs::write(path, xml).map_err(PostError::io(format!("write {}", path.display())))
 }

@@ -2,6 +2,7 @@
 
 use super::{largest_diameter, Result};
 use crate::Bed;
+use sedipost::error::PostError;
 use sedipost::eulerian;
 use sedipost::series::Series;
 
@@ -14,7 +15,7 @@ pub struct Fluid {
 
 /// The fluid side of `s` (see [`Fluid`]).
 pub fn fluid_snapshots(s: &Series) -> Result<Fluid> {
-    let mesh = s.mesh().ok_or_else(|| format!("{}: no fluid mesh (/mesh): not a coupled run", s.label()))?;
+    let mesh = s.mesh().ok_or_else(|| PostError::data(s.label(), "no fluid mesh (/mesh): not a coupled run"))?;
     let mut with = Vec::new();
     for i in 0..s.len() {
         if s.fluid(i)?.is_some() {
@@ -22,7 +23,7 @@ pub fn fluid_snapshots(s: &Series) -> Result<Fluid> {
         }
     }
     if with.is_empty() {
-        return Err(format!("{}: no snapshot holds fluid fields", s.label()));
+        return Err(PostError::data(s.label(), "no snapshot holds fluid fields"));
     }
     let centre_y: Vec<f64> = mesh.centre.iter().map(|c| c[1]).collect();
     Ok(Fluid { layers: eulerian::layers_of(&centre_y), centre_y, with })
@@ -31,7 +32,7 @@ pub fn fluid_snapshots(s: &Series) -> Result<Fluid> {
 /// The horizontal averages over `fl`'s layers of snapshot `i`'s fluid fields.
 pub fn layers_at(s: &Series, fl: &Fluid, i: usize) -> Result<eulerian::Layers> {
     let mesh = s.mesh().expect("a fluid series");
-    let f = s.fluid(i)?.ok_or_else(|| format!("{}: no fluid fields", s.name(i)))?;
+    let f = s.fluid(i)?.ok_or_else(|| PostError::data(s.name(i), "no fluid fields"))?;
     let ux: Vec<f64> = f.u.iter().map(|u| u[0]).collect();
     let usx: Vec<f64> = f.u_s.iter().map(|u| u[0]).collect();
     Ok(eulerian::average(&fl.layers, &fl.centre_y, &mesh.volume, &mesh.height, &f.eps_s, &ux, &usx))
@@ -55,7 +56,8 @@ pub fn reference(s: &Series, fl: &Fluid, bed: &Bed) -> Result<Reference> {
     let (eps, source) = match &bed.bed {
         Some(path) => {
             let b = Series::open(std::slice::from_ref(path))?;
-            let p = b.particles(b.len().checked_sub(1).ok_or_else(|| format!("{}: no snapshots", path.display()))?)?;
+            let p =
+                b.particles(b.len().checked_sub(1).ok_or_else(|| PostError::data(path.display(), "no snapshots"))?)?;
             let lo: Vec<f64> = l.y.iter().zip(&l.dy).map(|(y, d)| y - 0.5 * d).collect();
             let hi: Vec<f64> = l.y.iter().zip(&l.dy).map(|(y, d)| y + 0.5 * d).collect();
             let y: Vec<f64> = p.x.iter().map(|x| x[1]).collect();
@@ -66,7 +68,7 @@ pub fn reference(s: &Series, fl: &Fluid, bed: &Bed) -> Result<Reference> {
         }
         None => (l.eps_s.clone(), format!("the eps_s of {}", s.name(first))),
     };
-    let (y0, interior) = eulerian::bed_top(&l.y, &l.dy, &eps).map_err(|e| format!("{source}: {e}"))?;
+    let (y0, interior) = eulerian::bed_top(&l.y, &l.dy, &eps).map_err(|e| e.at(&source))?;
     let comment = format!(
         "y0 {y0:e} m: the initial bed top, where {source} falls to half its interior value {interior:.4}; d {d:e} m; still bed: the eps_s of {}",
         s.name(first)

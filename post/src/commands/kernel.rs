@@ -4,6 +4,7 @@ use super::sample::sample;
 use super::{bed_area, largest_diameter, pick, Result};
 use crate::KernelArgs;
 use mpi::topology::SimpleCommunicator;
+use sedipost::error::PostError;
 use sedipost::series::Series;
 use sedipost::{kernel, table};
 
@@ -17,7 +18,11 @@ pub fn run(args: KernelArgs, world: &SimpleCommunicator) -> Result<()> {
     let dmax = largest_diameter(p);
     let (b, h) = (bandwidth.unwrap_or(4.0 * dmax), height.unwrap_or(dmax));
     if !(b > 0.0 && h > 0.0 && cells > 0) {
-        return Err(format!("--bandwidth {b}, --height {h} and --cells {cells} must be positive"));
+        return Err(PostError::Input {
+            option: "--bandwidth, --height, --cells".into(),
+            what: None,
+            message: format!("--bandwidth {b}, --height {h} and --cells {cells} must be positive"),
+        });
     }
     let grid = kernel::Grid { bottom: bottom.unwrap_or(s.info().sim_box.lo[1]), h, cells, area: bed_area(&s) };
     let y: Vec<f64> = p.x.iter().map(|x| x[1]).collect();

@@ -14,16 +14,17 @@ mod transport;
 
 use crate::{Command, Pick};
 use sedibridge::io::snapshot::ParticleSnapshot;
+use sedipost::error::PostError;
 use sedipost::eulerian;
 use sedipost::series::Series;
 use std::path::Path;
 
-/// The commands' error: a message for the user, printed after `sedi-post: `.
-pub type Result<T> = std::result::Result<T, String>;
+/// The commands' result: its error is printed after `sedi-post: `.
+pub use sedipost::error::Result;
 
 /// Runs `command` with MPI initialised (the Voronoi tessellation runs LAMMPS on a copy of the world communicator).
 pub fn run(command: Command) -> Result<()> {
-    let universe = mpi::initialize().ok_or("MPI could not be initialised")?;
+    let universe = mpi::initialize().ok_or(PostError::Mpi)?;
     let world = {
         use mpi::topology::Communicator;
         universe.world().duplicate()
@@ -45,22 +46,29 @@ pub fn run(command: Command) -> Result<()> {
 fn pick(s: &Series, p: &Pick) -> Result<usize> {
     let n = s.len();
     if n == 0 {
-        return Err(format!("{}: no snapshots", s.label()));
+        return Err(PostError::data(s.label(), "no snapshots"));
     }
     if let Some(i) = p.index {
-        return if i < n { Ok(i) } else { Err(format!("{}: snapshot {i} does not exist (0 .. {})", s.label(), n - 1)) };
+        return if i < n {
+            Ok(i)
+        } else {
+            Err(PostError::Input {
+                option: "--index".into(),
+                what: Some(s.label()),
+                message: format!("snapshot {i} does not exist (0 .. {})", n - 1),
+            })
+        };
     }
     let Some(t) = p.time else { return Ok(n - 1) };
     let times = s.times();
     let tol = eulerian::default_tolerance(times, 1.0).max(1e-12 * t.abs());
     let i = (0..n).min_by(|&a, &b| (times[a] - t).abs().total_cmp(&(times[b] - t).abs())).expect("n > 0");
     if (times[i] - t).abs() > tol {
-        return Err(format!(
-            "{}: no snapshot at t = {t} s (the snapshots span {} to {} s)",
-            s.label(),
-            times[0],
-            times[n - 1]
-        ));
+        return Err(PostError::Input {
+            option: "--time".into(),
+            what: Some(s.label()),
+            message: format!("no snapshot at t = {t} s (the snapshots span {} to {} s)", times[0], times[n - 1]),
+        });
     }
     Ok(i)
 }
@@ -84,7 +92,7 @@ fn phase_name(phase: f64) -> String {
 /// Writes `lines` into `path`, each ended by a newline.
 fn write_text(path: &Path, lines: &[String]) -> Result<()> {
     let text = lines.join("\n") + "\n";
-    std::fs::write(path, text).map_err(|e| format!("write {}: {e}", path.display()))
+    std::fs::write(path, text).map_err(PostError::io(format!("write {}", path.display())))
 }
 
 /// The snapshots (indices into `times`) from `spinup` periods on.

@@ -3,6 +3,7 @@
 use super::{pick, Result};
 use crate::NetworkArgs;
 use sedibridge::geom::norm;
+use sedipost::error::PostError;
 use sedipost::series::Series;
 use sedipost::{micro, vtk};
 
@@ -12,11 +13,10 @@ pub fn run(args: NetworkArgs) -> Result<()> {
     let s = Series::open(&files.files)?;
     let i = pick(&s, &which)?;
     let p = s.particles(i)?;
-    let c = s.contacts(i)?.ok_or_else(|| format!("{}: has no contacts", s.name(i)))?;
-    let counted =
-        micro::counted(&p, &c, &micro::mobile(&p, &fixed_types)).map_err(|e| format!("{}: {e}", s.name(i)))?;
+    let c = s.contacts(i)?.ok_or_else(|| PostError::data(s.name(i), "has no contacts"))?;
+    let counted = micro::counted(&p, &c, &micro::mobile(&p, &fixed_types)).map_err(|e| e.at(s.name(i)))?;
     if let Some(dir) = out.parent() {
-        std::fs::create_dir_all(dir).map_err(|e| format!("create {}: {e}", dir.display()))?;
+        std::fs::create_dir_all(dir).map_err(PostError::io(format!("create {}", dir.display())))?;
     }
     vtk::write_network(&out, &p, &c, &counted, norm(s.info().gravity))?;
     println!(

@@ -4,6 +4,7 @@ use super::sample::{sample, Sample};
 use super::{after_spinup, phase_name, write_text, Result};
 use crate::PdfArgs;
 use mpi::topology::SimpleCommunicator;
+use sedipost::error::PostError;
 use sedipost::series::Series;
 use sedipost::{eulerian, micro, table};
 use std::path::Path;
@@ -23,17 +24,16 @@ pub fn run(args: PdfArgs, world: &SimpleCommunicator) -> Result<()> {
     let with_contacts: Vec<usize> =
         after_spinup(&times_all, timing.period, timing.spinup).into_iter().map(|k| with_contacts[k]).collect();
     if with_contacts.is_empty() {
-        return Err(format!(
-            "{}: no snapshot from t = {} s on holds contacts",
+        return Err(PostError::data(
             s.label(),
-            timing.spinup as f64 * timing.period
+            format!("no snapshot from t = {} s on holds contacts", timing.spinup as f64 * timing.period),
         ));
     }
     let times: Vec<f64> = with_contacts.iter().map(|&i| s.times()[i]).collect();
     let tol = timing.tolerance.unwrap_or_else(|| eulerian::default_tolerance(&times, timing.period));
     for &ph in &phases {
         let hits = eulerian::at_phase(&times, timing.period, ph, tol)
-            .map_err(|e| format!("{}: snapshots with contacts: {e}", s.label()))?;
+            .map_err(|e| e.at(format_args!("{}: snapshots with contacts", s.label())))?;
         let samples =
             hits.iter().map(|&h| sample(&s, with_contacts[h], &g, world, &out)).collect::<Result<Vec<_>>>()?;
         write_pdfs(

@@ -20,7 +20,7 @@ pub fn run(args: ProfilesArgs) -> Result<()> {
     let times: Vec<f64> = with.iter().map(|&i| s.times()[i]).collect();
     let tol = timing.tolerance.unwrap_or_else(|| eulerian::default_tolerance(&times, timing.period));
     for &ph in &phases {
-        let hits = eulerian::at_phase(&times, timing.period, ph, tol).map_err(|e| format!("{}: {e}", s.label()))?;
+        let hits = eulerian::at_phase(&times, timing.period, ph, tol).map_err(|e| e.at(s.label()))?;
         let at_phase = hits.iter().map(|&h| layers_at(&s, &fl, with[h])).collect::<Result<Vec<_>>>()?;
         let m = eulerian::mean_of(&at_phase);
         let y_rel: Vec<f64> = m.y.iter().map(|y| y - r.y0).collect();

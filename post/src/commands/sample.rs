@@ -5,6 +5,7 @@ use crate::Grains;
 use mpi::topology::{Communicator, SimpleCommunicator};
 use sedibridge::geom::norm;
 use sedibridge::io::snapshot::{Contacts, ParticleSnapshot};
+use sedipost::error::PostError;
 use sedipost::series::Series;
 use sedipost::{eulerian, micro, voronoi};
 use std::path::Path;
@@ -40,23 +41,24 @@ pub struct Sample {
 /// The micromechanics of snapshot `i` of `s` with the grains `g`; the tessellation's LAMMPS log goes into `out`.
 pub fn sample(s: &Series, i: usize, g: &Grains, world: &SimpleCommunicator, out: &Path) -> Result<Sample> {
     let p = s.particles(i)?;
-    let contacts =
-        s.contacts(i)?.ok_or_else(|| format!("{}: has no contacts (written at contactWriteInterval)", s.name(i)))?;
+    let contacts = s
+        .contacts(i)?
+        .ok_or_else(|| PostError::data(s.name(i), "has no contacts (written at contactWriteInterval)"))?;
     let info = s.info();
     let gravity = norm(info.gravity);
     let mobile = micro::mobile(&p, &g.fixed_types);
     if !mobile.iter().any(|&m| m) {
-        return Err(format!(
-            "{}: no mobile grains (every grain's type is in --fixed-types {:?})",
-            s.name(i),
-            g.fixed_types
-        ));
+        return Err(PostError::Input {
+            option: "--fixed-types".into(),
+            what: Some(s.name(i)),
+            message: format!("no mobile grains (every grain's type is in --fixed-types {:?})", g.fixed_types),
+        });
     }
-    let counted = micro::counted(&p, &contacts, &mobile).map_err(|e| format!("{}: {e}", s.name(i)))?;
+    let counted = micro::counted(&p, &contacts, &mobile).map_err(|e| e.at(s.name(i)))?;
     let loads = micro::grain_loads(&p, &contacts, &counted, gravity);
     let forces = micro::contact_forces(&p, &contacts, &counted, gravity);
     let dmax = largest_diameter(&p);
-    std::fs::create_dir_all(out).map_err(|e| format!("create {}: {e}", out.display()))?;
+    std::fs::create_dir_all(out).map_err(PostError::io(format!("create {}", out.display())))?;
     let voronoi = voronoi::solid_fractions(
         world.duplicate(),
         info,
@@ -64,7 +66,7 @@ pub fn sample(s: &Series, i: usize, g: &Grains, world: &SimpleCommunicator, out:
         g.voronoi_cutoff * dmax,
         &out.join("voronoi.log.lammps"),
     )?;
-    let surface = grain_surface(&p, info.sim_box.lo[1], bed_area(s)).map_err(|e| format!("{}: {e}", s.name(i)))?;
+    let surface = grain_surface(&p, info.sim_box.lo[1], bed_area(s)).map_err(|e| e.at(s.name(i)))?;
     let lowest = (0..p.len()).filter(|&k| mobile[k]).map(|k| p.x[k][1]).fold(f64::INFINITY, f64::min);
     let interior = (0..p.len())
         .map(|k| mobile[k] && p.x[k][1] >= lowest + g.interior * dmax && p.x[k][1] <= surface - g.interior * dmax)
