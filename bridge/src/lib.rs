@@ -2,7 +2,8 @@
 //!
 //! The modules, each importing only those listed before it:
 //! - [`error`]: typed errors, which name the file, the entry or the particle;
-//! - [`geom`]: 3-vectors, boxes, LAMMPS's periodic box, sphere volumes; [`tag_map`]: maps keyed by atom tag;
+//! - [`geom`]: 3-vectors and tensors (nalgebra's), boxes, LAMMPS's periodic box, sphere volumes; [`tag_map`]: maps
+//!   keyed by atom tag;
 //! - [`mesh`]: this rank's cells as a graph of faces, as polyhedra for locating points, and interpolation;
 //! - [`parallel`]: one communication trait (serial, threads, MPI): face exchanges, reductions, all-to-all of
 //!   typed records, gathers, and which rank's mesh may hold a point;

@@ -7,7 +7,7 @@
 //! grains is not a contact (touching lattice neighbours whose distance rounds below d); it is counted apart and
 //! left out of everything here.
 
-use sedibridge::geom::{dot, norm};
+use sedibridge::geom::Vector3;
 use sedibridge::io::snapshot::{Contacts, ParticleSnapshot};
 
 /// Whether each grain of `p` moves: its type is not one of `fixed_types`.
@@ -57,12 +57,12 @@ pub fn pair_weight(p: &ParticleSnapshot, [i, j]: [usize; 2], g: f64) -> f64 {
 /// grains apart (compressive), negative when it pulls them together (tensile, as a damped spring can while the
 /// grains part).
 pub fn normal_component(c: &Contacts, k: usize) -> f64 {
-    let b = c.branch[k];
-    let length = norm(b);
+    let (b, f) = (Vector3::from(c.branch[k]), Vector3::from(c.normal_force[k]));
+    let length = b.norm();
     if length > 0.0 {
-        dot(c.normal_force[k], b) / length
+        f.dot(&b) / length
     } else {
-        norm(c.normal_force[k])
+        f.norm()
     }
 }
 
@@ -102,22 +102,20 @@ pub struct GrainLoads {
 
 pub fn grain_loads(p: &ParticleSnapshot, c: &Contacts, counted: &Counted, g: f64) -> GrainLoads {
     let n = p.len();
-    let (mut cn, mut total, mut normal_sum) = (vec![0u32; n], vec![[0.0; 3]; n], vec![0.0; n]);
+    let (mut cn, mut total, mut normal_sum) = (vec![0u32; n], vec![Vector3::zeros(); n], vec![0.0; n]);
     for (&k, &[i, j]) in counted.contact.iter().zip(&counted.pairs) {
-        let f: [f64; 3] = std::array::from_fn(|d| c.normal_force[k][d] + c.tangential_force[k][d]);
-        let fn_ = norm(c.normal_force[k]);
+        let f_n = Vector3::from(c.normal_force[k]);
+        let (f, magnitude) = (f_n + Vector3::from(c.tangential_force[k]), f_n.norm());
         for (grain, sign) in [(i, 1.0), (j, -1.0)] {
             cn[grain] += 1;
-            normal_sum[grain] += fn_;
-            for d in 0..3 {
-                total[grain][d] += sign * f[d]; // the force on the second grain is the reaction
-            }
+            normal_sum[grain] += magnitude;
+            total[grain] += sign * f; // the force on the second grain is the reaction
         }
     }
     let weight = |i: usize| p.mass(i) * g;
     GrainLoads {
         cn,
-        resultant: (0..n).map(|i| norm(total[i]) / weight(i)).collect(),
+        resultant: (0..n).map(|i| total[i].norm() / weight(i)).collect(),
         normal_sum: (0..n).map(|i| normal_sum[i] / weight(i)).collect(),
     }
 }
@@ -125,18 +123,16 @@ pub fn grain_loads(p: &ParticleSnapshot, c: &Contacts, counted: &Counted, g: f64
 /// The total contact force (normal plus tangential, N) that the grains for which `held(i)` is true take from the
 /// others, over the counted contacts.
 pub fn force_on(c: &Contacts, counted: &Counted, held: impl Fn(usize) -> bool) -> [f64; 3] {
-    let mut f = [0.0; 3];
+    let mut f = Vector3::zeros();
     for (&k, &[i, j]) in counted.contact.iter().zip(&counted.pairs) {
         let sign = match (held(i), held(j)) {
             (true, false) => 1.0, // the force on the first grain of the pair
             (false, true) => -1.0,
             _ => continue,
         };
-        for (d, fd) in f.iter_mut().enumerate() {
-            *fd += sign * (c.normal_force[k][d] + c.tangential_force[k][d]);
-        }
+        f += sign * (Vector3::from(c.normal_force[k]) + Vector3::from(c.tangential_force[k]));
     }
-    f
+    f.into()
 }
 
 /// A probability density of `values` over `bins` equal bins on [lo, hi]: bin centres and densities (values

@@ -6,7 +6,7 @@
 //! the force.
 
 use crate::micro;
-use sedibridge::geom::norm;
+use sedibridge::geom::Vector3;
 use sedibridge::io::snapshot::{Contacts, ParticleSnapshot};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -22,10 +22,10 @@ pub fn write_network(
     let mut points = String::new();
     let (mut force, mut ratio) = (String::new(), String::new());
     for (&k, &pair) in counted.contact.iter().zip(&counted.pairs) {
-        let from = p.x[pair[1]];
-        let to: Vec<f64> = (0..3).map(|d| from[d] + c.branch[k][d]).collect();
+        let from = Vector3::from(p.x[pair[1]]);
+        let to = from + Vector3::from(c.branch[k]);
         let _ = writeln!(points, "{:e} {:e} {:e} {:e} {:e} {:e}", from[0], from[1], from[2], to[0], to[1], to[2]);
-        let _ = write!(force, "{:e} ", norm(c.normal_force[k]));
+        let _ = write!(force, "{:e} ", Vector3::from(c.normal_force[k]).norm());
         let _ = write!(ratio, "{:e} ", micro::normal_component(c, k) / micro::pair_weight(p, pair, g));
     }
     let m = counted.contact.len();

@@ -2,6 +2,7 @@
 //! on a set of cells, restricted from that graph.
 
 use super::preconditioner::Lines;
+use crate::geom::{Matrix3, Vector3};
 use crate::mesh::MeshGraph;
 
 /// The mesh's diffusion graph in its own numbering, as the smoothing was set up: what regions are cut from.
@@ -150,7 +151,8 @@ impl Operator {
     }
 }
 
-/// n·D n: the diffusivity of the tensor D across a face of unit normal n.
+/// n·D n: the diffusivity of the tensor D (row-major) across a face of unit normal n.
 pub(super) fn normal_coefficient(tensor: &[[f64; 3]; 3], n: &[f64; 3]) -> f64 {
-    (0..3).map(|i| n[i] * (0..3).map(|j| tensor[i][j] * n[j]).sum::<f64>()).sum()
+    let (d, n) = (Matrix3::from_row_slice(tensor.as_flattened()), Vector3::from(*n));
+    n.dot(&(d * n))
 }

@@ -8,7 +8,7 @@
 //! (the `exchanged` part): buoyancy and the pressure force are already in its momentum equation.
 
 use super::{buoyancy, lift, pressure_gradient_force, ClosureError, DragModel, FluidProperties};
-use crate::geom::norm;
+use crate::geom::Vector3;
 use crate::mesh::{vector_at, Interpolation};
 
 /// Which forces act, and how: the closure entries of `constant/cloudProperties`.
@@ -81,9 +81,10 @@ pub struct GrainForces {
     pub fluid_velocity: Vec<[f64; 3]>,
 }
 
-/// The vorticity curl U (1/s) of a velocity gradient grad[i][j] = dU_j/dx_i.
-pub fn vorticity(g: &[[f64; 3]; 3]) -> [f64; 3] {
-    [g[1][2] - g[2][1], g[2][0] - g[0][2], g[0][1] - g[1][0]]
+/// The vorticity curl U (1/s) of a velocity gradient grad[i][j] = dU_j/dx_i: w_i = e_ijk dU_k/dx_j, written by
+/// component (nalgebra has `cross_matrix`, w -> [w]x, but not its inverse: w is the axial vector of grad^T − grad).
+pub fn vorticity(g: &[[f64; 3]; 3]) -> Vector3<f64> {
+    Vector3::new(g[1][2] - g[2][1], g[2][0] - g[0][2], g[0][1] - g[1][0])
 }
 
 /// What the grains of each cell see of the fluid.
@@ -120,43 +121,39 @@ pub fn grain_forces(
         let (x, v, d) = (grains.x[i], grains.v[i], grains.d[i]);
         let g = &flow.grad_u[c];
         let u_f = vector_at(s.interpolation, flow.u[c], g, centres[c], x);
-        let slip: [f64; 3] = std::array::from_fn(|k| u_f[k] - v[k]);
-        let mut f = [0.0; 3];
+        let slip = u_f - Vector3::from(v);
+        let mut f = Vector3::zeros();
         let mut k = 0.0;
         if s.drag {
             if !(eps_f[c] > 0.0 && eps_f[c] <= 1.0) {
                 return Err(ClosureError::FluidFraction { tag: grains.tag[i], eps_f: eps_f[c] });
             }
-            k = s.drag_model.coefficient(fluid, d, eps_f[c], norm(slip));
-            f = slip.map(|u| k * u);
+            k = s.drag_model.coefficient(fluid, d, eps_f[c], slip.norm());
+            f = k * slip;
         }
         if s.lift {
-            let l = lift(fluid, s.lift_coefficient, d, slip, vorticity(g));
-            (0..3).for_each(|j| f[j] += l[j]);
+            f += lift(fluid, s.lift_coefficient, d, slip, vorticity(g));
         }
         let exchanged = f;
         if s.buoyancy {
-            let b = buoyancy(fluid, d, s.g);
-            (0..3).for_each(|j| f[j] += b[j]);
+            f += buoyancy(fluid, d, s.g.into());
         }
         if s.pressure_gradient {
-            let grad_p: [f64; 3] = std::array::from_fn(|j| grad_p_seen[c][j] + drive_grad_p[j]);
-            let fp = pressure_gradient_force(d, grad_p);
-            (0..3).for_each(|j| f[j] += fp[j]);
+            f += pressure_gradient_force(d, Vector3::from(grad_p_seen[c]) + Vector3::from(drive_grad_p));
         }
-        if let Some(&value) = f.iter().chain(&u_f).find(|x| !x.is_finite()) {
+        if let Some(&value) = f.as_slice().iter().chain(u_f.as_slice()).find(|x| !x.is_finite()) {
             return Err(ClosureError::NonFinite { tag: grains.tag[i], value });
         }
         out.held.push(HeldForce {
-            force: f,
+            force: f.into(),
             drag_coefficient: k,
             position: x,
             velocity: v,
-            velocity_gradient: std::array::from_fn(|j| g[j / 3][j % 3]),
+            velocity_gradient: bytemuck::cast(*g),
             fluid_acceleration: flow.ddt_u[c],
         });
-        out.exchanged.push(exchanged);
-        out.fluid_velocity.push(u_f);
+        out.exchanged.push(exchanged.into());
+        out.fluid_velocity.push(u_f.into());
     }
     Ok(out)
 }

@@ -1,6 +1,6 @@
 use super::drag::GIDASPOW_SWITCH;
 use super::*;
-use crate::geom::sphere_volume;
+use crate::geom::{sphere_volume, Vector3};
 
 fn water() -> FluidProperties {
     FluidProperties::new(1000.0, 1e-6).unwrap()
@@ -158,10 +158,10 @@ fn grain_forces_reject_fluid_fractions_outside_the_unit_interval() {
 fn lift_on_a_lagging_grain_in_shear_points_up_the_gradient() {
     let fluid = water();
     let (d, g_shear, u_r) = (0.27e-3, 50.0, 0.02);
-    let f = lift(&fluid, 1.6, d, [u_r, 0.0, 0.0], [0.0, 0.0, -g_shear]);
+    let f = lift(&fluid, 1.6, d, Vector3::new(u_r, 0.0, 0.0), Vector3::new(0.0, 0.0, -g_shear));
     let expected = 1.6 * fluid.rho * fluid.nu.sqrt() * d * d * u_r * g_shear.sqrt();
     assert!(f[0] == 0.0 && f[2] == 0.0 && rel(f[1], expected) < 1e-14, "{f:?}");
-    assert_eq!(lift(&fluid, 1.6, d, [u_r, 0.0, 0.0], [0.0; 3]), [0.0; 3]);
+    assert_eq!(lift(&fluid, 1.6, d, Vector3::new(u_r, 0.0, 0.0), Vector3::zeros()), Vector3::zeros());
 }
 
 /// The pressure-gradient force of a hydrostatic pressure, grad p = rho_f g, is the buoyancy: they must never
@@ -171,7 +171,7 @@ fn hydrostatic_pressure_gradient_force_is_buoyancy() {
     let fluid = water();
     let g = [0.0, -9.81, 0.0];
     let grad_p = g.map(|c| fluid.rho * c);
-    let (a, b) = (pressure_gradient_force(1e-3, grad_p), buoyancy(&fluid, 1e-3, g));
+    let (a, b) = (pressure_gradient_force(1e-3, grad_p.into()), buoyancy(&fluid, 1e-3, g.into()));
     assert!((0..3).all(|k| (a[k] - b[k]).abs() <= 1e-15 * b[1].abs()));
     assert!(b[1] > 0.0);
 }

@@ -1,28 +1,15 @@
-//! Geometry that every layer shares: operations on 3-vectors (`[f64; 3]`), axis-aligned boxes, LAMMPS's
-//! periodic simulation box, and the volume of a sphere.
+//! Geometry that every layer shares: 3-vectors and 3x3 tensors (nalgebra's `Vector3<f64>` and `Matrix3<f64>`,
+//! re-exported here), axis-aligned boxes, LAMMPS's periodic simulation box, and the volume of a sphere.
+//!
+//! The records (C ABI, MPI, snapshots) keep `[f64; 3]`; the algebra converts at their edge with
+//! `Vector3::from(a)` and `.into()`, which cost nothing (the same three contiguous f64). nalgebra's `dot` and
+//! `norm` of 3-vectors sum a_x b_x + a_y b_y + a_z b_z left to right and its `cross` forms the same differences of
+//! products, as the hand-written functions they replaced did: results are bit-identical. Its matrix-vector
+//! product A x sums (A_i0 x_0 + A_i1 x_1) + A_i2 x_2, column by column.
 
 use std::f64::consts::PI;
 
-#[inline]
-pub fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-#[inline]
-pub fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-#[inline]
-pub fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-}
-
-/// The Euclidean length |a|.
-#[inline]
-pub fn norm(a: [f64; 3]) -> f64 {
-    dot(a, a).sqrt()
-}
+pub use nalgebra::{Matrix3, Vector3};
 
 /// Volume of a sphere of diameter d, V_p = pi d^3 / 6 (m^3).
 #[inline]

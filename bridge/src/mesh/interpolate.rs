@@ -5,6 +5,8 @@
 //! for linear fields on any mesh. Gradients follow OpenFOAM's convention for a vector field U:
 //! grad[i][j] = d U_j / d x_i.
 
+use crate::geom::{Matrix3, Vector3};
+
 /// How cell fields are taken to the particles.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Interpolation {
@@ -22,12 +24,19 @@ pub fn vector_at(
     grad: &[[f64; 3]; 3],
     centre: [f64; 3],
     p: [f64; 3],
-) -> [f64; 3] {
+) -> Vector3<f64> {
+    let value = Vector3::from(value);
     match scheme {
         Interpolation::Cell => value,
         Interpolation::CellLinear => {
-            let dx = [p[0] - centre[0], p[1] - centre[1], p[2] - centre[2]];
-            std::array::from_fn(|j| value[j] + dx[0] * grad[0][j] + dx[1] * grad[1][j] + dx[2] * grad[2][j])
+            // phi_j = phi_c,j + sum_i dx_i grad[i][j]: the rows of grad are the columns of nalgebra's matrix, which
+            // is then grad^T. As the gemv phi <- grad^T dx + phi, the sum accumulates onto phi_c term by term,
+            // ((phi_c + dx_x g_x) + dx_y g_y) + dx_z g_z, as the hand-written sum did (phi_c + grad^T dx would add
+            // phi_c last, and round differently).
+            let dx = Vector3::from(p) - Vector3::from(centre);
+            let mut phi = value;
+            phi.gemv(1.0, &Matrix3::from(*grad), &dx, 1.0);
+            phi
         }
     }
 }
@@ -49,7 +58,7 @@ mod tests {
             let want = u(p);
             assert!((0..3).all(|j| (got[j] - want[j]).abs() < 1e-14), "{got:?} vs {want:?}");
         }
-        assert_eq!(vector_at(Interpolation::Cell, u(c), &g, c, [9.0; 3]), u(c));
+        assert_eq!(vector_at(Interpolation::Cell, u(c), &g, c, [9.0; 3]), Vector3::from(u(c)));
     }
 
     /// For a smooth field, the error of the cell value falls like h and that of the linear scheme like h^2.

@@ -9,7 +9,7 @@
 //! the nearest centre.
 
 use crate::error::{BridgeError, Result};
-use crate::geom::{cross, dot, norm, sub};
+use crate::geom::Vector3;
 
 /// A polyhedral mesh in OpenFOAM's form: points, faces as vertex loops (ordered so that the right-hand normal
 /// points out of the owner), each face's owner cell and neighbour cell (−1 on a boundary).
@@ -20,33 +20,27 @@ pub struct PolyMesh {
     pub neighbour: Vec<i32>,
 }
 
-/// Centre and area vector of a polygon, by a fan of triangles about its mean point (as OpenFOAM computes them).
-fn face_geometry(points: &[[f64; 3]], face: &[u32]) -> ([f64; 3], [f64; 3]) {
+/// Centre and area vector of a polygon, by a fan of triangles about its mean point (as OpenFOAM computes them):
+/// triangle k, of vertices a, b and the mean m, has the area vector t/2 with t = (a − m) × (b − m) and the centre
+/// (a + b + m)/3; the face's area vector is the sum of the t/2, its centre the mean of the triangles' centres
+/// weighted by |t|.
+fn face_geometry(points: &[[f64; 3]], face: &[u32]) -> (Vector3<f64>, Vector3<f64>) {
+    let p = |k: usize| Vector3::from(points[face[k % face.len()] as usize]);
     let n = face.len() as f64;
-    let mut mean = [0.0; 3];
-    for &v in face {
-        for d in 0..3 {
-            mean[d] += points[v as usize][d] / n;
-        }
-    }
-    let (mut area, mut centre, mut weight) = ([0.0; 3], [0.0; 3], 0.0);
+    let mut mean = Vector3::zeros();
     for k in 0..face.len() {
-        let a = points[face[k] as usize];
-        let b = points[face[(k + 1) % face.len()] as usize];
-        let t = cross(sub(a, mean), sub(b, mean));
-        let m = norm(t);
-        for d in 0..3 {
-            area[d] += 0.5 * t[d];
-            centre[d] += m * (a[d] + b[d] + mean[d]) / 3.0;
-        }
+        mean += p(k) / n;
+    }
+    let (mut area, mut centre, mut weight) = (Vector3::zeros(), Vector3::zeros(), 0.0);
+    for k in 0..face.len() {
+        let (a, b) = (p(k), p(k + 1));
+        let t = (a - mean).cross(&(b - mean));
+        let m = t.norm();
+        area += 0.5 * t;
+        centre += m * (a + b + mean) / 3.0;
         weight += m;
     }
-    if weight > 0.0 {
-        centre = centre.map(|c| c / weight);
-    } else {
-        centre = mean;
-    }
-    (centre, area)
+    (if weight > 0.0 { centre / weight } else { mean }, area)
 }
 
 /// A static k-d tree over points, for the nearest one.
@@ -99,7 +93,7 @@ impl KdTree {
         let mid = start + (end - start) / 2;
         let i = self.order[mid];
         let q = self.points[i as usize];
-        let d2 = dot(sub(p, q), sub(p, q));
+        let d2 = (Vector3::from(p) - Vector3::from(q)).norm_squared();
         if d2 < best.0 {
             *best = (d2, Some(i));
         }
@@ -113,7 +107,9 @@ impl KdTree {
     }
 }
 
-/// How far a point r (relative to the cell's reference point) lies beyond a face plane: positive outside.
+/// How far a point r (relative to the cell's reference point) lies beyond a face plane: positive outside. By hand,
+/// not nalgebra: the plane is packed in single precision as [n_x, n_y, n_z, h] (see `plane`), and this is the
+/// inner loop of the walks.
 #[inline]
 fn outside(q: &[f32; 4], r: [f32; 3]) -> f32 {
     q[0] * r[0] + q[1] * r[1] + q[2] * r[2] - q[3]
@@ -169,26 +165,25 @@ impl CellLocator {
         }
         let start = count.clone();
         let total = start[n_cells] as usize;
-        let (mut normal, mut offset, mut across) = (vec![[0.0; 3]; total], vec![0.0; total], vec![-1i32; total]);
+        let (mut normal, mut offset, mut across) =
+            (vec![Vector3::zeros(); total], vec![0.0; total], vec![-1i32; total]);
         let mut fill = start.clone();
-        let mut centre_sum = vec![[0.0; 3]; n_cells];
+        let mut centre_sum = vec![Vector3::zeros(); n_cells];
         for f in 0..nf {
             let (c, s) = face_geometry(&mesh.points, &mesh.faces[f]);
-            let m = norm(s);
+            let m = s.norm();
             if m.is_nan() || m <= 0.0 {
                 return Err(BridgeError::usage(format!("mesh: face {f} has no area")));
             }
-            let n = s.map(|x| x / m);
+            let n = s / m;
             let o = mesh.owner[f] as usize;
             let mut put = |cell: usize, sign: f64, other: i32| {
                 let k = fill[cell] as usize;
                 fill[cell] += 1;
-                normal[k] = n.map(|x| sign * x);
-                offset[k] = sign * dot(n, c);
+                normal[k] = sign * n;
+                offset[k] = sign * n.dot(&c);
                 across[k] = other;
-                for d in 0..3 {
-                    centre_sum[cell][d] += c[d];
-                }
+                centre_sum[cell] += c;
             };
             put(o, 1.0, mesh.neighbour[f]);
             if mesh.neighbour[f] >= 0 {
@@ -199,14 +194,14 @@ impl CellLocator {
         let centres: Vec<[f64; 3]> = (0..n_cells)
             .map(|i| {
                 let k = (start[i + 1] - start[i]) as f64;
-                centre_sum[i].map(|x| x / k)
+                (centre_sum[i] / k).into()
             })
             .collect();
         let mut plane = vec![[0.0f32; 4]; total];
         let mut tolerance = vec![0.0; n_cells];
         for i in 0..n_cells {
             let faces = start[i] as usize..start[i + 1] as usize;
-            let rel: Vec<f64> = faces.clone().map(|k| offset[k] - dot(normal[k], centres[i])).collect();
+            let rel: Vec<f64> = faces.clone().map(|k| offset[k] - normal[k].dot(&Vector3::from(centres[i]))).collect();
             let size = rel.iter().fold(0.0, |m: f64, r| m.max(r.abs()));
             tolerance[i] = 1e-6 * size;
             for (k, r) in faces.zip(rel) {

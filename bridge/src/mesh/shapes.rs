@@ -98,15 +98,15 @@ mod tests {
     fn hexahedron_order_has_positive_volume_and_top_above_bottom() {
         let mesh = unit_cube();
         let hex = hexahedra(&mesh, 1).expect("a hexahedron")[0];
-        let p = |i: usize| mesh.points[hex[i] as usize];
+        let p = |i: usize| crate::geom::Vector3::from(mesh.points[hex[i] as usize]);
         // VTK: the bottom quad's right-hand normal points toward the top face, and vertex 4+k is above k.
         let (a, b, d) = (p(0), p(1), p(3));
-        let n = crate::geom::cross(crate::geom::sub(b, a), crate::geom::sub(d, a));
-        let up = crate::geom::sub(p(4), a);
-        assert!(crate::geom::dot(n, up) > 0.0, "bottom normal {n:?} does not point to the top {up:?}");
+        let n = (b - a).cross(&(d - a));
+        let up = p(4) - a;
+        assert!(n.dot(&up) > 0.0, "bottom normal {n:?} does not point to the top {up:?}");
         for k in 0..4 {
-            let e = crate::geom::sub(p(4 + k), p(k));
-            assert!((crate::geom::dot(e, e) - 1.0).abs() < 1e-12, "edge {k} is not a cube edge");
+            let e = p(4 + k) - p(k);
+            assert!((e.norm_squared() - 1.0).abs() < 1e-12, "edge {k} is not a cube edge");
         }
     }
 

@@ -2,7 +2,7 @@
 
 use super::Bridge;
 use crate::error::{BridgeError, Result};
-use crate::geom::{dot, norm, sphere_volume};
+use crate::geom::{sphere_volume, Vector3};
 
 impl Bridge {
     /// The particle phase as cell fields, given the fluid velocity `u` of each cell (m/s): the solid fraction
@@ -46,13 +46,15 @@ impl Bridge {
         let per_volume = alpha / sphere_volume(d) / fluid.rho;
         u_s.iter_mut().for_each(|v| *v = [0.0; 3]);
         u_d.iter_mut().for_each(|v| *v = [0.0; 3]);
-        let up = self.config.g.map(|c| -c / norm(self.config.g));
+        let g = Vector3::from(self.config.g);
+        let up = -g / g.norm();
         let centres = self.mesh()?.centres();
         for i in 0..n {
-            let in_bed = self.config.prescribed_bed_height.is_none_or(|h| dot(centres[i], up) < h);
+            let in_bed = self.config.prescribed_bed_height.is_none_or(|h| Vector3::from(centres[i]).dot(&up) < h);
             if in_bed {
                 eps_s[i] = alpha;
-                k_d[i] = per_volume * self.config.drag_model.coefficient(&fluid, d, 1.0 - alpha, norm(u[i]));
+                let speed = Vector3::from(u[i]).norm();
+                k_d[i] = per_volume * self.config.drag_model.coefficient(&fluid, d, 1.0 - alpha, speed);
             } else {
                 eps_s[i] = 0.0;
                 k_d[i] = 0.0;

@@ -6,7 +6,7 @@ use super::Bridge;
 use crate::averaging::{deposit, fluid_fraction, Smoother};
 use crate::closures::{grain_forces, CellFlow, FluidAtCells, GrainForces, Grains};
 use crate::error::{BridgeError, Result};
-use crate::geom::{norm, sphere_volume};
+use crate::geom::{sphere_volume, Vector3};
 use crate::host::LocalAtoms;
 use crate::io::timing::SediTimer;
 use crate::mesh::MeshGraph;
@@ -206,7 +206,7 @@ impl Bridge {
             for c in 0..3 {
                 sums[3 + c] += f[c];
             }
-            sums[6] += norm(*f);
+            sums[6] += Vector3::from(*f).norm();
         }
         comm.sum_many(&mut sums);
         let (integral, sum_forces, magnitude) = ([sums[0], sums[1], sums[2]], [sums[3], sums[4], sums[5]], sums[6]);

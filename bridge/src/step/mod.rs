@@ -23,7 +23,7 @@ use crate::averaging::Smoother;
 use crate::closures::FluidProperties;
 use crate::config::CouplingConfig;
 use crate::error::{BridgeError, Result, CLOUD_PROPERTIES};
-use crate::geom::{bounds_of, norm, Bounds};
+use crate::geom::{bounds_of, Bounds, Vector3};
 use crate::host::FixApi;
 use crate::io::heap;
 use crate::io::restart::{averaging_state_file, AveragingState};
@@ -189,7 +189,7 @@ impl Bridge {
                     message: "is needed with prescribedSolidFraction (the particle diameter, m)".into(),
                 });
             }
-            if self.config.prescribed_bed_height.is_some() && norm(self.config.g) == 0.0 {
+            if self.config.prescribed_bed_height.is_some() && Vector3::from(self.config.g).norm() == 0.0 {
                 return Err(BridgeError::Dictionary {
                     file: CLOUD_PROPERTIES.into(),
                     entry: "prescribedBedHeight".into(),

@@ -4,7 +4,7 @@ use super::sample::sample;
 use super::{pick, write_text, Result};
 use crate::MicroArgs;
 use mpi::topology::SimpleCommunicator;
-use sedibridge::geom::norm;
+use sedibridge::geom::Vector3;
 use sedipost::series::Series;
 use sedipost::{micro, table};
 
@@ -15,7 +15,7 @@ pub fn run(args: MicroArgs, world: &SimpleCommunicator) -> Result<()> {
     let i = pick(&s, &which)?;
     let sm = sample(&s, i, &g, world, &out)?;
     let p = &sm.p;
-    let gravity = norm(s.info().gravity);
+    let gravity = Vector3::from(s.info().gravity).norm();
     let col = |f: &dyn Fn(usize) -> f64| (0..p.len()).map(f).collect::<Vec<f64>>();
     let comments = vec![
         format!("sedi-post micro {}", s.name(i)),

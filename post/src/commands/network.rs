@@ -2,7 +2,7 @@
 
 use super::{pick, Result};
 use crate::NetworkArgs;
-use sedibridge::geom::norm;
+use sedibridge::geom::Vector3;
 use sedipost::series::Series;
 use sedipost::{micro, vtk};
 
@@ -18,7 +18,7 @@ pub fn run(args: NetworkArgs) -> Result<()> {
     if let Some(dir) = out.parent() {
         std::fs::create_dir_all(dir).map_err(|e| format!("create {}: {e}", dir.display()))?;
     }
-    vtk::write_network(&out, &p, &c, &counted, norm(s.info().gravity))?;
+    vtk::write_network(&out, &p, &c, &counted, Vector3::from(s.info().gravity).norm())?;
     println!(
         "wrote {} contacts of {} to {} ({} between fixed grains left out)",
         counted.contact.len(),

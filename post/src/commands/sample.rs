@@ -3,7 +3,7 @@
 use super::{bed_area, largest_diameter, Result};
 use crate::Grains;
 use mpi::topology::{Communicator, SimpleCommunicator};
-use sedibridge::geom::norm;
+use sedibridge::geom::Vector3;
 use sedibridge::io::snapshot::{Contacts, ParticleSnapshot};
 use sedipost::series::Series;
 use sedipost::{eulerian, micro, voronoi};
@@ -43,7 +43,7 @@ pub fn sample(s: &Series, i: usize, g: &Grains, world: &SimpleCommunicator, out:
     let contacts =
         s.contacts(i)?.ok_or_else(|| format!("{}: has no contacts (written at contactWriteInterval)", s.name(i)))?;
     let info = s.info();
-    let gravity = norm(info.gravity);
+    let gravity = Vector3::from(info.gravity).norm();
     let mobile = micro::mobile(&p, &g.fixed_types);
     if !mobile.iter().any(|&m| m) {
         return Err(format!(

@@ -112,9 +112,9 @@ fn jittered_tet_mesh(n: usize) -> (PolyMesh, Vec<Vec<u32>>) {
                     let mut faces = Vec::new();
                     for skip in 0..4 {
                         let mut f: Vec<u32> = (0..4).filter(|&q| q != skip).map(|q| tet[q]).collect();
-                        let p = |v: u32| points[v as usize];
-                        let normal = cross(sub(p(f[1]), p(f[0])), sub(p(f[2]), p(f[0])));
-                        if dot(normal, sub(p(tet[skip]), p(f[0]))) > 0.0 {
+                        let p = |v: u32| Vector3::from(points[v as usize]);
+                        let normal = (p(f[1]) - p(f[0])).cross(&(p(f[2]) - p(f[0])));
+                        if normal.dot(&(p(tet[skip]) - p(f[0]))) > 0.0 {
                             f.swap(1, 2);
                         }
                         faces.push(f);
@@ -188,7 +188,7 @@ fn kd_tree_finds_the_nearest_point() {
     let tree = KdTree::new(pts.clone());
     for _ in 0..500 {
         let q = [1.2 * rnd() - 0.1, 2.2 * rnd() - 0.1, 0.6 * rnd() - 0.05];
-        let d2 = |p: &[f64; 3]| dot(sub(*p, q), sub(*p, q));
+        let d2 = |p: &[f64; 3]| (Vector3::from(*p) - Vector3::from(q)).norm_squared();
         let brute = (0..pts.len()).min_by(|&a, &b| d2(&pts[a]).total_cmp(&d2(&pts[b]))).unwrap();
         let got = tree.nearest(q).unwrap() as usize;
         assert_eq!(d2(&pts[got]), d2(&pts[brute]));
