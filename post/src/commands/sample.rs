@@ -3,7 +3,7 @@
 use super::{bed_area, largest_diameter, Result};
 use crate::Grains;
 use mpi::topology::{Communicator, SimpleCommunicator};
-use sedibridge::geom::norm;
+use sedibridge::geom::Vector3;
 use sedibridge::io::snapshot::{Contacts, ParticleSnapshot};
 use sedipost::error::PostError;
 use sedipost::series::Series;
@@ -45,7 +45,7 @@ pub fn sample(s: &Series, i: usize, g: &Grains, world: &SimpleCommunicator, out:
         .contacts(i)?
         .ok_or_else(|| PostError::data(s.name(i), "has no contacts (written at contactWriteInterval)"))?;
     let info = s.info();
-    let gravity = norm(info.gravity);
+    let gravity = Vector3::from(info.gravity).norm();
     let mobile = micro::mobile(&p, &g.fixed_types);
     if !mobile.iter().any(|&m| m) {
         return Err(PostError::Input {
