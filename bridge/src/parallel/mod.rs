@@ -36,8 +36,12 @@ pub trait Comm {
     fn max_many(&self, local: &mut [f64]);
     /// Sum each count over all ranks, in place.
     fn sum_counts(&self, local: &mut [u64]);
-    /// Send `send[r]` to rank r; return what every rank sent to this one, by source rank.
-    fn all_to_all_bytes(&self, send: &[Vec<u8>]) -> Vec<Vec<u8>>;
+    /// The byte counts each rank will send to this one in an all-to-all, given this rank's to each (`send_counts[r]`
+    /// to rank r).
+    fn all_to_all_counts(&self, send_counts: &[usize]) -> Vec<usize>;
+    /// Send the consecutive blocks of `send`, `send_counts[r]` bytes to rank r, and receive each rank's block into
+    /// the consecutive blocks of `recv`, `recv_counts[r]` bytes from rank r (as [`Comm::all_to_all_counts`] gave).
+    fn all_to_all_bytes(&self, send: &[u8], send_counts: &[usize], recv: &mut [u8], recv_counts: &[usize]);
     /// Every rank's `mine`, by rank, on every rank.
     fn all_gather_bytes(&self, mine: &[u8]) -> Vec<Vec<u8>>;
     /// Every rank's `part` on rank 0, which receives them in turn (so that it holds them all only when it must):
@@ -64,11 +68,44 @@ fn records<T: Pod>(bytes: &[u8]) -> Vec<T> {
     bytemuck::pod_collect_to_vec(bytes)
 }
 
-/// Send the records `send[r]` to rank r; return the records every rank sent to this one, by source rank.
-pub fn all_to_all<T: Pod>(comm: &dyn Comm, send: &[Vec<T>]) -> Vec<Vec<T>> {
+/// Records received from every rank, in one buffer: `[r]` is what rank r sent.
+pub struct ByRank<T> {
+    data: Vec<T>,
+    /// where each rank's records start in `data`, and the end
+    start: Vec<usize>,
+}
+
+impl<T> ByRank<T> {
+    /// Each rank's records, in rank order.
+    pub fn iter(&self) -> impl Iterator<Item = &[T]> {
+        self.start.windows(2).map(|w| &self.data[w[0]..w[1]])
+    }
+}
+
+impl<T> std::ops::Index<usize> for ByRank<T> {
+    type Output = [T];
+    fn index(&self, rank: usize) -> &[T] {
+        &self.data[self.start[rank]..self.start[rank + 1]]
+    }
+}
+
+/// Send the records `send[r]` to rank r; return the records every rank sent to this one, by source rank. The
+/// records go into MPI's buffers and come out into the returned one without other copies.
+pub fn all_to_all<T: Pod>(comm: &dyn Comm, send: &[Vec<T>]) -> ByRank<T> {
     debug_assert_eq!(send.len(), comm.size());
-    let bytes: Vec<Vec<u8>> = send.iter().map(|s| bytemuck::cast_slice(s).to_vec()).collect();
-    comm.all_to_all_bytes(&bytes).iter().map(|b| records(b)).collect()
+    let size = std::mem::size_of::<T>();
+    let send_counts: Vec<usize> = send.iter().map(|s| s.len() * size).collect();
+    let recv_counts = comm.all_to_all_counts(&send_counts);
+    let flat = send.concat();
+    let mut data = vec![T::zeroed(); recv_counts.iter().sum::<usize>() / size];
+    comm.all_to_all_bytes(bytemuck::cast_slice(&flat), &send_counts, bytemuck::cast_slice_mut(&mut data), &recv_counts);
+    let start = std::iter::once(0)
+        .chain(recv_counts.iter().scan(0, |at, c| {
+            *at += c / size;
+            Some(*at)
+        }))
+        .collect();
+    ByRank { data, start }
 }
 
 /// Every rank's records `mine`, by rank, on every rank.

@@ -24,6 +24,11 @@ fn offsets(counts: &[i32]) -> Vec<i32> {
     counts.iter().scan(0, |acc, c| Some(std::mem::replace(acc, *acc + c))).collect()
 }
 
+/// A block's size as MPI counts it.
+fn block(bytes: usize) -> i32 {
+    i32::try_from(bytes).expect("a message block under 2 GiB: more grains per rank than the coupling can route")
+}
+
 /// Blocks of `flat` of the given sizes, in order.
 fn split(flat: &[u8], counts: &[i32]) -> Vec<Vec<u8>> {
     let mut start = 0;
@@ -78,25 +83,24 @@ impl Comm for MpiComm {
         self.comm.all_reduce_into(&mine[..], local, SystemOperation::sum());
     }
 
-    fn all_to_all_bytes(&self, send: &[Vec<u8>]) -> Vec<Vec<u8>> {
-        let size = self.size();
-        let send_counts: Vec<i32> = send.iter().map(|s| s.len() as i32).collect();
-        let mut recv_counts = vec![0i32; size];
-        self.comm.all_to_all_into(&send_counts[..], &mut recv_counts[..]);
+    fn all_to_all_counts(&self, send_counts: &[usize]) -> Vec<usize> {
+        let send: Vec<i32> = send_counts.iter().map(|&c| block(c)).collect();
+        let mut recv = vec![0i32; self.size()];
+        self.comm.all_to_all_into(&send[..], &mut recv[..]);
+        recv.into_iter().map(|c| c as usize).collect()
+    }
+
+    fn all_to_all_bytes(&self, send: &[u8], send_counts: &[usize], recv: &mut [u8], recv_counts: &[usize]) {
+        let send_counts: Vec<i32> = send_counts.iter().map(|&c| block(c)).collect();
+        let recv_counts: Vec<i32> = recv_counts.iter().map(|&c| block(c)).collect();
         let (send_displs, recv_displs) = (offsets(&send_counts), offsets(&recv_counts));
-        // Empty buffers get one unused element: Open MPI rejects the dangling pointer of an empty Vec.
-        let mut flat: Vec<u8> = send.concat();
-        if flat.is_empty() {
-            flat.push(0);
-        }
-        let total: usize = recv_counts.iter().map(|&c| c as usize).sum();
-        let mut recv = vec![0u8; total.max(1)];
-        {
-            let sent = Partition::new(&flat[..], &send_counts[..], &send_displs[..]);
-            let mut received = PartitionMut::new(&mut recv[..], &recv_counts[..], &recv_displs[..]);
-            self.comm.all_to_all_varcount_into(&sent, &mut received);
-        }
-        split(&recv, &recv_counts)
+        // Empty buffers are replaced by a real one: Open MPI rejects the dangling pointer of an empty slice.
+        let (pad_send, mut pad_recv) = ([0u8; 1], [0u8; 1]);
+        let send: &[u8] = if send.is_empty() { &pad_send[..0] } else { send };
+        let recv: &mut [u8] = if recv.is_empty() { &mut pad_recv[..0] } else { recv };
+        let sent = Partition::new(send, &send_counts[..], &send_displs[..]);
+        let mut received = PartitionMut::new(recv, &recv_counts[..], &recv_displs[..]);
+        self.comm.all_to_all_varcount_into(&sent, &mut received);
     }
 
     fn all_gather_bytes(&self, mine: &[u8]) -> Vec<Vec<u8>> {

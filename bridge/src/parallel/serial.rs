@@ -19,8 +19,11 @@ impl Comm for SerialComm {
     fn sum_many(&self, _local: &mut [f64]) {}
     fn max_many(&self, _local: &mut [f64]) {}
     fn sum_counts(&self, _local: &mut [u64]) {}
-    fn all_to_all_bytes(&self, send: &[Vec<u8>]) -> Vec<Vec<u8>> {
-        send.to_vec()
+    fn all_to_all_counts(&self, send_counts: &[usize]) -> Vec<usize> {
+        send_counts.to_vec()
+    }
+    fn all_to_all_bytes(&self, send: &[u8], _send_counts: &[usize], recv: &mut [u8], _recv_counts: &[usize]) {
+        recv.copy_from_slice(send);
     }
     fn all_gather_bytes(&self, mine: &[u8]) -> Vec<Vec<u8>> {
         vec![mine.to_vec()]

@@ -112,8 +112,14 @@ impl Comm for ThreadComm {
         self.sum_many(&mut as_f64);
         local.iter_mut().zip(as_f64).for_each(|(c, s)| *c = s as u64);
     }
-    fn all_to_all_bytes(&self, send: &[Vec<u8>]) -> Vec<Vec<u8>> {
-        self.post_and_collect(|to| send[to].clone())
+    fn all_to_all_counts(&self, send_counts: &[usize]) -> Vec<usize> {
+        let got = self.post_and_collect(|to| send_counts[to].to_le_bytes().to_vec());
+        got.iter().map(|b| usize::from_le_bytes(b[..].try_into().expect("one count"))).collect()
+    }
+    fn all_to_all_bytes(&self, send: &[u8], send_counts: &[usize], recv: &mut [u8], _recv_counts: &[usize]) {
+        let starts: Vec<usize> = send_counts.iter().scan(0, |at, c| Some(std::mem::replace(at, *at + c))).collect();
+        let got = self.post_and_collect(|to| send[starts[to]..starts[to] + send_counts[to]].to_vec());
+        recv.copy_from_slice(&got.concat());
     }
     fn all_gather_bytes(&self, mine: &[u8]) -> Vec<Vec<u8>> {
         self.post_and_collect(|_| mine.to_vec())
