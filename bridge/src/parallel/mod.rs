@@ -99,12 +99,7 @@ pub fn all_to_all<T: Pod>(comm: &dyn Comm, send: &[Vec<T>]) -> ByRank<T> {
     let flat = send.concat();
     let mut data = vec![T::zeroed(); recv_counts.iter().sum::<usize>() / size];
     comm.all_to_all_bytes(bytemuck::cast_slice(&flat), &send_counts, bytemuck::cast_slice_mut(&mut data), &recv_counts);
-    let start = std::iter::once(0)
-        .chain(recv_counts.iter().scan(0, |at, c| {
-            *at += c / size;
-            Some(*at)
-        }))
-        .collect();
+    let start = block_starts(recv_counts.iter().map(|c| c / size));
     ByRank { data, start }
 }
 
@@ -116,6 +111,16 @@ pub fn all_gather<T: Pod>(comm: &dyn Comm, mine: &[T]) -> Vec<Vec<T>> {
 /// Every rank's records `part` on rank 0, by rank (see [`Comm::gather_bytes_to_root`]); None on the others.
 pub fn gather_to_root<T: Pod>(comm: &dyn Comm, part: &[T]) -> Option<Vec<Vec<T>>> {
     comm.gather_bytes_to_root(bytemuck::cast_slice(part)).map(|parts| parts.iter().map(|b| records(b)).collect())
+}
+
+/// Where consecutive blocks of the given sizes start, and where the last ends (one more entry than blocks).
+fn block_starts(sizes: impl Iterator<Item = usize>) -> Vec<usize> {
+    std::iter::once(0)
+        .chain(sizes.scan(0, |end, n| {
+            *end += n;
+            Some(*end)
+        }))
+        .collect()
 }
 
 /// Tags the patches towards the same neighbour by their order (both sides list them in the same order).

@@ -1,6 +1,6 @@
 //! Ranks as threads of one process, for unit tests of decomposed meshes and of the routing without MPI.
 
-use super::{patch_tags, Comm};
+use super::{block_starts, patch_tags, Comm};
 use crate::mesh::MeshGraph;
 use std::collections::HashMap;
 use std::sync::{Arc, Barrier, Mutex};
@@ -117,7 +117,7 @@ impl Comm for ThreadComm {
         got.iter().map(|b| usize::from_le_bytes(b[..].try_into().expect("one count"))).collect()
     }
     fn all_to_all_bytes(&self, send: &[u8], send_counts: &[usize], recv: &mut [u8], _recv_counts: &[usize]) {
-        let starts: Vec<usize> = send_counts.iter().scan(0, |at, c| Some(std::mem::replace(at, *at + c))).collect();
+        let starts = block_starts(send_counts.iter().copied());
         let got = self.post_and_collect(|to| send[starts[to]..starts[to] + send_counts[to]].to_vec());
         recv.copy_from_slice(&got.concat());
     }
