@@ -3,7 +3,7 @@ import re
 
 import numpy as np
 
-from conftest import particle_table
+from conftest import copy_case, particle_table, run, set_entry
 
 RHO_F, NU, G = 1000.0, 1e-6, 9.81  # the case's constant/transportProperties and cloudProperties
 
@@ -156,3 +156,70 @@ def test_timing_breakdown_is_written_at_write_times(settling_serial):
     wall = float(re.findall(r"ClockTime = ([0-9]+) s", log)[-1])  # whole seconds
     assert rows[-1, 2:].sum() <= wall + 1
     assert "Timing (wall s, slowest rank): cfd" in log
+
+
+def lammps_step(case):
+    """LAMMPS's last thermo step in log.lammps."""
+    return int(re.findall(r"^\s+(\d+)\s", (case / "log.lammps").read_text(), flags=re.M)[-1])
+
+
+def test_adjusted_time_steps_are_whole_dem_steps_ending_on_the_write_times(tmp_path):
+    """adjustTimeStep yes with maxCo and maxDeltaT, as pimpleFoam: from deltaT 1e-4 s the step grows by at most 20%
+    a step to maxDeltaT 2.35e-4 s rounded down to whole DEM steps (1e-5 s: 2.3e-4 s), and the steps before each
+    write time of writeControl adjustableRunTime (every 0.005 s, not a multiple of 2.3e-4 s) share its DEM steps so
+    that one ends on it; LAMMPS's step count then stays the time over its timestep."""
+    case = copy_case("settling", tmp_path / "settling")
+    control = case / "system" / "controlDict"
+    for key, value in [("adjustTimeStep", "yes"), ("maxCo", "0.5"), ("maxDeltaT", "2.35e-4"),
+                       ("writeControl", "adjustableRunTime"), ("writeInterval", "0.005"), ("endTime", "0.02")]:
+        set_entry(control, key, value)
+    _, out = run(["sediFoamRs"], case)
+    steps = [float(x) for x in re.findall(r"^deltaT = (\S+)$", out, flags=re.M)]
+    dem = [s / 1e-5 for s in steps]
+    assert all(abs(m - round(m)) < 1e-6 for m in dem), dem
+    ramp = [round(m) for m in dem[:5]]
+    assert ramp == [12, 14, 16, 19, 22], ramp  # 1.2 times the last, rounded down
+    assert max(round(m) for m in dem) == 23
+    times = sorted(float(p.name) for p in case.iterdir() if re.fullmatch(r"[0-9.e-]+", p.name) and p.name != "0")
+    assert times == [0.005, 0.01, 0.015, 0.02]
+    assert "sedibridge: deltaT = 0.00023 s, 23 DEM sub-steps per CFD step" in out
+    assert lammps_step(case) == 2000
+    table = particle_table(case)
+    assert np.allclose(np.round(table["time"] / 1e-5), table["time"] / 1e-5, rtol=0, atol=1e-6)
+
+
+def test_deltaT_edited_during_the_run_re_derives_the_dem_sub_steps(tmp_path):
+    """With runTimeModifiable, deltaT edited in system/controlDict while the run goes (1e-4 s to 2e-4 s) takes
+    effect at the next step, and LAMMPS runs 20 DEM steps per CFD step from then on; a deltaT that is not a whole
+    number of DEM steps stops the run with the entry named, before LAMMPS runs."""
+    import os
+    import subprocess
+    import time
+
+    from conftest import case_env
+
+    case = copy_case("settling", tmp_path / "settling")
+    control = case / "system" / "controlDict"
+    set_entry(control, "runTimeModifiable", "true")
+    set_entry(control, "endTime", "0.1")
+    # OpenFOAM sees a file as modified only if its time stamp moved by more than fileModificationSkew (10 s)
+    old = time.time() - 60
+    os.utime(control, (old, old))
+    log = case / "log.sediFoamRs"
+    with open(log, "w") as f:
+        p = subprocess.Popen(["sediFoamRs"], cwd=case, env=case_env(), stdout=f, stderr=subprocess.STDOUT)
+    try:
+        while "Time = 0.005\n" not in log.read_text():
+            assert p.poll() is None, log.read_text()[-3000:]
+            time.sleep(0.2)
+        set_entry(control, "deltaT", "2e-4")
+        assert p.wait(timeout=600) == 0, log.read_text()[-3000:]
+    finally:
+        p.kill()
+    out = log.read_text()
+    assert "20 DEM sub-steps per CFD step" in out
+    assert lammps_step(case) == 10000  # 0.1 s of 1e-5 s steps, whatever the step when the edit was read
+
+    set_entry(control, "deltaT", "1.5e-5")
+    code, out = run(["sediFoamRs"], case, check=False)
+    assert code != 0 and "deltaT" in out and "0.000015 s (system/controlDict deltaT) is not an integer multiple of the DEM time step" in out, out[-2000:]

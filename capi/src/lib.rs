@@ -265,6 +265,34 @@ pub unsafe extern "C" fn sedi_bridge_substeps(b: *mut SediBridge, out: *mut u64)
     })
 }
 
+/// Take `dt_cfd` (s) as the CFD step from now on and re-derive the DEM sub-steps per CFD step (call it before every
+/// step: the step may have been adjusted or edited). An error if it is not a whole number of DEM steps.
+#[no_mangle]
+pub unsafe extern "C" fn sedi_bridge_set_time_step(b: *mut SediBridge, dt_cfd: f64) -> SediStatus {
+    guard(|| bridge(b)?.set_time_step(dt_cfd))
+}
+
+/// The CFD step (s) to take under `adjustTimeStep`, into `out`: the most whole DEM steps within `dt_wanted` (s), at
+/// least one, at time `time` (s); with `write_interval` > 0 (s; writeControl adjustableRunTime, from `start_time`,
+/// s) the steps before each write time share its DEM steps evenly so that one ends on it. `dt_wanted` itself
+/// without LAMMPS.
+#[no_mangle]
+pub unsafe extern "C" fn sedi_bridge_adjusted_time_step(
+    b: *mut SediBridge,
+    dt_wanted: f64,
+    time: f64,
+    start_time: f64,
+    write_interval: f64,
+    out: *mut f64,
+) -> SediStatus {
+    guard(|| {
+        let write = (write_interval > 0.0).then_some((start_time, write_interval));
+        let dt = bridge(b)?.adjusted_time_step(dt_wanted, time, write)?;
+        *out.as_mut().ok_or_else(|| BridgeError::usage("out is a null pointer"))? = dt;
+        Ok(())
+    })
+}
+
 /// One coupling step at time `time` (s), given this rank's cell fields (n_cells each): the fluid velocity `u`
 /// (3 per cell, m/s), its gradient `grad_u` (9 per cell, OpenFOAM's order: d U_j / d x_i at 3 i + j, 1/s), the
 /// gradient of the solved pressure `grad_p` (3 per cell, Pa/m) and the fluid's material acceleration `ddt_u`

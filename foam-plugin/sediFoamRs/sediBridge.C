@@ -299,6 +299,54 @@ Foam::label Foam::sediBridge::substeps()
 }
 
 
+void Foam::sediBridge::setTimeStep(const Time& runTime)
+{
+    const label before = substeps();
+    check
+    (
+        sedi_bridge_set_time_step(handle_, runTime.deltaTValue()),
+        "time step"
+    );
+    const label after = substeps();
+    if (after != before)
+    {
+        Info<< "sedibridge: deltaT = " << runTime.deltaTValue() << " s, "
+            << after << " DEM sub-steps per CFD step" << endl;
+    }
+}
+
+
+Foam::scalar Foam::sediBridge::adjustedTimeStep
+(
+    const Time& runTime,
+    const scalar dtWanted
+)
+{
+    const dictionary& controls = runTime.controlDict();
+    const word writeControl =
+        controls.lookupOrDefault<word>("writeControl", "timeStep");
+    const scalar writeInterval =
+        (writeControl == "adjustableRunTime" || writeControl == "adjustable")
+      ? controls.get<scalar>("writeInterval")
+      : 0;
+    double dt = 0;
+    check
+    (
+        sedi_bridge_adjusted_time_step
+        (
+            handle_,
+            dtWanted,
+            runTime.value(),
+            runTime.startTime().value(),
+            writeInterval,
+            &dt
+        ),
+        "adjusted time step"
+    );
+    return dt;
+}
+
+
 void Foam::sediBridge::setDriveAcceleration(const vector& a)
 {
     check(sedi_bridge_set_drive_acceleration(handle_, a.cdata()), "drive");

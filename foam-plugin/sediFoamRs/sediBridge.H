@@ -69,8 +69,19 @@ public:
     //- Close LAMMPS (and MPI, in a serial run)
     ~sediBridge();
 
-    //- DEM sub-steps per CFD step
+    //- DEM sub-steps per CFD step (0 for a prescribed bed)
     label substeps();
+
+    //- Take the time's deltaT as the CFD step from now on: the DEM
+    //  sub-steps per CFD step are re-derived (an error names controlDict's
+    //  deltaT if it is not a whole number of DEM steps). Before every step.
+    void setTimeStep(const Time& runTime);
+
+    //- The CFD step to take under adjustTimeStep for the step dtWanted (s)
+    //  that the Courant number allows: the most whole DEM steps within it
+    //  (at least one), ending on the write times of writeControl
+    //  adjustableRunTime
+    scalar adjustedTimeStep(const Time& runTime, const scalar dtWanted);
 
     //- The drive's acceleration -grad(p_drive)/rho_f (m/s^2) for the next
     //  coupling step: the particles' pressure-gradient force

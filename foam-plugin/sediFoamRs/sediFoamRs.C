@@ -24,6 +24,11 @@ Description
       2. PISO advances the fluid to t_n+1 with that source;
       3. LAMMPS runs the DEM sub-steps to t_n+1 with the forces held.
 
+    The CFD step is controlDict's deltaT, a whole number of LAMMPS's
+    timestep; with adjustTimeStep yes it follows maxCo (and maxDeltaT) as in
+    pimpleFoam, rounded down to whole DEM steps, and with writeControl
+    adjustableRunTime the steps end on the write times.
+
     The coupling is set in constant/cloudProperties (without it the run has
     no particles and needs no LAMMPS); the fluid density
     (rhob) and viscosity (nu) in constant/transportProperties.
@@ -58,6 +63,7 @@ int main(int argc, char *argv[])
     #include "createTime.H"
     #include "createMesh.H"
     #include "createControl.H"
+    #include "createTimeControls.H"
     #include "createFields.H"
     #include "initContinuityErrs.H"
 
@@ -84,15 +90,20 @@ int main(int argc, char *argv[])
     const scalar startTime = runTime.value();
     label stepsDone = 0;
 
-    while (runTime.loop())
+    while (runTime.run())
     {
-        Info<< "Time = " << runTime.timeName() << nl << endl;
-
+        #include "readTimeControls.H"
         #include "CourantNo.H"
+        #include "setCoupledDeltaT.H"
+
+        ++runTime;
+
+        Info<< "Time = " << runTime.timeName() << nl << endl;
 
         // Particles and fluid at the start of the step
         if (bridge.valid())
         {
+            bridge->setTimeStep(runTime);
             bridge->setDriveAcceleration(drive->acceleration());
             bridge->couple
             (

@@ -17,7 +17,7 @@ pub mod routing;
 mod run;
 mod writing;
 
-pub use run::{substeps, LAMMPS_RESTART_DIR};
+pub use run::{adjusted_substeps, dem_steps_to_write, substeps, LAMMPS_RESTART_DIR};
 
 use crate::averaging::Smoother;
 use crate::closures::FluidProperties;
@@ -218,9 +218,48 @@ impl Bridge {
         Ok(())
     }
 
-    /// DEM sub-steps per CFD step.
+    /// DEM sub-steps per CFD step (0 for a prescribed bed).
     pub fn substeps(&self) -> Result<u64> {
         Ok(self.running()?.substeps)
+    }
+
+    /// Take `dt_cfd` (s) as the CFD step from now on, re-deriving the DEM sub-steps per CFD step: the solver calls
+    /// it before every step, as its step may have been adjusted to the Courant number or edited in
+    /// system/controlDict during the run. An error, before LAMMPS runs, if it is not a whole number of DEM steps.
+    pub fn set_time_step(&mut self, dt_cfd: f64) -> Result<()> {
+        let run = self.running_mut()?;
+        if run.lammps.is_some() {
+            run.substeps = substeps(dt_cfd, run.dem_time_step).map_err(|message| BridgeError::Dictionary {
+                file: "system/controlDict".into(),
+                entry: "deltaT".into(),
+                message,
+            })?;
+        }
+        Ok(())
+    }
+
+    /// The CFD step (s) to take under `adjustTimeStep`: the whole DEM steps of [`adjusted_substeps`] for the step
+    /// the Courant number allows, `dt_wanted` (s), at time `time` (s); `write` = (start time, write interval) (s)
+    /// when the run writes on `adjustableRunTime`, so that a step ends on each write time. Without LAMMPS (a
+    /// prescribed bed) it is `dt_wanted`.
+    pub fn adjusted_time_step(&self, dt_wanted: f64, time: f64, write: Option<(f64, f64)>) -> Result<f64> {
+        let run = self.running()?;
+        if run.lammps.is_none() {
+            return Ok(dt_wanted);
+        }
+        if !(dt_wanted.is_finite() && dt_wanted > 0.0) {
+            return Err(BridgeError::usage(format!("adjusted_time_step: {dt_wanted} s is not a positive step")));
+        }
+        let dt_dem = run.dem_time_step;
+        let to_write = write
+            .map(|(start, interval)| dem_steps_to_write(time, start, interval, dt_dem))
+            .transpose()
+            .map_err(|message| BridgeError::Dictionary {
+                file: "system/controlDict".into(),
+                entry: "writeInterval".into(),
+                message,
+            })?;
+        Ok(adjusted_substeps(dt_wanted, dt_dem, to_write) as f64 * dt_dem)
     }
 
     /// Advance LAMMPS by the M sub-steps of one CFD step, with the forces of the last `couple` held.

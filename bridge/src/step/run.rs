@@ -17,7 +17,10 @@ pub(super) struct CoupledRun {
     pub fix_library: Option<FixLibrary>,
     /// Owned here; LAMMPS's fix instances hold a pointer to it until LAMMPS is closed.
     forces: *mut ForceTable,
+    /// DEM sub-steps per CFD step, re-derived whenever the CFD step changes
     pub substeps: u64,
+    /// LAMMPS's `timestep` (s)
+    pub dem_time_step: f64,
     /// LAMMPS must set up its next run (`pre yes`): the first, and after a `write_restart` (which migrates the
     /// atoms and rebuilds the ghosts)
     pub needs_setup: bool,
@@ -40,15 +43,55 @@ impl Drop for CoupledRun {
 /// The number of DEM sub-steps per CFD step, M = dt_cfd / dt_dem, which must be an integer to 1e-9 of itself
 /// (1e-4 / 2e-6 evaluates to 50.00000000000001).
 pub fn substeps(dt_cfd: f64, dt_dem: f64) -> std::result::Result<u64, String> {
-    let ratio = dt_cfd / dt_dem;
-    let m = ratio.round();
-    if !(ratio.is_finite() && m >= 1.0 && (ratio - m).abs() <= 1e-9 * ratio) {
-        return Err(format!(
+    whole_dem_steps(dt_cfd, dt_dem).ok_or_else(|| {
+        format!(
             "the CFD time step {dt_cfd} s (system/controlDict deltaT) is not an integer multiple of the DEM time \
-             step {dt_dem} s (LAMMPS 'timestep'): their ratio is {ratio}"
-        ));
+             step {dt_dem} s (LAMMPS 'timestep'): their ratio is {}",
+            dt_cfd / dt_dem
+        )
+    })
+}
+
+/// `span / dt_dem` when it is a whole number (at least 1) to 1e-9 of itself.
+fn whole_dem_steps(span: f64, dt_dem: f64) -> Option<u64> {
+    let ratio = span / dt_dem;
+    let m = ratio.round();
+    (ratio.is_finite() && m >= 1.0 && (ratio - m).abs() <= 1e-9 * ratio).then_some(m as u64)
+}
+
+/// The DEM sub-steps of the next CFD step when the solver sets its step from the Courant number (controlDict
+/// `adjustTimeStep yes`): the most whole DEM steps of `dt_dem` (s) within the step it wants, `dt_wanted` (s), and at
+/// least one. With `dem_steps_to_write` (the DEM steps left to the next write time, `writeControl
+/// adjustableRunTime`), the CFD steps it takes at that rate to reach the write time share its DEM steps as evenly
+/// as they can (never more than the rate), so that the last of them ends on the write time.
+pub fn adjusted_substeps(dt_wanted: f64, dt_dem: f64, dem_steps_to_write: Option<u64>) -> u64 {
+    // 1e-9: a step of exactly M DEM steps evaluates to M − round-off
+    let most = (dt_wanted / dt_dem * (1.0 + 1e-9)).floor().max(1.0) as u64;
+    match dem_steps_to_write {
+        Some(left) if left > 0 => left.div_ceil(left.div_ceil(most)),
+        _ => most,
     }
-    Ok(m as u64)
+}
+
+/// The DEM steps left from `time` (s) to the next write time of a run that writes every `write_interval` (s) from
+/// `start_time` (s) (OpenFOAM's `adjustableRunTime`: its write times are start_time + k write_interval), or an error
+/// if the write interval is not a whole number of DEM steps.
+pub fn dem_steps_to_write(
+    time: f64,
+    start_time: f64,
+    write_interval: f64,
+    dt_dem: f64,
+) -> std::result::Result<u64, String> {
+    let interval = whole_dem_steps(write_interval, dt_dem).ok_or_else(|| {
+        format!(
+            "with writeControl adjustableRunTime and adjustTimeStep, the write interval {write_interval} s \
+             (system/controlDict writeInterval) must be a whole number of DEM time steps {dt_dem} s (LAMMPS \
+             'timestep'), so that the CFD steps can end on the write times: their ratio is {}",
+            write_interval / dt_dem
+        )
+    })?;
+    let done = ((time - start_time) / dt_dem).round().max(0.0) as u64;
+    Ok(interval - done % interval)
 }
 
 /// Where a run starts, and what it continues from.
@@ -78,6 +121,7 @@ impl CoupledRun {
             fix_library: None,
             forces: Box::into_raw(Box::<ForceTable>::default()),
             substeps: 0,
+            dem_time_step: 0.0,
             needs_setup: true,
             step: 0,
             trajectory: None,
@@ -124,10 +168,12 @@ impl CoupledRun {
                  (constant/transportProperties rhob)"
             )));
         }
-        run.substeps = substeps(s.dt_cfd, lammps.timestep()?).map_err(script_error)?;
+        run.dem_time_step = lammps.timestep()?;
+        run.substeps = substeps(s.dt_cfd, run.dem_time_step).map_err(script_error)?;
         if let Some(file) = s.restart {
             // LAMMPS keeps its step count in the restart; a script that read its data file instead starts at 0.
-            let expected = (s.start_time.parse::<f64>().unwrap_or(0.0) / s.dt_cfd).round() as u64 * run.substeps;
+            // From the time and the DEM step: the CFD step may have changed on the way (adjustTimeStep).
+            let expected = (s.start_time.parse::<f64>().unwrap_or(0.0) / run.dem_time_step).round() as u64;
             let step = lammps.step()?;
             if step != expected {
                 return Err(script_error(format!(
@@ -197,5 +243,44 @@ mod tests {
         let msg = substeps(1e-4, 3e-6).unwrap_err();
         assert!(msg.contains("not an integer multiple") && msg.contains("33.33"), "{msg}");
         assert!(substeps(1e-6, 2e-6).is_err());
+    }
+
+    /// A Courant-limited step becomes whole DEM steps, at least one, and the steps before a write time share its
+    /// DEM steps evenly: 100 left at up to 30 a step are 4 steps of 25, not 30 + 30 + 30 + 10.
+    #[test]
+    fn adjusted_steps_are_whole_dem_steps_that_end_on_the_write_times() {
+        let dt = 2.5e-6;
+        assert_eq!(adjusted_substeps(2.5e-4, dt, None), 100);
+        assert_eq!(adjusted_substeps(2.5e-4 - 1e-12, dt, None), 99);
+        assert_eq!(adjusted_substeps(1e-7, dt, None), 1);
+        assert_eq!(adjusted_substeps(30.5 * dt, dt, Some(100)), 25);
+        assert_eq!(adjusted_substeps(30.5 * dt, dt, Some(7)), 7);
+        assert_eq!(adjusted_substeps(30.0 * dt, dt, Some(30)), 30);
+        // every split of any remainder lands on the write time, none larger than the rate
+        for most in 1..40u64 {
+            for left in 1..200u64 {
+                let (mut t, mut steps) = (0, 0);
+                while t < left {
+                    let m = adjusted_substeps(most as f64 * dt, dt, Some(left - t));
+                    assert!(m >= 1 && m <= most);
+                    t += m;
+                    steps += 1;
+                }
+                assert_eq!(t, left);
+                assert_eq!(steps, left.div_ceil(most), "{left} DEM steps at up to {most} a CFD step");
+            }
+        }
+    }
+
+    #[test]
+    fn write_times_count_in_dem_steps_from_the_start_time() {
+        let dt = 2.5e-6;
+        assert_eq!(dem_steps_to_write(0.0, 0.0, 0.05, dt), Ok(20_000));
+        assert_eq!(dem_steps_to_write(0.0499, 0.0, 0.05, dt), Ok(40));
+        // on a write time, the next one is a whole interval away
+        assert_eq!(dem_steps_to_write(0.05, 0.0, 0.05, dt), Ok(20_000));
+        assert_eq!(dem_steps_to_write(0.06, 0.01, 0.05, dt), Ok(20_000));
+        let msg = dem_steps_to_write(0.0, 0.0, 0.05 + 1e-6, dt).unwrap_err();
+        assert!(msg.contains("writeInterval") && msg.contains("whole number of DEM"), "{msg}");
     }
 }
