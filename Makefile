@@ -10,6 +10,9 @@ CXX      ?= g++
 MPI_CFLAGS := $(shell mpicxx --showme:compile) -DOMPI_SKIP_MPICXX=1
 
 
+# cargo's outputs: under CARGO_TARGET_DIR when it is set, as cargo itself does
+CARGO_OUT  := $(or $(CARGO_TARGET_DIR),target)/release
+
 BRIDGE_LIB := $(BUILD)/lib/libsedibridge.so
 FIX_LIB    := $(BUILD)/lib/libsedi_lammps_fix.so
 SOLVER     := $(BUILD)/bin/sediFoamRs
@@ -24,9 +27,9 @@ replace = cmp -s $(1) $(2) || { cp $(1) $(2).new && mv -f $(2).new $(2); }
 bridge:
 	cargo build --release --quiet -p sedibridge-capi -p sedibridge -p sedipost
 	@mkdir -p $(BUILD)/lib $(BUILD)/bin
-	@$(call replace,target/release/libsedibridge_capi.so,$(BRIDGE_LIB))
-	@$(call replace,target/release/sedi-lammps,$(BUILD)/bin/sedi-lammps)
-	@$(call replace,target/release/sedi-post,$(BUILD)/bin/sedi-post)
+	@$(call replace,$(CARGO_OUT)/libsedibridge_capi.so,$(BRIDGE_LIB))
+	@$(call replace,$(CARGO_OUT)/sedi-lammps,$(BUILD)/bin/sedi-lammps)
+	@$(call replace,$(CARGO_OUT)/sedi-post,$(BUILD)/bin/sedi-post)
 
 $(BRIDGE_LIB) $(HEADER) $(BUILD)/bin/sedi-lammps $(BUILD)/bin/sedi-post: bridge
 
