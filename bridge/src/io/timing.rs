@@ -1,12 +1,16 @@
 //! Where a coupled run's wall time goes, after SediFoam's breakdown: the fluid, LAMMPS, and each part of the
 //! coupling. Cumulative seconds per part; written with the run's write times to
-//! `postProcessing/timing/<startTime>/timing.dat` and printed by the solver.
+//! `postProcessing/timing/<startTime>/timing.dat` and printed by the solver. A [`Stopwatch`] times a part and
+//! counts the bridge's messages meanwhile to the same part ([`crate::parallel::traffic`]).
 
 use super::trajectory::create_table;
 use crate::error::{BridgeError, Result};
+use crate::parallel::traffic::{enter, InPart, Part};
+use crate::parallel::Comm;
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::Path;
+use std::time::Instant;
 
 /// The parts of a coupling step, in the order of the timing file's columns.
 #[repr(C)]
@@ -28,6 +32,21 @@ pub enum SediTimer {
     FixExchange = 6,
 }
 
+impl SediTimer {
+    /// The part of the traffic counters the bridge's messages go to while this part runs (the fluid and LAMMPS
+    /// send none of the bridge's: theirs go to the rest).
+    pub fn traffic_part(self) -> Part {
+        match self {
+            SediTimer::Routing => Part::Routing,
+            SediTimer::Location => Part::Location,
+            SediTimer::Averaging => Part::Averaging,
+            SediTimer::Closures => Part::Closures,
+            SediTimer::FixExchange => Part::FixExchange,
+            SediTimer::Cfd | SediTimer::Dem => Part::Other,
+        }
+    }
+}
+
 pub const TIMER_NAMES: [&str; 7] = ["cfd", "dem", "routing", "location", "averaging", "closures", "fix_exchange"];
 
 /// Cumulative seconds per part.
@@ -39,6 +58,25 @@ pub struct Timers {
 impl Timers {
     pub fn add(&mut self, part: SediTimer, seconds: f64) {
         self.seconds[part as usize] += seconds;
+    }
+}
+
+/// A part of the step being timed: from its start, `comm`'s calls count to the part's traffic; stopped, its wall
+/// time is added to the timers and the counting goes back to the part it interrupted. Dropped without being
+/// stopped (an error), it adds no time.
+pub struct Stopwatch<'c> {
+    part: SediTimer,
+    clock: Instant,
+    _counting: InPart<'c>,
+}
+
+impl<'c> Stopwatch<'c> {
+    pub fn start(comm: &'c dyn Comm, part: SediTimer) -> Self {
+        Stopwatch { part, clock: Instant::now(), _counting: enter(comm, part.traffic_part()) }
+    }
+
+    pub fn stop(self, timers: &mut Timers) {
+        timers.add(self.part, self.clock.elapsed().as_secs_f64());
     }
 }
 

@@ -6,16 +6,21 @@
 //!
 //! Every exchange of records is sized by counts: no rank ever holds more than the records sent to it or by it.
 //! Records are plain old data ([`bytemuck::Pod`]): each message is one typed record per particle, sent as bytes.
+//!
+//! [`Counted`] wraps a communicator and counts its messages, bytes and collectives per part of the step
+//! ([`traffic`]).
 
 mod mpi_comm;
 mod rank_boxes;
 mod serial;
 mod thread;
+pub mod traffic;
 
 pub use mpi_comm::MpiComm;
 pub use rank_boxes::RankBoxes;
 pub use serial::SerialComm;
 pub use thread::ThreadComm;
+pub use traffic::{Counted, Part, Traffic};
 
 use crate::mesh::MeshGraph;
 use bytemuck::Pod;
@@ -49,6 +54,10 @@ pub trait Comm {
     fn gather_bytes_to_root(&self, part: &[u8]) -> Option<Vec<Vec<u8>>>;
     /// Wait for every rank.
     fn barrier(&self);
+    /// This rank's counters of the calls, if they are counted ([`Counted`]).
+    fn traffic(&self) -> Option<&Traffic> {
+        None
+    }
 
     /// The sum of `local` over all ranks.
     fn sum(&self, local: f64) -> f64 {

@@ -8,10 +8,9 @@ use crate::closures::{grain_forces, CellFlow, FluidAtCells, GrainForces, Grains}
 use crate::error::{BridgeError, Result};
 use crate::geom::{sphere_volume, Vector3};
 use crate::host::LocalAtoms;
-use crate::io::timing::SediTimer;
+use crate::io::timing::{SediTimer, Stopwatch};
 use crate::mesh::MeshGraph;
 use crate::parallel::{Comm, RankBoxes};
-use std::time::Instant;
 
 impl CellFlow<'_> {
     fn check(&self, n_cells: usize) -> Result<()> {
@@ -77,9 +76,9 @@ impl Bridge {
         let particles = self.route(at)?;
         let (forces, eps_f) = self.couple_routed(at, &particles, flow, force_density)?;
 
-        let clock = Instant::now();
+        let clock = Stopwatch::start(self.comm.as_ref(), SediTimer::Routing);
         reply(self.comm.as_ref(), &particles, &forces.held, self.running()?.table());
-        self.timers.add(SediTimer::Routing, clock.elapsed().as_secs_f64());
+        clock.stop(&mut self.timers);
         self.write_trajectory(time, &particles, &forces, &eps_f)?;
         self.running_mut()?.step += 1;
         Ok(())
@@ -88,7 +87,7 @@ impl Bridge {
     /// Route LAMMPS's atoms to the ranks whose cells hold them (see [`route`]), each searched from its cell at
     /// the last step when this rank had it.
     fn route(&mut self, at: StepAt) -> Result<Particles> {
-        let clock = Instant::now();
+        let clock = Stopwatch::start(self.comm.as_ref(), SediTimer::Routing);
         let (local, sim_box, natoms) = match self.running()?.lammps.as_ref() {
             Some(lammps) => (lammps.local_atoms()?, Some(lammps.simulation_box()?), Some(lammps.natoms() as u64)),
             None => (LocalAtoms::default(), None, None), // a prescribed bed: no discrete particles
@@ -97,7 +96,7 @@ impl Bridge {
         if self.rank_boxes.is_none() {
             self.rank_boxes = Some(RankBoxes::gather(self.comm.as_ref(), self.mesh_bounds));
         }
-        self.timers.add(SediTimer::Routing, clock.elapsed().as_secs_f64());
+        clock.stop(&mut self.timers);
         let locator =
             self.locator.as_ref().ok_or_else(|| BridgeError::usage("the cells were not handed to the bridge"))?;
         let last_cell = &self.last_cell;
@@ -124,7 +123,7 @@ impl Bridge {
         let n_cells = mesh.n_cells();
         let comm = self.comm.as_ref();
         let n = p.len();
-        let clock = Instant::now();
+        let clock = Stopwatch::start(comm, SediTimer::Averaging);
         let cells: Vec<i32> = p.cell.iter().map(|&c| c as i32).collect();
 
         // The averaging's bandwidth defaults to 4 times the largest diameter (the paper's b = 4 d).
@@ -170,10 +169,10 @@ impl Bridge {
         } else {
             Vec::new()
         };
-        self.timers.add(SediTimer::Averaging, clock.elapsed().as_secs_f64());
+        clock.stop(&mut self.timers);
 
         // Forces on the particles: drag (implicit coefficient K), lift, buoyancy, the pressure gradient.
-        let clock = Instant::now();
+        let clock = Stopwatch::start(comm, SediTimer::Closures);
         let grains = Grains { tag: &p.tag, x: &p.x, v: &p.v, d: &p.d, cell: &p.cell };
         let seen = FluidAtCells {
             flow,
@@ -184,11 +183,11 @@ impl Bridge {
         };
         let forces = grain_forces(&config.closures(), &fluid, &grains, &seen)
             .map_err(|e| BridgeError::from(e).at_step(at.step, at.time))?;
-        self.timers.add(SediTimer::Closures, clock.elapsed().as_secs_f64());
+        clock.stop(&mut self.timers);
 
         // The particle phase on the mesh: eps_s, U_s = (V_p u_p averaged) / eps_s, Kd = (K averaged) / rho_f,
         // and the reaction, minus the averaged drag and lift.
-        let clock = Instant::now();
+        let clock = Stopwatch::start(comm, SediTimer::Averaging);
         let reaction = |k: usize| forces.exchanged.iter().map(|f| -f[k]).collect();
         let amounts = [forces.held.iter().map(|h| h.drag_coefficient).collect(), reaction(0), reaction(1), reaction(2)];
         let mut exchanged = average(smoother, mesh, comm, &cells, &amounts, &mut [])?.into_iter();
@@ -218,7 +217,7 @@ impl Bridge {
                 at.step
             )));
         }
-        self.timers.add(SediTimer::Averaging, clock.elapsed().as_secs_f64());
+        clock.stop(&mut self.timers);
         for j in 0..n_cells {
             self.eps_s[j] = (1.0 - eps_f_cells[j]).max(0.0);
             self.k_d[j] = k_d[j] / fluid.rho;

@@ -28,14 +28,16 @@ use crate::host::FixApi;
 use crate::io::heap;
 use crate::io::restart::{averaging_state_file, AveragingState};
 use crate::io::timing::{SediTimer, Timers, TimingWriter};
+use crate::io::traffic::{RankTraffic, TrafficWriter};
 use crate::mesh::CellShapes;
 use crate::mesh::{CellLocator, MeshGraph, PolyMesh};
-use crate::parallel::{Comm, MpiComm, RankBoxes, SerialComm};
+use crate::parallel::{gather_to_root, Comm, Counted, MpiComm, RankBoxes, SerialComm};
 use crate::tag_map::TagMap;
 use mpi::environment::Universe;
 use mpi::topology::{Communicator, SimpleCommunicator};
 use run::{CoupledRun, Start};
 use std::path::{Path, PathBuf};
+use std::rc::Rc;
 use std::time::Instant;
 
 /// The bridge of one solver process.
@@ -67,10 +69,12 @@ pub struct Bridge {
     /// the most grains this rank has coupled in a step
     most_grains: usize,
     timing: Option<TimingWriter>,
+    traffic: Option<TrafficWriter>,
     run: Option<CoupledRun>,
     /// the solver's ranks for the bridge's own messages: MPI, or on one rank no MPI calls at all (the smoothing's
-    /// reductions dominate small meshes otherwise)
-    comm: Box<dyn Comm>,
+    /// reductions dominate small meshes otherwise); counted per part of the step (shared, so that a part can be
+    /// entered while the bridge is borrowed mutably)
+    comm: Rc<dyn Comm>,
     /// the communicator LAMMPS runs on
     world: SimpleCommunicator,
     /// the calls `fix fluid/drag` makes into the bridge (the C ABI's)
@@ -85,8 +89,11 @@ impl Bridge {
     pub fn new(case_dir: &Path, fix_api: &'static FixApi) -> Result<Self> {
         let universe = if mpi::is_initialized() { None } else { mpi::initialize() };
         let world = SimpleCommunicator::world().duplicate();
-        let comm: Box<dyn Comm> =
-            if world.size() > 1 { Box::new(MpiComm::new(world.duplicate())) } else { Box::new(SerialComm) };
+        let comm: Rc<dyn Comm> = if world.size() > 1 {
+            Rc::new(Counted::new(MpiComm::new(world.duplicate())))
+        } else {
+            Rc::new(Counted::new(SerialComm))
+        };
         Ok(Bridge {
             case_dir: case_dir.to_path_buf(),
             config: CouplingConfig::default(),
@@ -106,6 +113,7 @@ impl Bridge {
             timers: Timers::default(),
             most_grains: 0,
             timing: None,
+            traffic: None,
             run: None,
             comm,
             world,
@@ -180,6 +188,7 @@ impl Bridge {
         Smoother::new(self.mesh()?, &smoothing)?;
         if self.comm.rank() == 0 {
             self.timing = Some(TimingWriter::create(&self.case_dir, start_time)?);
+            self.traffic = Some(TrafficWriter::create(&self.case_dir, start_time)?);
         }
         if self.config.prescribed() {
             if self.config.prescribed_diameter <= 0.0 {
@@ -260,13 +269,22 @@ impl Bridge {
     }
 
     /// The timing so far, the slowest rank's per part (collective): written as a row of the timing file at
-    /// simulated time `time` and returned.
+    /// simulated time `time` and returned; with it, every rank's traffic counters and peak heap, gathered to rank 0
+    /// and written to the traffic file.
     pub fn timing(&mut self, time: f64) -> Result<Timers> {
+        let mine = RankTraffic {
+            counts: self.comm.traffic().map(|t| t.counts()).unwrap_or_default(),
+            heap_peak: heap::bytes().1 as u64,
+        };
         let mut slowest = self.timers.clone();
         self.comm.max_many(&mut slowest.seconds);
+        let ranks = gather_to_root(self.comm.as_ref(), &[mine]);
         let steps = self.running()?.step;
         if let Some(out) = self.timing.as_mut() {
             out.write(time, steps, &slowest)?;
+        }
+        if let (Some(out), Some(ranks)) = (self.traffic.as_mut(), ranks) {
+            out.write(time, steps, &ranks.concat())?;
         }
         Ok(slowest)
     }

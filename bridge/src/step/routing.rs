@@ -15,10 +15,9 @@ use crate::closures::HeldForce;
 use crate::error::{BridgeError, Result};
 use crate::geom::{sphere_volume, SimulationBox};
 use crate::host::{ForceTable, LocalAtoms};
-use crate::io::timing::{SediTimer, Timers};
+use crate::io::timing::{SediTimer, Stopwatch, Timers};
 use crate::parallel::{all_gather, all_to_all, Comm, RankBoxes};
 use bytemuck::{Pod, Zeroable};
-use std::time::Instant;
 
 /// One grain's state as its LAMMPS owner rank sends it to the fluid ranks that may hold it.
 #[repr(C)]
@@ -142,7 +141,7 @@ pub fn route(
     locate: impl Fn(&GrainState) -> Option<u32>,
     timers: &mut Timers,
 ) -> Result<Particles> {
-    let clock = Instant::now();
+    let clock = Stopwatch::start(comm, SediTimer::Routing);
     let outside = |g: &GrainState| BridgeError::Particle {
         tag: g.tag,
         message: format!("at {:?} m, outside the fluid mesh at CFD step {} (t = {} s)", g.x, at.step, at.time),
@@ -166,16 +165,16 @@ pub fn route(
         }
     }
     let received = all_to_all(comm, &send);
-    timers.add(SediTimer::Routing, clock.elapsed().as_secs_f64());
+    clock.stop(timers);
 
     // 2. Look for each received grain's cell.
-    let clock = Instant::now();
+    let clock = Stopwatch::start(comm, SediTimer::Location);
     let found: Vec<Vec<i32>> =
         received.iter().map(|grains| grains.iter().map(|g| locate(g).map_or(-1, |c| c as i32)).collect()).collect();
-    timers.add(SediTimer::Location, clock.elapsed().as_secs_f64());
+    clock.stop(timers);
 
     // 3. The answers back to the owners, who pick the lowest rank that found each grain.
-    let clock = Instant::now();
+    let clock = Stopwatch::start(comm, SediTimer::Routing);
     let answers = all_to_all(comm, &found);
     let mut accept: Vec<Vec<u8>> = answers.iter().map(|a| vec![0u8; a.len()]).collect();
     for grain in routes.chunk_by(|a, b| a.0 == b.0) {
@@ -206,7 +205,7 @@ pub fn route(
     if let Some(total) = lammps_atoms {
         check_count(at.step, total, totals[0], totals[1])?;
     }
-    timers.add(SediTimer::Routing, clock.elapsed().as_secs_f64());
+    clock.stop(timers);
     Ok(particles.sorted_by_tag())
 }
 

@@ -11,10 +11,11 @@ use crate::io::restart::{averaging_state_file, AveragingState};
 use crate::io::snapshot::{CellGeometry, FluidCell, FluidMesh, FluidSnapshot};
 use crate::io::trajectory::TrajectoryRow;
 use crate::mesh::CellShapes;
-use crate::parallel::gather_to_root;
+use crate::parallel::{gather_to_root, traffic, Part};
+use std::rc::Rc;
 
 impl Bridge {
-    /// Write the particle table at its interval.
+    /// Write the particle table at its interval (its gather counts to the writing).
     pub(super) fn write_trajectory(
         &mut self,
         time: f64,
@@ -22,6 +23,8 @@ impl Bridge {
         forces: &GrainForces,
         eps_f: &[f64],
     ) -> Result<()> {
+        let comm = Rc::clone(&self.comm);
+        let _writing = traffic::enter(comm.as_ref(), Part::Writing);
         let interval = self.config.trajectory_write_interval;
         let run = self.running_mut()?;
         // A prescribed bed has no particles to write.
@@ -52,8 +55,10 @@ impl Bridge {
     }
 
     /// At a write time `time` (s; `time_name` as the solver names its folder), collective: LAMMPS's restart
-    /// (`lammpsRestart`), then the snapshot (`snapshots`).
+    /// (`lammpsRestart`), then the snapshot (`snapshots`). The bridge's messages count to the writing.
     pub fn write(&mut self, time: f64, time_name: &str, u: &[[f64; 3]], p: &[f64]) -> Result<()> {
+        let comm = Rc::clone(&self.comm);
+        let _writing = traffic::enter(comm.as_ref(), Part::Writing);
         if self.config.lammps_restart && self.running()?.lammps.is_some() {
             let dir = self.case_dir.join(LAMMPS_RESTART_DIR);
             if self.comm.rank() == 0 {

@@ -164,3 +164,83 @@ fn non_finite_particle_state_names_the_tag() {
     let msg = owned_grains(&local, None).unwrap_err().to_string();
     assert!(msg.starts_with("particle 42: non-finite"), "{msg}");
 }
+
+/// The routing's traffic, countable by hand: two ranks, rank r's mesh the slab r <= x <= r + 1; rank 0 owns N
+/// grains, all in rank 1's slab, rank 1 none. Rank 0 sends exactly N GrainState records to rank 1, which answers
+/// with N cells (i32) and gets N acceptances (u8); each of the three all-to-alls exchanges its counts first (4 B to
+/// the other rank), and the check of the global counts sums 3 u64. The forces come back as N ForceReply records.
+/// The location, which finds the cells, sends nothing.
+#[test]
+fn routing_counts_the_records_it_sends() {
+    use crate::io::timing::Stopwatch;
+    use crate::parallel::{traffic::Counts, Comm, Counted, Part};
+    const N: u64 = 5;
+    let boxes = RankBoxes::new(vec![[[0.0; 3], [1.0; 3]], [[1.0, 0.0, 0.0], [2.0, 1.0, 1.0]]]);
+    let counts: Vec<_> = std::thread::scope(|scope| {
+        let handles: Vec<_> = ThreadComm::group(2)
+            .into_iter()
+            .enumerate()
+            .map(|(rank, comm)| {
+                let boxes = &boxes;
+                scope.spawn(move || {
+                    let comm = Counted::new(comm);
+                    let all: Vec<_> = (1..=N as i32).map(|t| (t, [1.1 + 0.1 * f64::from(t), 0.5, 0.5])).collect();
+                    let mine = if rank == 0 { all.as_slice() } else { &[] };
+                    let local = LocalAtoms {
+                        tag: mine.iter().map(|a| a.0).collect(),
+                        x: mine.iter().map(|a| a.1).collect(),
+                        v: vec![[0.0; 3]; mine.len()],
+                        radius: vec![1e-4; mine.len()],
+                        mass: vec![1e-8; mine.len()],
+                    };
+                    let owned = owned_grains(&local, None).unwrap();
+                    let (at, mut timers) = (StepAt { step: 0, time: 0.0 }, Timers::default());
+                    let p = route(&comm, boxes, &owned, Some(N), at, |g| slab_cell(rank, g.x), &mut timers).unwrap();
+                    assert_eq!(p.len() as u64, if rank == 1 { N } else { 0 });
+                    let routed = comm.traffic().unwrap().counts();
+                    let clock = Stopwatch::start(&comm, SediTimer::Routing);
+                    reply(&comm, &p, &vec![HeldForce::default(); p.len()], &ForceTable::default());
+                    clock.stop(&mut timers);
+                    assert_eq!(comm.traffic().unwrap().part(), Part::Other);
+                    (routed, comm.traffic().unwrap().counts())
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    let (routing, location) = (Part::Routing as usize, Part::Location as usize);
+    let (grain, reply_size) = (std::mem::size_of::<GrainState>() as u64, std::mem::size_of::<ForceReply>() as u64);
+    assert_eq!(grain, 72);
+    let (counts_exchanges, sums) = (3 * 4, 3 * 8);
+    let rank0 = Counts {
+        messages: 3 + 2,
+        bytes_sent: counts_exchanges + N * grain + N + sums,
+        bytes_received: counts_exchanges + 4 * N + sums,
+        collectives: 3 * 2 + 1,
+    };
+    let rank1 = Counts {
+        messages: 3 + 1,
+        bytes_sent: counts_exchanges + 4 * N + sums,
+        bytes_received: counts_exchanges + N * grain + N + sums,
+        collectives: 3 * 2 + 1,
+    };
+    assert_eq!(counts[0].0[routing], rank0);
+    assert_eq!(counts[1].0[routing], rank1);
+    // The reply: the counts both ways, then N records from rank 1 to rank 0.
+    let plus = |c: Counts, messages, sent, received| Counts {
+        messages: c.messages + messages,
+        bytes_sent: c.bytes_sent + sent,
+        bytes_received: c.bytes_received + received,
+        collectives: c.collectives + 2,
+    };
+    assert_eq!(counts[0].1[routing], plus(rank0, 1, 4, 4 + N * reply_size));
+    assert_eq!(counts[1].1[routing], plus(rank1, 2, 4 + N * reply_size, 4));
+    for (routed, all) in &counts {
+        for (p, (a, b)) in routed.iter().zip(all).enumerate() {
+            if p != routing {
+                assert_eq!((*a, *b), (Counts::default(), Counts::default()), "part {p}");
+            }
+        }
+        assert_eq!(all[location], Counts::default());
+    }
+}
