@@ -141,6 +141,37 @@ def test_solid_fraction_holds_the_grains_volume(settling_serial):
     assert values.min() >= 0
 
 
+def test_traffic_is_counted_per_rank_and_part(settling_serial, settling_parallel):
+    """postProcessing/traffic holds, at each write time, each rank's communication per part of the step and CFD
+    step, then their maximum: on two ranks the routing and the averaging send messages and the location, the
+    closures and the fix's exchange none; the snapshots' gathers go from rank 1 to rank 0; on one rank nothing."""
+    def table(case):
+        path = case / "postProcessing" / "traffic" / "0" / "traffic.dat"
+        lines = path.read_text().splitlines()
+        names = lines[3].split()[1:]
+        rows = [line.split() for line in lines if not line.startswith("#")]
+        return names, rows
+    names, rows = table(settling_parallel[0])
+    assert names[:4] == ["time", "steps", "rank", "routing_messages"] and names[-1] == "heap_peak"
+    assert len(names) == 3 + 4 * 7 + 1 and all(len(r) == len(names) for r in rows)
+    assert [r[2] for r in rows] == ["0", "1", "max"] * 3 and [r[1] for r in rows[::3]] == ["100", "200", "300"]
+    col = {n: i for i, n in enumerate(names)}
+    last = {r[2]: {n: float(r[col[n]]) for n in names[3:]} for r in rows[-3:]}
+    for rank in ("0", "1"):
+        for part in ("routing", "averaging"):
+            assert last[rank][f"{part}_messages"] > 0 and last[rank][f"{part}_collectives"] > 0, (rank, part)
+        for part in ("location", "closures", "fix_exchange"):
+            assert all(last[rank][f"{part}_{c}"] == 0 for c in ("messages", "bytes_sent", "collectives")), part
+        assert last[rank]["heap_peak"] > 0
+    # the face exchanges are symmetric between the two ranks; the gathers go to rank 0
+    assert last["0"]["averaging_bytes_sent"] == last["1"]["averaging_bytes_received"] > 0
+    assert last["1"]["writing_bytes_sent"] > 0 and last["0"]["writing_messages"] == 0
+    assert all(last["max"][n] == max(last["0"][n], last["1"][n]) for n in names[3:])
+    _, serial = table(settling_serial)
+    assert [r[2] for r in serial] == ["0", "max"] * 3
+    assert all(float(v) == 0 for r in serial for v in r[3:-1])
+
+
 def test_timing_breakdown_is_written_at_write_times(settling_serial):
     """postProcessing/timing holds, at each write time, the cumulative wall seconds of each part of the step; they
     only grow, and together they are no more than the run's wall time."""
