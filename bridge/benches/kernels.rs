@@ -2,12 +2,12 @@
 //! Run on one core: `taskset -c 0 cargo bench --bench kernels` (or `scripts/bench`).
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use sedibridge::averaging::{deposit, Smoother};
+use sedibridge::averaging::{deposit, DiffusionScheme, Smoother, Smoothing};
 use sedibridge::closures::{grain_forces, CellFlow, FluidAtCells, FluidProperties, Grains};
 use sedibridge::config::CouplingConfig;
 use sedibridge::mesh::{graded_box, structured_box, CellLocator, PolyMesh};
 use sedibridge::parallel::SerialComm;
-use sedibridge::testing::uniform;
+use sedibridge::testing::{exact_box_kernel, gaussian_fit, uniform, KernelFit};
 use std::hint::black_box;
 
 /// The per-grain loop of the coupled step (`closures::grain_forces`, what `step` calls) on sheet-flow-like grains:
@@ -148,19 +148,78 @@ fn location_and_deposition(c: &mut Criterion) {
     assert!(cells.iter().all(|&c| c >= 0));
 }
 
-/// Six implicit smoothing steps to b = 4d on the 576,000-cell Case 1 mesh (uniform cells here), from a bed-like
-/// solid fraction; scripts/bench-smoothing compares it with laplacianFoam on the same mesh.
+/// One unit deposited in cell `from` of a box of n cells of widths h (periodic along `periodic`), smoothed by `s`:
+/// its distance from the Gaussian, and the smoothing's operator applications and reductions.
+fn kernel_fit(
+    n: [usize; 3],
+    h: [f64; 3],
+    periodic: [bool; 3],
+    from: [usize; 3],
+    s: &Smoothing,
+) -> (KernelFit, u32, u32) {
+    let mesh = graded_box([vec![h[0]; n[0]], vec![h[1]; n[1]], vec![h[2]; n[2]]], [0.0; 3], periodic);
+    let source = from[0] + n[0] * (from[1] + n[1] * from[2]);
+    let mut phi = vec![0.0; mesh.n_cells()];
+    phi[source] = 1.0 / mesh.volumes()[source];
+    let report = Smoother::new(&mesh, s).unwrap().smooth(&mesh, &SerialComm, &mut phi).unwrap();
+    (gaussian_fit(n, h, periodic, from, s.bandwidth, &phi), report.applications, report.reductions)
+}
+
+/// The kernels of both schemes beside each other, printed with the timings: the L2 distance from the Gaussian of
+/// one deposit at b = 8 h on a uniform periodic 48^3 mesh, and at b = 4 d on the sheet-flow mesh's bed cells
+/// (0.4677 x 0.1389 x 0.54 mm, 24 x 64 x 20 of them) beside the exact diffusion kernel's there (closed form), with
+/// each smoothing's operator applications and global reductions (the tests assert these figures).
+fn print_kernel_distances() {
+    let schemes = |b: f64| {
+        [
+            ("Euler, 6 steps", Smoothing { scheme: DiffusionScheme::Euler, ..CouplingConfig::default().smoothing(b) }),
+            ("Chebyshev", Smoothing { scheme: DiffusionScheme::Chebyshev, ..CouplingConfig::default().smoothing(b) }),
+        ]
+    };
+    println!("smoothing kernels (diffusionTolerance 1e-4), L2 distance from the Gaussian exp(-r^2/b^2):");
+    let (n, h) = ([48; 3], [1.0; 3]);
+    for (name, s) in schemes(8.0) {
+        let (f, applications, reductions) = kernel_fit(n, h, [true; 3], [24; 3], &s);
+        println!(
+            "  uniform mesh, b = 8h, {name}: {:.4} (peak {:.2} x, width {:.4} b), {applications} operator \
+             applications, {reductions} reductions",
+            f.l2,
+            f.peak_ratio,
+            f.moment_width / 8.0
+        );
+    }
+    let (n, h, periodic, from) = ([24, 64, 20], [0.4677e-3, 0.1389e-3, 0.54e-3], [true, false, true], [12, 32, 10]);
+    let b = 4.0 * 0.27e-3;
+    let floor = gaussian_fit(n, h, periodic, from, b, &exact_box_kernel(n, h, periodic, from, b * b / 4.0)).l2;
+    println!("  sheet-flow mesh, b = 4d, the exact diffusion kernel on the mesh: {floor:.4}");
+    for (name, s) in schemes(b) {
+        let (f, applications, reductions) = kernel_fit(n, h, periodic, from, &s);
+        println!(
+            "  sheet-flow mesh, b = 4d, {name}: {:.4} ({:.2} x the exact kernel's), {applications} operator \
+             applications, {reductions} reductions",
+            f.l2,
+            f.l2 / floor
+        );
+    }
+}
+
+/// The smoothing to b = 4d on the 576,000-cell Case 1 mesh (uniform cells here), from a bed-like solid fraction,
+/// by six implicit steps (`Euler`; scripts/bench-smoothing compares it with laplacianFoam on the same mesh) and by
+/// the Chebyshev series; and on one rank's half of the Case 1 slab, by both.
 fn smoothing(c: &mut Criterion) {
+    print_kernel_distances();
     let n = [80, 180, 40];
     let h = 0.4676e-3;
     let mesh = structured_box(n, h, [0.0; 3], [false; 3]);
     let mut rnd = uniform(3);
     let phi0: Vec<f64> = mesh.centres().iter().map(|x| if x[1] < 60.0 * h { 0.6 * rnd() } else { 0.0 }).collect();
+    let with = |scheme: DiffusionScheme| Smoothing { scheme, ..CouplingConfig::default().smoothing(4.0 * 0.27e-3) };
     let mut g = c.benchmark_group("smoothing");
     g.sample_size(10);
+    let four: Vec<Vec<f64>> = (0..4).map(|k| phi0.iter().map(|v| v * (1.0 + k as f64)).collect()).collect();
     {
-        // The coupling's averaging as a case has it by default (6 steps), at b = 4 d.
-        let s = CouplingConfig::default().smoothing(4.0 * 0.27e-3);
+        // The coupling's averaging by backward Euler (6 steps, the keyword's default), at b = 4 d.
+        let s = with(DiffusionScheme::Euler);
         let steps = s.steps;
         let mut smoother = Smoother::new(&mesh, &s).unwrap();
         g.bench_with_input(BenchmarkId::new("576k cells, b = 4d", steps), &steps, |b, _| {
@@ -170,7 +229,6 @@ fn smoothing(c: &mut Criterion) {
             })
         });
         // Four fields (a coupling step's eps_s and U_s): one after the other (the baseline), and together.
-        let four: Vec<Vec<f64>> = (0..4).map(|k| phi0.iter().map(|v| v * (1.0 + k as f64)).collect()).collect();
         g.bench_function("576k cells, b = 4d, 4 fields one by one", |b| {
             b.iter(|| {
                 let mut fields = four.clone();
@@ -187,6 +245,29 @@ fn smoothing(c: &mut Criterion) {
             })
         });
     }
+    {
+        // The same by the Chebyshev series (its degree is the benchmark's parameter).
+        let mut smoother = Smoother::new(&mesh, &with(DiffusionScheme::Chebyshev)).unwrap();
+        smoother.smooth(&mesh, &SerialComm, &mut phi0.clone()).unwrap();
+        let degree = smoother.chebyshev_degree().unwrap();
+        g.bench_with_input(BenchmarkId::new("576k cells, b = 4d, Chebyshev", degree), &degree, |b, _| {
+            b.iter(|| {
+                let mut phi = phi0.clone();
+                smoother.smooth(&mesh, &SerialComm, &mut phi).unwrap()
+            })
+        });
+        g.bench_with_input(
+            BenchmarkId::new("576k cells, b = 4d, 4 fields together, Chebyshev", degree),
+            &degree,
+            |b, _| {
+                b.iter(|| {
+                    let mut fields = four.clone();
+                    let mut views: Vec<&mut [f64]> = fields.iter_mut().map(|f| f.as_mut_slice()).collect();
+                    smoother.smooth_many(&mesh, &SerialComm, &mut views).unwrap();
+                })
+            },
+        );
+    }
     // One rank's half of scripts/bench-coupling's Case 1 slab: 40 x 180 x 8 cells, 0.468 mm x graded y x 0.54 mm,
     // y as blockMesh's simpleGrading (1 ((0.1 0.3 1) (0.9 0.7 8)) 1) over 75 mm (54 uniform cells of 0.139 mm, then
     // 126 growing to 8 times the first), the bed's deposits in the lowest 4.4 mm; x periodic as the slab's halves
@@ -202,15 +283,26 @@ fn smoothing(c: &mut Criterion) {
     let mut rnd = uniform(5);
     let bed: Vec<f64> = slab.centres().iter().map(|x| if x[1] < 4.4e-3 { 0.6 * rnd() } else { 0.0 }).collect();
     let four: Vec<Vec<f64>> = (0..4).map(|k| bed.iter().map(|v| v * (1.0 + k as f64)).collect()).collect();
-    let s = CouplingConfig::default().smoothing(4.0 * 0.27e-3);
-    let mut smoother = Smoother::new(&slab, &s).unwrap();
-    g.bench_function("Case 1 slab, one rank (57,600 cells), b = 4d, 4 fields together", |b| {
-        b.iter(|| {
-            let mut fields = four.clone();
-            let mut views: Vec<&mut [f64]> = fields.iter_mut().map(|f| f.as_mut_slice()).collect();
-            smoother.smooth_many(&slab, &SerialComm, &mut views).unwrap()
-        })
-    });
+    for (name, scheme) in [
+        ("Case 1 slab, one rank (57,600 cells), b = 4d, 4 fields together", DiffusionScheme::Euler),
+        ("Case 1 slab, one rank (57,600 cells), b = 4d, 4 fields together, Chebyshev", DiffusionScheme::Chebyshev),
+    ] {
+        let mut smoother = Smoother::new(&slab, &with(scheme)).unwrap();
+        let mut fields = four.clone();
+        let mut views: Vec<&mut [f64]> = fields.iter_mut().map(|f| f.as_mut_slice()).collect();
+        let report = smoother.smooth_many(&slab, &SerialComm, &mut views).unwrap();
+        println!(
+            "{name}: {} cells solved, {} operator applications, {} reductions, iterations {:?}",
+            report.cells_solved, report.applications, report.reductions, report.iterations
+        );
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let mut fields = four.clone();
+                let mut views: Vec<&mut [f64]> = fields.iter_mut().map(|f| f.as_mut_slice()).collect();
+                smoother.smooth_many(&slab, &SerialComm, &mut views).unwrap()
+            })
+        });
+    }
     g.finish();
 }
 

@@ -1,5 +1,5 @@
 //! The MPI halo in production form: a mesh split between two MPI ranks (started by mpirun from this test),
-//! smoothed through `MpiComm`, against the serial smoothing of the whole mesh.
+//! smoothed through `MpiComm` by both schemes, against the serial smoothing of the whole mesh.
 
 use sedibridge::averaging::{Smoother, Smoothing};
 use sedibridge::mesh::{decompose, structured_box};
@@ -41,23 +41,34 @@ fn rank_main() {
     // cyclic in x and z; split along x so that the cyclic x faces cross between the ranks too
     let rank_of: Vec<i32> = mesh.centres().iter().map(|c| (c[0] > 5.0 * h) as i32).collect();
     let phi0: Vec<f64> = (0..mesh.n_cells()).map(|i| if i % 7 == 0 { (i % 13) as f64 } else { 0.0 }).collect();
-    let s = Smoothing::isotropic(3.0 * h, 6, 1e-12);
-    let mut serial = phi0.clone();
-    Smoother::new(&mesh, &s).unwrap().smooth(&mesh, &SerialComm, &mut serial).unwrap();
-
     let parts = decompose(&mesh, &rank_of, 2);
     let (part, ids) = &parts[rank as usize];
     let halo = MpiComm::new(world.duplicate());
-    let mut phi: Vec<f64> = ids.iter().map(|&c| phi0[c]).collect();
-    Smoother::new(part, &s).unwrap().smooth(part, &halo, &mut phi).unwrap();
+    // both schemes: backward Euler, and the Chebyshev series (whose bound of the spectrum is the ranks' maximum)
+    for s in [Smoothing::isotropic(3.0 * h, 6, 1e-12), Smoothing::chebyshev(3.0 * h, 1e-12)] {
+        let mut serial = phi0.clone();
+        Smoother::new(&mesh, &s).unwrap().smooth(&mesh, &SerialComm, &mut serial).unwrap();
+        let mut phi: Vec<f64> = ids.iter().map(|&c| phi0[c]).collect();
+        Smoother::new(part, &s).unwrap().smooth(part, &halo, &mut phi).unwrap();
 
-    let local_total: f64 = phi.iter().zip(part.volumes()).map(|(p, v)| p * v).sum();
-    let total = halo.sum(local_total);
-    let before: f64 = phi0.iter().zip(mesh.volumes()).map(|(p, v)| p * v).sum();
-    assert!((total - before).abs() <= 1e-12 * before, "rank {rank}: total {total}, before {before}");
-    let peak = serial.iter().cloned().fold(0.0, f64::max);
-    for (k, &c) in ids.iter().enumerate() {
-        assert!((phi[k] - serial[c]).abs() < 1e-9 * peak, "rank {rank}, cell {c}: {} vs {}", phi[k], serial[c]);
+        let local_total: f64 = phi.iter().zip(part.volumes()).map(|(p, v)| p * v).sum();
+        let total = halo.sum(local_total);
+        let before: f64 = phi0.iter().zip(mesh.volumes()).map(|(p, v)| p * v).sum();
+        assert!(
+            (total - before).abs() <= 1e-12 * before,
+            "rank {rank}, {:?}: total {total}, before {before}",
+            s.scheme
+        );
+        let peak = serial.iter().cloned().fold(0.0, f64::max);
+        for (k, &c) in ids.iter().enumerate() {
+            assert!(
+                (phi[k] - serial[c]).abs() < 1e-9 * peak,
+                "rank {rank}, {:?}, cell {c}: {} vs {}",
+                s.scheme,
+                phi[k],
+                serial[c]
+            );
+        }
     }
     println!("rank {rank}: {} cells, {} processor faces; rank checks passed", part.n_cells(), part.n_processor_faces());
 }

@@ -19,34 +19,73 @@
 //! Backward Euler keeps the second moment of the kernel exactly, sqrt(2/3 <r^2>) = b, for any n; fewer steps
 //! concentrate the kernel (a higher peak) and give it heavier, exponential tails.
 
+mod chebyshev;
 mod deposit;
 mod operator;
 mod preconditioner;
 mod region;
 mod solve;
 
+pub use chebyshev::MAX_DEGREE;
 pub use deposit::{deposit, deposit_vector, fluid_fraction};
 
 use crate::error::{BridgeError, Result};
 use crate::mesh::MeshGraph;
 use crate::parallel::Comm;
+use chebyshev::{gershgorin, series_steps, target_error, Series};
 use operator::{normal_coefficient, MeshDiffusion, Operator};
 use region::{region_layers, region_tail, LAYERS_MARGIN};
 use solve::{implicit_steps, Solve, Work};
+
+/// How the smoothing goes from tau = 0 to b^2 / 4: the `diffusionScheme` keyword of `constant/cloudProperties`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DiffusionScheme {
+    /// `Euler`: `diffusionSteps` backward-Euler steps (implicit, as OpenFOAM's `Euler` ddtScheme), each solved by
+    /// line-preconditioned conjugate gradients to `diffusionTolerance`.
+    Euler,
+    /// `Chebyshev`: the exact diffusion kernel on the mesh, exp(−tau A), as a Chebyshev polynomial of the operator
+    /// whose error is below 1e-3 of `diffusionTolerance` (module `chebyshev`); `diffusionSteps` is not used.
+    Chebyshev,
+}
+
+impl DiffusionScheme {
+    pub const ALL: [DiffusionScheme; 2] = [DiffusionScheme::Euler, DiffusionScheme::Chebyshev];
+
+    /// The name used in `constant/cloudProperties`.
+    pub fn name(self) -> &'static str {
+        match self {
+            DiffusionScheme::Euler => "Euler",
+            DiffusionScheme::Chebyshev => "Chebyshev",
+        }
+    }
+}
+
+impl std::str::FromStr for DiffusionScheme {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        DiffusionScheme::ALL.into_iter().find(|d| d.name() == s).ok_or_else(|| {
+            let known: Vec<&str> = DiffusionScheme::ALL.iter().map(|d| d.name()).collect();
+            format!("unknown diffusion scheme '{s}' (known: {})", known.join(", "))
+        })
+    }
+}
 
 /// Settings of the smoothing, from `constant/cloudProperties`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Smoothing {
     /// `diffusionBandWidth` b (m); 0 gives PCM.
     pub bandwidth: f64,
-    /// `diffusionSteps` n, the number of backward-Euler steps to tau = b^2 / 4.
+    /// `diffusionScheme`.
+    pub scheme: DiffusionScheme,
+    /// `diffusionSteps` n, the number of backward-Euler steps to tau = b^2 / 4 (`Euler` only).
     pub steps: u32,
     /// `smoothDirection` D, a symmetric tensor (row-major); the unit tensor smooths isotropically, a zero
     /// eigenvalue stops smoothing along its direction.
     pub tensor: [[f64; 3]; 3],
-    /// Convergence of each implicit step: OpenFOAM's normalised residual (as `tolerance` in fvSolution).
+    /// `Euler`: convergence of each implicit step, OpenFOAM's normalised residual (as `tolerance` in fvSolution).
+    /// `Chebyshev`: the series' error is below 1e-3 of it.
     pub tolerance: f64,
-    /// Most conjugate-gradient iterations per step.
+    /// Most conjugate-gradient iterations per step (`Euler`).
     pub max_iterations: u32,
 }
 
@@ -55,16 +94,23 @@ pub struct Smoothing {
 pub const MAX_ITERATIONS: u32 = 1000;
 
 impl Smoothing {
-    /// Isotropic smoothing of bandwidth `bandwidth` (m) in `steps` steps, each converged to `tolerance`. (The
-    /// coupling's defaults are those of `constant/cloudProperties`, in `CouplingConfig`.)
+    /// Isotropic smoothing of bandwidth `bandwidth` (m) in `steps` backward-Euler steps, each converged to
+    /// `tolerance`. (The coupling's defaults are those of `constant/cloudProperties`, in `CouplingConfig`.)
     pub fn isotropic(bandwidth: f64, steps: u32, tolerance: f64) -> Self {
         Smoothing {
             bandwidth,
+            scheme: DiffusionScheme::Euler,
             steps,
             tensor: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
             tolerance,
             max_iterations: MAX_ITERATIONS,
         }
+    }
+
+    /// Isotropic smoothing of bandwidth `bandwidth` (m) by the Chebyshev series of the exact kernel, its error
+    /// below 1e-3 of `tolerance`.
+    pub fn chebyshev(bandwidth: f64, tolerance: f64) -> Self {
+        Smoothing { scheme: DiffusionScheme::Chebyshev, ..Smoothing::isotropic(bandwidth, 6, tolerance) }
     }
 }
 
@@ -72,36 +118,57 @@ impl Smoothing {
 ///
 /// Smoothing spreads each deposit over a few bandwidths only: cells far from every particle receive nothing
 /// measurable. So each call solves on the region of the cells within K face layers of a non-zero value (and of
-/// the processor faces, whose other side may hold particles), with zero flux at its border. K bounds the layers
-/// beyond which the steps leave less than [`region_tail`] of the mass ([`region_layers`]); if the
-/// region's outermost layer still holds more than that, K is doubled and the smoothing redone. Beyond the region
+/// the processor faces, whose other side may hold particles), with zero flux at its border; beyond the region
 /// the field stays exactly zero. When the region would cover more than three quarters of the mesh, or the mesh has
 /// fewer than REGION_MIN_CELLS cells, the whole mesh is solved.
+///
+/// `Euler`: K bounds the layers beyond which the steps leave less than [`region_tail`] of the mass
+/// ([`region_layers`]), and then is learned from the last call; if the region's outermost layer still holds more
+/// than the tail, K is doubled and the smoothing redone. `Chebyshev`: K is the series' degree m, the layers a
+/// degree-m polynomial of the operator reaches: the region's result is the whole mesh's (to round-off), and the
+/// smoothing keeps no state between calls. Its series is made at the first smoothing, from all ranks' cells (one
+/// maximum and one sum over the ranks); a smoothing itself makes no global reduction.
 pub struct Smoother {
+    scheme: DiffusionScheme,
+    /// false for a zero bandwidth (PCM) or a mesh without faces: a smoothing leaves the fields as they are
+    active: bool,
     steps: u32,
     tolerance: f64,
     max_iterations: u32,
+    /// `Euler`: the bound of the layers; `Chebyshev`: the series' degree, once made
     layers: u32,
     mesh: MeshDiffusion,
     full: Operator,
     region: Operator,
     /// the layers the last smoothing on a region needed: where its kernels' mass fell below LAYERS_MARGIN times
-    /// the tail (the bound `layers` is about 1.5 times too many on the sheet-flow meshes)
+    /// the tail (the bound `layers` is about 1.5 times too many on the sheet-flow meshes); `Euler` only
     layers_needed: Option<u32>,
     /// the seeds and layers of the last region, and whether it was used (false: the whole mesh was solved)
     last_region: Option<(Vec<u32>, u32, bool)>,
     work: Work,
+    /// `Chebyshev`: tau = b^2 / 4, this rank's Gershgorin bound of the operator, and the series once made
+    tau: f64,
+    gershgorin: f64,
+    series: Option<Series>,
 }
 
 /// What a smoothing did.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct SmoothingReport {
-    /// Conjugate-gradient iterations of each step.
+    /// Conjugate-gradient iterations of each step (`Euler`; none for `Chebyshev`).
     pub iterations: Vec<u32>,
-    /// Final normalised residual of each step.
+    /// Final normalised residual of each step (`Euler`).
     pub residuals: Vec<f64>,
     /// Cells the steps were solved on (the region around the particles, or the whole mesh).
     pub cells_solved: usize,
+    /// Passes over the operator's faces, summed over the groups of up to eight fields solved together: `Euler`,
+    /// the conjugate-gradient iterations plus two a step (the initial residual, the flux update), each iteration
+    /// with a line-preconditioner solve besides; `Chebyshev`, the series' degree.
+    pub applications: u32,
+    /// Global reductions (sums over the ranks) of the steps and of checking their region, besides those that find
+    /// the region (a few, for either scheme): `Euler`, two a conjugate-gradient iteration, two a step and three a
+    /// call; `Chebyshev`, none.
+    pub reductions: u32,
 }
 
 impl Smoother {
@@ -114,7 +181,8 @@ impl Smoother {
         if !(s.bandwidth.is_finite() && s.bandwidth >= 0.0) {
             return Err(err("diffusionBandWidth", format!("{} m is not a non-negative length", s.bandwidth)));
         }
-        if s.bandwidth > 0.0 && s.steps == 0 {
+        let euler = s.scheme == DiffusionScheme::Euler;
+        if euler && s.bandwidth > 0.0 && s.steps == 0 {
             return Err(err("diffusionSteps", "must be at least 1 for a non-zero bandwidth".into()));
         }
         let t = &s.tensor;
@@ -134,36 +202,103 @@ impl Smoother {
                 format!("gives a negative diffusivity across face {k}: not positive semi-definite"),
             ));
         }
-        let dtau = if s.bandwidth > 0.0 { s.bandwidth * s.bandwidth / 4.0 / s.steps as f64 } else { 0.0 };
         let n = mesh.n_cells();
-        let diffusion = MeshDiffusion::new(mesh, &a, &a_proc, dtau);
-        let mut full = Operator::default();
-        full.restrict(&diffusion, &(0..n as u32).collect::<Vec<_>>(), |_| true);
-        let layers = region_layers(&diffusion, s.steps, region_tail(s.tolerance));
-        Ok(Smoother {
-            steps: if dtau > 0.0 { s.steps } else { 0 },
+        let tau = s.bandwidth * s.bandwidth / 4.0;
+        let mut smoother = Smoother {
+            scheme: s.scheme,
+            active: tau > 0.0,
+            steps: s.steps,
             tolerance: s.tolerance,
             max_iterations: s.max_iterations,
-            layers,
-            mesh: diffusion,
-            full,
+            layers: 0,
+            mesh: MeshDiffusion::default(),
+            full: Operator::default(),
             region: Operator::default(),
             layers_needed: None,
             last_region: None,
             work: Work::default(),
-        })
+            tau,
+            gershgorin: 0.0,
+            series: None,
+        };
+        if euler {
+            let dtau = if tau > 0.0 { tau / s.steps as f64 } else { 0.0 };
+            smoother.mesh = MeshDiffusion::new(mesh, &a, &a_proc, dtau);
+            smoother.full.restrict(&smoother.mesh, &(0..n as u32).collect::<Vec<_>>(), |_| true, true);
+            smoother.layers = region_layers(&smoother.mesh, s.steps, region_tail(s.tolerance));
+        } else {
+            // The faces' coefficients become (2 / lambda_max) a_f when the series is made, from all ranks' bound.
+            smoother.mesh = MeshDiffusion::new(mesh, &a, &a_proc, 1.0);
+            smoother.gershgorin = gershgorin(mesh, &a, &a_proc);
+            // This rank's series, as a check before the run: the mesh-wide one is made at the first smoothing.
+            if smoother.active && smoother.gershgorin > 0.0 {
+                let volumes = mesh.volumes();
+                let min_volume = volumes.iter().cloned().fold(f64::INFINITY, f64::min);
+                let target = target_error(s.tolerance, volumes.iter().sum(), min_volume);
+                smoother.make_series(smoother.gershgorin, target)?;
+                smoother.series = None;
+            }
+        }
+        Ok(smoother)
+    }
+
+    /// The Chebyshev series for the bound `lambda_max` and error `target`, or the error that it needs too high a
+    /// degree.
+    fn make_series(&mut self, lambda_max: f64, target: f64) -> Result<()> {
+        let series = Series::new(self.tau, lambda_max, target).ok_or_else(|| BridgeError::Dictionary {
+            file: crate::error::CLOUD_PROPERTIES.into(),
+            entry: "diffusionScheme".into(),
+            message: format!(
+                "Chebyshev: the kernel of bandwidth {:e} m on this mesh (tau lambda_max / 2 = {:.3e}) needs a \
+                 series of degree above {MAX_DEGREE}; use Euler, or a smaller diffusionBandWidth",
+                2.0 * self.tau.sqrt(),
+                0.5 * self.tau * lambda_max
+            ),
+        })?;
+        self.series = Some(series);
+        Ok(())
+    }
+
+    /// The Chebyshev series from all ranks' cells, and the operators it needs. Collective.
+    fn prepare_series(&mut self, comm: &dyn Comm) -> Result<()> {
+        let volumes = &self.mesh.volume;
+        let mut most = [self.gershgorin, 1.0 / volumes.iter().cloned().fold(f64::INFINITY, f64::min)];
+        comm.max_many(&mut most);
+        let total_volume = comm.sum(volumes.iter().sum());
+        if most[0] == 0.0 {
+            // no faces anywhere: nothing moves
+            self.active = false;
+            return Ok(());
+        }
+        self.make_series(most[0], target_error(self.tolerance, total_volume, 1.0 / most[1]))?;
+        let series = self.series.as_ref().expect("made above");
+        self.mesh.scale(series.scale);
+        self.layers = series.degree();
+        let n = self.mesh.volume.len();
+        self.full.restrict(&self.mesh, &(0..n as u32).collect::<Vec<_>>(), |_| true, false);
+        Ok(())
     }
 
     /// The face layers the next smoothing on a region starts from, as the last one found them (None: the bound).
-    /// It is the smoothing's only state between calls: a restart that sets it back with
-    /// [`resume_layers`](Self::resume_layers) smooths exactly as the uninterrupted run.
+    /// It is the smoothing's only state between calls (`Euler`; `Chebyshev` keeps none, and this is None): a
+    /// restart that sets it back with [`resume_layers`](Self::resume_layers) smooths exactly as the uninterrupted
+    /// run.
     pub fn layers_needed(&self) -> Option<u32> {
         self.layers_needed
     }
 
-    /// Start the next smoothing from these layers (see [`layers_needed`](Self::layers_needed)).
+    /// Start the next smoothing from these layers (see [`layers_needed`](Self::layers_needed)); `Chebyshev`
+    /// ignores them.
     pub fn resume_layers(&mut self, layers: Option<u32>) {
-        self.layers_needed = layers.map(|l| l.clamp(1, self.layers.max(1)));
+        if self.scheme == DiffusionScheme::Euler {
+            self.layers_needed = layers.map(|l| l.clamp(1, self.layers.max(1)));
+        }
+    }
+
+    /// The series' degree, the operator applications of one `Chebyshev` smoothing (None before the first
+    /// smoothing has made it, and for `Euler`).
+    pub fn chebyshev_degree(&self) -> Option<u32> {
+        self.series.as_ref().map(|s| s.degree())
     }
 
     /// Smooth a cell field in place (an intensive quantity: per unit volume). Returns the iterations, residuals
@@ -173,9 +308,9 @@ impl Smoother {
     }
 
     /// Smooth several cell fields at once, each as [`smooth`](Self::smooth) would: one conjugate-gradient solve
-    /// per step for up to eight of them, so that the operator is read once per iteration for every field (the
-    /// solve is bound by memory traffic). The region is the one around all fields' non-zero values. The report
-    /// gives, per step, the iterations of the slowest field and the largest final residual.
+    /// per step (or one series) for up to eight of them, so that the operator is read once per iteration for every
+    /// field (the smoothing is bound by memory traffic). The region is the one around all fields' non-zero values.
+    /// The report gives, per step, the iterations of the slowest field and the largest final residual.
     pub fn smooth_many(
         &mut self,
         mesh: &MeshGraph,
@@ -190,7 +325,8 @@ impl Smoother {
     /// An `alongside` field is so smoothed exactly where the kernels of `fields`' deposits reach (to the
     /// region's tail) and is meant to be read there only: sampling a cell field through the kernel at the
     /// deposits, as the particles' pressure gradient is. The smoothing is self-adjoint on the region as on the
-    /// mesh, so that sum_c V_c phi_c (S g)_c = sum_c V_c (S phi)_c g_c holds to the solver's tolerance.
+    /// mesh, so that sum_c V_c phi_c (S g)_c = sum_c V_c (S phi)_c g_c holds to the solver's tolerance (`Euler`)
+    /// or to round-off (`Chebyshev`: a polynomial of the self-adjoint operator).
     pub fn smooth_alongside(
         &mut self,
         mesh: &MeshGraph,
@@ -200,7 +336,7 @@ impl Smoother {
     ) -> Result<SmoothingReport> {
         let n = mesh.n_cells();
         for phi in fields.iter().chain(alongside.iter()) {
-            if phi.len() != n || self.full.n() != n {
+            if phi.len() != n || self.mesh.volume.len() != n {
                 return Err(BridgeError::usage(format!("smooth: {} values for {n} cells", phi.len())));
             }
             if let Some(i) = phi.iter().position(|v| !v.is_finite()) {
@@ -208,8 +344,23 @@ impl Smoother {
             }
         }
         let deposits = fields.len();
-        if self.steps == 0 || deposits + alongside.len() == 0 {
+        if !self.active || deposits + alongside.len() == 0 {
             return Ok(SmoothingReport::default());
+        }
+        if self.scheme == DiffusionScheme::Chebyshev {
+            if self.series.is_none() {
+                self.prepare_series(comm)?;
+                if !self.active {
+                    return Ok(SmoothingReport::default());
+                }
+            }
+            let use_region = self.build_region(mesh, comm, |c| fields.iter().any(|phi| phi[c] != 0.0), self.layers);
+            let op = if use_region { &self.region } else { &self.full };
+            let mut solved = gather(op, fields, alongside);
+            let series = self.series.as_ref().expect("made above");
+            let report = series_steps(op, &mut self.work, mesh, comm, series, &mut solved);
+            scatter(op, use_region, &solved, fields, alongside);
+            return Ok(report);
         }
         // OpenFOAM's residual normalisation refers to the mean over the whole mesh, however many cells are solved.
         let n_total = comm.sum(n as f64);
@@ -222,11 +373,7 @@ impl Smoother {
             let w = &mut self.work;
             let cells = &op.cells;
             // Every field on the solved cells.
-            let mut solved: Vec<Vec<f64>> = fields
-                .iter()
-                .chain(alongside.iter())
-                .map(|phi| cells.iter().map(|&c| phi[c as usize]).collect())
-                .collect();
+            let mut solved = gather(op, fields, alongside);
             let region_volume: f64 = op.volume.iter().sum();
             let solve = Solve {
                 n_total,
@@ -234,7 +381,9 @@ impl Smoother {
                 tolerance: self.tolerance,
                 max_iterations: self.max_iterations,
             };
-            let report = implicit_steps(op, w, mesh, comm, &solve, self.steps, &mut solved)?;
+            let mut report = implicit_steps(op, w, mesh, comm, &solve, self.steps, &mut solved)?;
+            // the mesh's cell count, the volume outside the region, the mass by layer (below)
+            report.reductions += 3;
             // Each deposited field's mass by face layer from the deposits (all in layer 0 for a whole-mesh solve):
             // how much reached the region's outermost layer, and in which layer it fell below the tail.
             let n_layers = layers as usize + 1;
@@ -257,17 +406,7 @@ impl Smoother {
                     .map(|l| l.clamp(1, self.layers));
             }
             if (0..deposits).all(|j| edge[j] <= tail * total[j]) {
-                let write = |phi: &mut [f64], values: &[f64]| {
-                    if use_region {
-                        phi.iter_mut().for_each(|v| *v = 0.0);
-                    }
-                    for (&c, v) in cells.iter().zip(values) {
-                        phi[c as usize] = *v;
-                    }
-                };
-                let (of_fields, of_alongside) = solved.split_at(deposits);
-                fields.iter_mut().zip(of_fields).for_each(|(phi, values)| write(phi, values));
-                alongside.iter_mut().zip(of_alongside).for_each(|(phi, values)| write(phi, values));
+                scatter(op, use_region, &solved, fields, alongside);
                 return Ok(report);
             }
             layers *= 2;
@@ -283,6 +422,31 @@ impl Smoother {
             *v = [components[0][i], components[1][i], components[2][i]];
         }
         Ok(())
+    }
+}
+
+/// Every field's values on the operator's cells.
+fn gather(op: &Operator, fields: &[&mut [f64]], alongside: &[&mut [f64]]) -> Vec<Vec<f64>> {
+    fields.iter().chain(alongside.iter()).map(|phi| op.cells.iter().map(|&c| phi[c as usize]).collect()).collect()
+}
+
+/// The smoothed values back into the fields (`solved`: those of `fields`, then of `alongside`), zero beyond a
+/// region.
+fn scatter(
+    op: &Operator,
+    use_region: bool,
+    solved: &[Vec<f64>],
+    fields: &mut [&mut [f64]],
+    alongside: &mut [&mut [f64]],
+) {
+    let all = fields.iter_mut().map(|phi| &mut **phi).chain(alongside.iter_mut().map(|phi| &mut **phi));
+    for (phi, values) in all.zip(solved) {
+        if use_region {
+            phi.iter_mut().for_each(|v| *v = 0.0);
+        }
+        for (&c, v) in op.cells.iter().zip(values) {
+            phi[c as usize] = *v;
+        }
     }
 }
 

@@ -1,5 +1,5 @@
-//! What the smoothing solves with: the mesh's diffusion graph, and the implicit operator of one backward-Euler step
-//! on a set of cells, restricted from that graph.
+//! What the smoothing solves with: the mesh's diffusion graph, and its operator on a set of cells, restricted from
+//! that graph: the implicit operator of one backward-Euler step, or the Chebyshev scheme's walk.
 
 use super::preconditioner::Lines;
 use crate::geom::{Matrix3, Vector3};
@@ -52,6 +52,11 @@ impl MeshDiffusion {
             cell_faces,
         }
     }
+
+    /// Multiply every face's coefficient by `c`.
+    pub(super) fn scale(&mut self, c: f64) {
+        self.da.iter_mut().chain(self.da_proc.iter_mut()).for_each(|d| *d *= c);
+    }
 }
 
 /// The implicit operator M = V + dtau L of one backward-Euler step on a set of cells (the whole mesh, or the
@@ -73,14 +78,39 @@ pub(super) struct Operator {
     pub(super) proc_slot: Vec<u32>,
     /// V_i + dtau sum_f a_f
     pub(super) diag: Vec<f64>,
-    /// the preconditioner
+    /// the preconditioner (backward Euler)
     pub(super) lines: Lines,
+    /// the walk's rows (the Chebyshev scheme)
+    pub(super) rows: Rows,
+}
+
+/// The walk W = I − V^(−1) L of the Chebyshev scheme (its faces' coefficients are (2 / lambda_max) a_f, so that W
+/// is a stochastic matrix) by rows, for a gather over each cell's faces: W u_i = stay_i u_i + sum_f weight_f u_j
+/// + sum over its processor faces of proc_weight u_remote.
+#[derive(Default)]
+pub(super) struct Rows {
+    /// row i's entries at start[i]..start[i + 1]
+    pub(super) start: Vec<u32>,
+    /// the other cell of each of the row's faces, and da_f / V_i
+    pub(super) cell: Vec<u32>,
+    pub(super) weight: Vec<f64>,
+    /// 1 − (the row's weights and its processor faces')
+    pub(super) stay: Vec<f64>,
+    /// da_f / V_i at each of the operator's processor faces
+    pub(super) proc_weight: Vec<f64>,
 }
 
 impl Operator {
     /// The operator on the mesh cells `local` (in mesh order) of `mesh`, coupling the processor faces `f` for
-    /// which `coupled(f)`, renumbered along its lines.
-    pub(super) fn restrict(&mut self, mesh: &MeshDiffusion, local: &[u32], coupled: impl Fn(usize) -> bool) {
+    /// which `coupled(f)`: with its lines (backward Euler), renumbered along them, or else with the walk's rows
+    /// (Chebyshev), in the order of `local`.
+    pub(super) fn restrict(
+        &mut self,
+        mesh: &MeshDiffusion,
+        local: &[u32],
+        coupled: impl Fn(usize) -> bool,
+        lines: bool,
+    ) {
         const NONE: u32 = u32::MAX;
         let mut index = vec![NONE; mesh.volume.len()];
         for (i, &c) in local.iter().enumerate() {
@@ -113,7 +143,12 @@ impl Operator {
             }
         }
         // then line after line
-        let order = self.lines.build(&diag, &faces, &da);
+        let order = if lines {
+            self.lines.build(&diag, &faces, &da)
+        } else {
+            self.lines = Lines::default();
+            (0..local.len() as u32).collect()
+        };
         let mut renumbered = vec![0u32; order.len()];
         for (new, &old) in order.iter().enumerate() {
             renumbered[old as usize] = new as u32;
@@ -144,6 +179,50 @@ impl Operator {
             *slot += 1;
         }
         self.proc_cell.iter_mut().for_each(|c| *c = renumbered[*c as usize]);
+        if lines {
+            self.rows = Rows::default();
+        } else {
+            self.build_rows();
+        }
+    }
+
+    /// The walk's rows from the faces (the Chebyshev scheme).
+    fn build_rows(&mut self) {
+        let n = self.n();
+        let rows = &mut self.rows;
+        rows.start.clear();
+        rows.start.resize(n + 1, 0);
+        for [o, nb] in &self.faces {
+            rows.start[*o as usize + 1] += 1;
+            rows.start[*nb as usize + 1] += 1;
+        }
+        for i in 0..n {
+            rows.start[i + 1] += rows.start[i];
+        }
+        let mut fill = rows.start.clone();
+        let entries = rows.start[n] as usize;
+        rows.cell.clear();
+        rows.cell.resize(entries, 0);
+        rows.weight.clear();
+        rows.weight.resize(entries, 0.0);
+        rows.stay.clear();
+        rows.stay.resize(n, 1.0);
+        for ([o, nb], &d) in self.faces.iter().zip(&self.da) {
+            for (c, other) in [(*o, *nb), (*nb, *o)] {
+                let (c, slot) = (c as usize, &mut fill[c as usize]);
+                let w = d / self.volume[c];
+                rows.cell[*slot as usize] = other;
+                rows.weight[*slot as usize] = w;
+                rows.stay[c] -= w;
+                *slot += 1;
+            }
+        }
+        rows.proc_weight.clear();
+        for (&c, &d) in self.proc_cell.iter().zip(&self.da_proc) {
+            let w = d / self.volume[c as usize];
+            rows.proc_weight.push(w);
+            rows.stay[c as usize] -= w;
+        }
     }
 
     pub(super) fn n(&self) -> usize {

@@ -116,7 +116,8 @@ impl Smoother {
         w.halo.send.extend(d.proc_cell.iter().map(|&c| if w.layer[c as usize] != u32::MAX { 1.0 } else { 0.0 }));
         comm.exchange_faces(mesh, 1, &w.halo.send, &mut w.halo.received);
         let received = &w.halo.received;
-        self.region.restrict(d, &local, |f| received[f] == 1.0);
+        let lines = self.scheme == super::DiffusionScheme::Euler;
+        self.region.restrict(d, &local, |f| received[f] == 1.0, lines);
         true
     }
 }

@@ -1,5 +1,6 @@
-//! The implicit steps of a smoothing: the conjugate-gradient solve of each step, its conservative flux update,
-//! and the exchanges across processor faces they need, for up to MAX_FIELDS_TOGETHER interleaved fields.
+//! The implicit steps of a smoothing: the conjugate-gradient solve of each step, its conservative flux update
+//! (the Chebyshev scheme's last step too), and the exchanges across processor faces they need, for up to
+//! MAX_FIELDS_TOGETHER interleaved fields.
 
 use super::operator::Operator;
 use super::SmoothingReport;
@@ -8,21 +9,21 @@ use crate::mesh::MeshGraph;
 use crate::parallel::Comm;
 
 /// Fields solved together at most: the kernels are compiled for 1 to 8 interleaved fields.
-const MAX_FIELDS_TOGETHER: usize = 8;
+pub(super) const MAX_FIELDS_TOGETHER: usize = 8;
 
 /// The smoothing's working vectors, kept by the [`Smoother`](super::Smoother) so that its calls reuse their
 /// allocations.
 #[derive(Default)]
 pub(super) struct Work {
     // The vectors interleave the fields solved together: value j of cell i at k i + j.
-    x: Vec<f64>,
+    pub(super) x: Vec<f64>,
     r: Vec<f64>,
     z: Vec<f64>,
-    p: Vec<f64>,
+    pub(super) p: Vec<f64>,
     q: Vec<f64>,
     pub(super) halo: HaloBuffers,
     /// the field on the region, and its cells' distance (in face layers) from the particles
-    region_phi: Vec<f64>,
+    pub(super) region_phi: Vec<f64>,
     pub(super) layer: Vec<u32>,
 }
 
@@ -33,7 +34,7 @@ pub(super) struct HaloBuffers {
     /// what the face exchange receives at all of the mesh's processor faces
     pub(super) received: Vec<f64>,
     /// the neighbours' values at the operator's processor faces, K interleaved fields
-    recv: Vec<f64>,
+    pub(super) recv: Vec<f64>,
 }
 
 /// What every implicit step of a smoothing shares: the mesh-wide cell count and the volume outside the solved
@@ -61,14 +62,7 @@ pub(super) fn implicit_steps(
     let mut report = SmoothingReport { cells_solved: m, ..SmoothingReport::default() };
     for together in solved.chunks_mut(MAX_FIELDS_TOGETHER) {
         let k = together.len();
-        // interleaved: value j of cell i at k i + j
-        w.region_phi.clear();
-        w.region_phi.resize(m * k, 0.0);
-        for (j, phi) in together.iter().enumerate() {
-            for (i, v) in phi.iter().enumerate() {
-                w.region_phi[k * i + j] = *v;
-            }
-        }
+        interleave(together, &mut w.region_phi);
         for step in 0..steps as usize {
             let (it, res) = match k {
                 1 => implicit_step::<1>(op, w, mesh, comm, solve),
@@ -80,6 +74,10 @@ pub(super) fn implicit_steps(
                 7 => implicit_step::<7>(op, w, mesh, comm, solve),
                 _ => implicit_step::<8>(op, w, mesh, comm, solve),
             }?;
+            // the initial residual's and each iteration's pass over the operator, and the flux update's; the mean,
+            // the initial residual's reduction and two an iteration
+            report.applications += it + 2;
+            report.reductions += 2 * it + 2;
             if step < report.iterations.len() {
                 report.iterations[step] = report.iterations[step].max(it);
                 report.residuals[step] = report.residuals[step].max(res);
@@ -88,13 +86,31 @@ pub(super) fn implicit_steps(
                 report.residuals.push(res);
             }
         }
-        for (j, phi) in together.iter_mut().enumerate() {
-            for (i, v) in phi.iter_mut().enumerate() {
-                *v = w.region_phi[k * i + j];
-            }
-        }
+        deinterleave(&w.region_phi, together);
     }
     Ok(report)
+}
+
+/// The fields `together` interleaved into `out`: value j of cell i at k i + j.
+pub(super) fn interleave(together: &[Vec<f64>], out: &mut Vec<f64>) {
+    let k = together.len();
+    out.clear();
+    out.resize(together.first().map_or(0, |f| f.len()) * k, 0.0);
+    for (j, phi) in together.iter().enumerate() {
+        for (i, v) in phi.iter().enumerate() {
+            out[k * i + j] = *v;
+        }
+    }
+}
+
+/// The interleaved fields of `from` back into `together`.
+pub(super) fn deinterleave(from: &[f64], together: &mut [Vec<f64>]) {
+    let k = together.len();
+    for (j, phi) in together.iter_mut().enumerate() {
+        for (i, v) in phi.iter_mut().enumerate() {
+            *v = from[k * i + j];
+        }
+    }
 }
 
 /// One backward-Euler step of K interleaved fields: solve, then the conservative update.
@@ -258,12 +274,14 @@ fn sum_over_ranks<const K: usize, const N: usize>(comm: &dyn Comm, parts: [[f64;
     std::array::from_fn(|i| std::array::from_fn(|j| flat[K * i + j]))
 }
 
-/// phi_i += 1 / V_i sum_f dtau a_f (x_j − x_i) for each interleaved field: the step in conservative flux form.
-fn flux_update<const K: usize>(op: &Operator, w: &mut Work, mesh: &MeshGraph, comm: &dyn Comm) {
+/// phi_i += 1 / V_i sum_f dtau a_f (x_j − x_i) for each interleaved field: the step in conservative flux form (the
+/// Chebyshev scheme's faces carry (2 / lambda_max) a_f instead of dtau a_f).
+pub(super) fn flux_update<const K: usize>(op: &Operator, w: &mut Work, mesh: &MeshGraph, comm: &dyn Comm) {
     let Work { x, q, halo: bufs, region_phi: phi, .. } = w;
     exchange::<K>(op, mesh, comm, x, bufs);
+    q.clear();
+    q.resize(x.len(), 0.0);
     let (x, q, phi) = (x.as_chunks::<K>().0, q.as_chunks_mut::<K>().0, phi.as_chunks_mut::<K>().0);
-    q.iter_mut().for_each(|v| *v = [0.0; K]);
     for ([o, n], &d) in op.faces.iter().zip(&op.da) {
         let (o, n) = (*o as usize, *n as usize);
         for j in 0..K {
@@ -289,7 +307,13 @@ fn flux_update<const K: usize>(op: &Operator, w: &mut Work, mesh: &MeshGraph, co
 /// processor faces) and receive the neighbours' values for those faces into `bufs.recv`, interleaved the same
 /// way, in one exchange. Every rank calls it, with or without processor faces, so that a [`Comm`] whose face
 /// exchanges synchronise all ranks (threads) works.
-fn exchange<const K: usize>(op: &Operator, mesh: &MeshGraph, comm: &dyn Comm, field: &[f64], bufs: &mut HaloBuffers) {
+pub(super) fn exchange<const K: usize>(
+    op: &Operator,
+    mesh: &MeshGraph,
+    comm: &dyn Comm,
+    field: &[f64],
+    bufs: &mut HaloBuffers,
+) {
     let all = mesh.n_processor_faces();
     let field = field.as_chunks::<K>().0;
     bufs.send.clear();

@@ -9,7 +9,7 @@
 //! [`CouplingConfig`] (with its field docs), its `Default`, the keyword table [`KEYWORDS`] (name, doc, default text)
 //! and each keyword's setter are generated. README.md's keyword table is checked against it by a unit test.
 
-use crate::averaging::Smoothing;
+use crate::averaging::{DiffusionScheme, Smoothing};
 use crate::closures::{ClosureSettings, DragModel};
 pub use crate::error::CLOUD_PROPERTIES;
 use crate::error::{BridgeError, Result};
@@ -190,19 +190,31 @@ schema! {
         default (None, "4 times the largest particle diameter"),
         "bandwidth in m of the averaging, 0 for PCM";
 
-    /// backward-Euler steps of the averaging; the default is that of SediFoam's example cases.
+    /// how the averaging reaches tau = b^2 / 4: `Chebyshev`, the exact diffusion kernel on the mesh exp(−tau A)
+    /// as a Chebyshev polynomial of the operator (within 1% (L2) of the Gaussian at b = 8 h on a uniform mesh, and
+    /// the mesh's own distance on the sheet-flow meshes), or `Euler`, `diffusionSteps` backward-Euler steps as
+    /// SediFoam (18% from the Gaussian with 6 steps). Both conserve each field to round-off.
+    diffusion_scheme: DiffusionScheme = "diffusionScheme", diffusion_scheme, default "Chebyshev",
+        "the averaging's scheme: Chebyshev (the exact diffusion kernel, by a Chebyshev series) or Euler \
+         (diffusionSteps backward-Euler steps)";
+
+    /// backward-Euler steps of the averaging (`diffusionScheme Euler`); the default is that of SediFoam's example
+    /// cases.
     diffusion_steps: u32 = "diffusionSteps", count(|n| (1..=10_000).contains(&n), "is not between 1 and 10000"),
         default "6",
         "backward-Euler steps of the averaging, at least 1";
 
-    /// convergence of each implicit step of the averaging, OpenFOAM's normalised residual (as `tolerance` in
-    /// fvSolution). The averaging conserves each field to round-off whatever the tolerance (its update is in flux
-    /// form); the tolerance sets how closely the kernel is the exact backward-Euler one, which itself departs from
-    /// a Gaussian by 18% (L2, 6 steps): the default is far below that, and costs a third less than 1e-6 on Case
-    /// 1's mesh.
+    /// `Euler`: convergence of each implicit step of the averaging, OpenFOAM's normalised residual (as `tolerance`
+    /// in fvSolution). The averaging conserves each field to round-off whatever the tolerance (its update is in
+    /// flux form); the tolerance sets how closely the kernel is the exact backward-Euler one, which itself departs
+    /// from a Gaussian by 18% (L2, 6 steps): the default is far below that, and costs a third less than 1e-6 on
+    /// Case 1's mesh. `Chebyshev`: the series' largest error on the operator's spectrum is at most 1e-3 of it
+    /// (less on meshes of more than a million smallest cells' volume), which keeps a non-negative field's
+    /// smoothed values above −tolerance times its largest value.
     diffusion_tolerance: f64 = "diffusionTolerance", scalar(|x| x > 0.0 && x <= 0.1, "is not in (0, 0.1]"),
         default "1e-4",
-        "normalised residual of each implicit step of the averaging, in (0, 0.1]";
+        "normalised residual of each implicit step of the averaging (Euler), 1e3 times the Chebyshev series' \
+         error, in (0, 0.1]";
 
     /// the averaging's diffusion tensor, row-major; the unit tensor is isotropic.
     smooth_direction: [[f64; 3]; 3] = "smoothDirection", tensor,
@@ -238,6 +250,7 @@ impl CouplingConfig {
     /// The averaging's settings, for bandwidth `bandwidth` (m).
     pub fn smoothing(&self, bandwidth: f64) -> Smoothing {
         Smoothing {
+            scheme: self.diffusion_scheme,
             tensor: self.smooth_direction,
             ..Smoothing::isotropic(bandwidth, self.diffusion_steps, self.diffusion_tolerance)
         }
@@ -277,7 +290,7 @@ impl CouplingConfig {
 
 /// The parsers of the schema's entries: each reads an entry's text (its tokens, separated by blanks).
 mod parse {
-    use super::{DragModel, Interpolation};
+    use super::{DiffusionScheme, DragModel, Interpolation};
 
     type Parsed<T> = std::result::Result<T, String>;
 
@@ -353,6 +366,11 @@ mod parse {
 
     /// A drag law by name.
     pub fn drag_model(v: &str) -> Parsed<DragModel> {
+        word(v)?.parse()
+    }
+
+    /// The averaging's scheme by name.
+    pub fn diffusion_scheme(v: &str) -> Parsed<DiffusionScheme> {
         word(v)?.parse()
     }
 
@@ -449,6 +467,20 @@ mod tests {
         assert_eq!(c.diffusion_bandwidth, Some(1e-3));
         c.set("diffusionSteps", "8").unwrap();
         assert_eq!(c.diffusion_steps, 8);
+    }
+
+    #[test]
+    fn diffusion_scheme_selects_the_averaging() {
+        let mut c = CouplingConfig::default();
+        assert_eq!(c.smoothing(1e-3).scheme, DiffusionScheme::Chebyshev);
+        c.set("diffusionScheme", "Euler").unwrap();
+        c.set("diffusionSteps", "8").unwrap();
+        let s = c.smoothing(1e-3);
+        assert_eq!((s.scheme, s.steps), (DiffusionScheme::Euler, 8));
+        c.set("diffusionScheme", "Chebyshev").unwrap();
+        assert_eq!(c.smoothing(1e-3).scheme, DiffusionScheme::Chebyshev);
+        let msg = c.set("diffusionScheme", "backward").unwrap_err().to_string();
+        assert!(msg.contains("unknown diffusion scheme 'backward' (known: Euler, Chebyshev)"), "{msg}");
     }
 
     #[test]
