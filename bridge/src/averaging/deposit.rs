@@ -28,9 +28,10 @@ pub fn deposit_vector(cells: &[i32], amount: &[[f64; 3]], out: &mut [[f64; 3]]) 
 /// The fluid fraction eps_f = 1 − min(eps_s, max_alpha) of each cell. The solid fraction is capped at
 /// `max_alpha` (SediFoam's `maxPossibleAlpha`), so that eps_f never falls below 1 − max_alpha where smoothing
 /// or a coarse mesh packs more particle volume into a cell than a packing can hold; eps_f stays in (0, 1].
-/// The smoothing's iterative solution leaves errors of either sign, of the order of its tolerance times the
-/// field's size, where the field is nearly zero: values down to −`noise` count as zero; a more negative or
-/// non-finite eps_s is an error naming the cell.
+/// The smoothing leaves errors of either sign where the field is nearly zero: backward Euler's iterative solution,
+/// of the order of its tolerance times the field's size; the Chebyshev series, no less than −tolerance times the
+/// largest deposit (`chebyshev`'s bound). Values down to −`noise` count as zero; a more negative or non-finite
+/// eps_s is an error naming the cell.
 pub fn fluid_fraction(eps_s: &[f64], max_alpha: f64, noise: f64, eps_f: &mut [f64]) -> Result<()> {
     if !(max_alpha > 0.0 && max_alpha < 1.0) {
         return Err(BridgeError::Dictionary {

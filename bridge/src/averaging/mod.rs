@@ -1,23 +1,39 @@
 //! From particles to cell fields: deposition (PCM) and diffusion-based smoothing (Sun & Xiao 2015).
 //!
 //! Smoothing solves d(phi)/d(tau) = div(D grad phi) on the mesh graph, from tau = 0 to tau = b^2 / 4 for a
-//! bandwidth b (m), in n backward-Euler steps. For one deposited particle this tends, as the steps are refined,
-//! to the Gaussian kernel exp(−r^2 / b^2) / (pi^(3/2) b^3). Walls are zero-flux; cyclic and processor faces couple
-//! their cells. Each step solves (V + dtau L) x = V phi by conjugate gradients and then applies the step in flux
-//! form, phi_i += dtau / V_i sum_f a_f (x_j − x_i), so that the integral sum_i V_i phi_i is conserved to round-off
-//! whatever the solver tolerance: every face flux enters its two cells with opposite signs.
+//! bandwidth b (m). For one deposited particle the exact solution on a fine mesh is the Gaussian kernel
+//! exp(−r^2 / b^2) / (pi^(3/2) b^3). Walls are zero-flux; cyclic and processor faces couple their cells. Two
+//! schemes ([`DiffusionScheme`], the `diffusionScheme` keyword), both conserving the integral sum_i V_i phi_i to
+//! round-off whatever their tolerance, as their last update is in flux form, phi_i += 1 / V_i sum_f c a_f
+//! (x_j − x_i): every face flux enters its two cells with opposite signs.
 //!
-//! What a few steps give, for one deposit at b = 8h on a uniform mesh (tests, `smoothing_tends_to_the_gaussian_kernel`):
+//! - `Chebyshev` (the default): the exact diffusion kernel on the mesh, exp(−tau A) with A = V^(−1) L the
+//!   flux-form graph Laplacian, as a Chebyshev polynomial of A whose error is below 1e-3 of the tolerance on A's
+//!   whole spectrum (module `chebyshev`): m applications of the operator (m = 33 at b = 4 d on the sheet-flow
+//!   meshes), one halo exchange each and no global reduction.
+//! - `Euler`: n backward-Euler steps; each solves (V + dtau L) x = V phi by line-preconditioned conjugate gradients
+//!   and then applies the step in flux form with x.
 //!
-//! | steps n | L2 distance from the Gaussian | peak / Gaussian peak | second-moment width |
+//! What they give, for one deposit at b = 8h on a uniform mesh (tests `smoothing_tends_to_the_gaussian_kernel`,
+//! `chebyshev_is_the_exact_kernel_on_a_uniform_mesh`):
+//!
+//! | scheme | L2 distance from the Gaussian | peak / Gaussian peak | second-moment width |
 //! | --- | --- | --- | --- |
-//! | 3 | 0.378 | 2.46 | b |
-//! | 6 (default) | 0.179 | 1.45 | b |
-//! | 20 | 0.056 | 1.12 | b |
-//! | 100 | 0.016 | 1.03 | b |
+//! | Euler, 3 steps | 0.378 | 2.46 | b |
+//! | Euler, 6 steps (`diffusionSteps` default) | 0.179 | 1.45 | b |
+//! | Euler, 20 steps | 0.056 | 1.12 | b |
+//! | Euler, 100 steps | 0.016 | 1.03 | b |
+//! | Chebyshev (degree 54), the exact kernel on this mesh | 0.0063 | 1.01 | b |
 //!
 //! Backward Euler keeps the second moment of the kernel exactly, sqrt(2/3 <r^2>) = b, for any n; fewer steps
-//! concentrate the kernel (a higher peak) and give it heavier, exponential tails.
+//! concentrate the kernel (a higher peak) and give it heavier, exponential tails. At the default tolerance 1e-4
+//! this one deposit costs Euler 6 steps 168 passes over the operator (with 162 line-preconditioner solves) and
+//! 327 global reductions, Chebyshev 54 passes and none.
+//!
+//! On the sheet-flow mesh's bed cells (0.4677 x 0.1389 x 0.54 mm, 3.4 times flatter than wide) at b = 4 d the
+//! mesh itself keeps the exact kernel 8.86% from the Gaussian; Chebyshev is that kernel (1.00 times its distance,
+//! 33 passes, no reduction), 6 Euler steps are 28.2% from the Gaussian (50 passes, 91 reductions) and 400 steps
+//! 9.1% (test `chebyshev_reaches_the_sheet_flow_mesh_floor`).
 
 mod chebyshev;
 mod deposit;

@@ -217,10 +217,12 @@ fn smoothing_tends_to_the_gaussian_kernel() {
 fn zero_bandwidth_is_pcm() {
     let mesh = structured_box([5, 4, 3], 0.1, [0.0; 3], [false; 3]);
     let phi0 = deposits(mesh.n_cells(), 3);
-    let mut phi = phi0.clone();
-    let report = Smoother::new(&mesh, &smoothing(0.0, 6)).unwrap().smooth(&mesh, &SerialComm, &mut phi).unwrap();
-    assert_eq!(phi, phi0);
-    assert!(report.iterations.is_empty());
+    for s in both(0.0, 6) {
+        let mut phi = phi0.clone();
+        let report = Smoother::new(&mesh, &s).unwrap().smooth(&mesh, &SerialComm, &mut phi).unwrap();
+        assert_eq!(phi, phi0);
+        assert_eq!(report, SmoothingReport::default());
+    }
 }
 
 /// smoothDirection (1 0 0, 0 0 0, 0 0 1): smoothing in x and z only; nothing leaves the deposit's y layer (both
