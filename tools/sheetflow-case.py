@@ -310,7 +310,8 @@ particleBuoyancy    on;
 particleLift        on;             // the paper's runs: Saffman lift, C_l = 1.6
 Cl                  {LIFT_COEFFICIENT:g};
 g                   (0 -{G:g} 0);
-diffusionBandWidth  {BANDWIDTH * d:.6g};        // m: {BANDWIDTH:g} d, isotropic, 6 steps (the case's README.md)
+diffusionBandWidth  {BANDWIDTH * d:.6g};        // m: {BANDWIDTH:g} d, isotropic (the case's README.md)
+diffusionScheme     Chebyshev;      // the exact diffusion kernel on the mesh (Euler: SediFoam's implicit steps)
 trajectoryWriteInterval 0;      // the particles go into the snapshots at the write times
 snapshots           on;
 contactWriteInterval 1;
@@ -491,12 +492,14 @@ pressure gradient; {closure}. End time {c['end']:g} s (t/T = {c['end'] / PERIOD:
 - **Turbulence.** {"The wave boundary layer is turbulent (Re = u1^2 T / (2 pi nu) about 10^6, 20-26 mm thick), but a box " + f"{lx * 1e3:.3g} x {lz * 1e3:.3g} mm across cannot hold LES eddies of that size (an LES here stays a laminar Stokes layer, 3 mm thick, whose bed shear leads the free stream by 45 degrees): the reduced case uses RANS, Debian's k-omega SST, which is turbulent in a periodic box of any width. Its check, fluid only over the bed held still (`scripts/check-boundary-layer {name}`, report in docs/validation/{name}/boundary-layer.md), passes the gates of a turbulent wave boundary layer (a crest bed shear stress several times the laminar one, a lead of 10-28 degrees, an overshoot well above the laminar one) but is rougher and thicker than the real layer (for the reduced Case 1 a crest of 18 Pa against 7-15 Pa of wave-friction formulas, an overshoot 41 mm above the bed against a 20-26 mm layer): over the porous bed nothing damps the model's turbulence (no drag sink for k and omega). Over a whole width (the full case) the LES's eddies carry the turbulence instead." if reduced else "The paper's LES (kEqn) on the paper's mesh. Allrun seeds the initial velocity with perturbations above the bed (`tools/perturb-velocity.py`: streaks and spanwise motions of " + f"{LES_PERTURBATION:g} u2 peaking {LES_PERTURBATION_DELTA * 1e3:g} mm above the bed, and noise): an unperturbed uniform start never trips, and the layer would stay laminar."}
 - **Lift** on, C_l = {LIFT_COEFFICIENT:g}, as in the paper's runs (Saffman, van Rijn's form).
 - **The coupling's averaging** (the paper gives b = 4 d for its post-processing kernel only): b = {BANDWIDTH:g} d in
-  every direction. A still bed's averaged solid fraction then reaches 3.2 d above its top into fast fluid and,
-  by Eq. 9, counts a flux of about 26 mm^2/s under the crest that no grain makes (the reduced Case 1's poured
-  bed under the fluid-only check's crest profile; 9 mm^2/s with 2 d up), which the run's report gives beside
-  q_sf as the still-bed floor. A smaller vertical bandwidth is not stable with the held forces at this CFD step:
-  at 2 d up (by `smoothDirection (1 0 0 0 0.25 0 0 0 1)`, or isotropic) the coupled reduced Case 1 diverged
-  within 140 CFD steps (the Courant number 0.04 -> 2 in a two-step oscillation), at 4 d it runs on.
+  every direction, by the exact diffusion kernel on the mesh (`diffusionScheme Chebyshev`). With SediFoam's 6
+  backward-Euler steps (`diffusionScheme Euler`, heavier tails), which these figures were measured with, a still
+  bed's averaged solid fraction reached 3.2 d above its top into fast fluid and, by Eq. 9, counted a flux of about
+  26 mm^2/s under the crest that no grain makes (the reduced Case 1's poured bed under the fluid-only check's crest
+  profile; 9 mm^2/s with 2 d up), which the run's report gives beside q_sf as the still-bed floor; and a smaller
+  vertical bandwidth was not stable with the held forces at the paper's CFD step: at 2 d up (by `smoothDirection
+  (1 0 0 0 0.25 0 0 0 1)`, or isotropic) the coupled reduced Case 1 diverged within 140 CFD steps (the Courant
+  number 0.04 -> 2 in a two-step oscillation), at 4 d it ran on.
 - **Steps.** {steps_text(c)} K_t = 2/7 K_n and gamma_t = gamma_n / 2 (LAMMPS's defaults for
   gran/hooke/history), as the paper's Table 1 where it speaks.
 {f"- **Reduced in width only**: the bed depth, the mesh in y and the wave are the full case's. With {lx * 1e3:.3g} x {lz * 1e3:.3g} mm of bed instead of the full width, the horizontal averages are over {ratio:.0f} times fewer grains (their scatter about {math.sqrt(ratio):.1f} times larger) and the periodic box correlates the grains across it: the sheet-flow layer's thickness and the transport rate may move by some tens of percent; the Voronoi fraction, coordination number and contact-force distributions, which are local, much less." if reduced else "- The full case is for a cluster: the bed's pour alone is about 75,000 DEM steps of all grains."}
