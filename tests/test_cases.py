@@ -61,11 +61,11 @@ def check_run(case, grains, max_deficit=0.005):
 
 @pytest.fixture(scope="module")
 def reduced(tmp_path_factory):
-    """scripts/validate on the reduced Case 1: its bed poured (5,760 grains), 16 CFD steps of 2.5e-4 s (its
-    adjustTimeStep at maxDeltaT) written every 8, post-processed and reported."""
+    """scripts/validate on the reduced Case 1: its bed poured (5,760 grains), 40 CFD steps written every 20,
+    post-processed and reported."""
     folder = tmp_path_factory.mktemp("reduced") / "case"
     run([str(TOP / "scripts" / "validate"), "sheetflow-case1-reduced", "-np", "2", "-until", "0.0008",
-         "-write", "8", "-dir", str(folder), "-report", str(folder.parent / "report")], TOP, timeout=1800)
+         "-write", "20", "-dir", str(folder), "-report", str(folder.parent / "report")], TOP, timeout=1800)
     return folder
 
 
@@ -122,15 +122,15 @@ def test_reduced_case_is_post_processed_and_reported(reduced):
 
 
 def test_restart_reproduces_the_uninterrupted_run(reduced, tmp_path):
-    """Stopped at the write time 0.002 s and restarted: after 8 more CFD steps (of the adjusted step) the fluid
-    fields and the grains agree with the uninterrupted run within 1e-8 relative (to the bit, here)."""
+    """Stopped at the write time 0.002 s and restarted: after 20 more CFD steps the fluid fields and the grains
+    agree with the uninterrupted run within 1e-8 relative (to the bit, here)."""
     case = tmp_path / "restarted"
     shutil.copytree(reduced, case, ignore=shutil.ignore_patterns("postProcessing", "post*", "log.sediFoamRs"))
     for later in glob.glob(str(case / "processor*" / "0.004")):
         shutil.rmtree(later)
     (case / "lammpsRestart" / "0.004").unlink()
     code, out = run([*mpirun(2), "sediFoamRs", "-parallel"], case)
-    assert "Starting time loop" in out and "Time = 0.00225\n" in out and "Time = 0.00025\n" not in out
+    assert "Starting time loop" in out and "Time = 0.0021" in out and "Time = 0.0001\n" not in out
     a, b = (h5py.File(p) for p in (reduced / "postProcessing" / "snapshots" / "0" / "snapshots.h5",
                                    case / "postProcessing" / "snapshots" / "0.002" / "snapshots.h5"))
     with a, b:

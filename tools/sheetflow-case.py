@@ -25,15 +25,11 @@ TOP = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 RHO_S, RHO_F, NU, G = 2650.0, 1000.0, 1e-6, 9.81
 KN, FRICTION, RESTITUTION = 20.0, 0.4, 0.01
-# The paper's steps (Table 1), which the full cases keep: CFD 1e-4 s, DEM 2e-6 s. The pour runs at the paper's DEM
-# step in every case, so that a case's bed does not depend on its coupled steps.
+# The paper's steps (Table 1), in every case: CFD 1e-4 s, DEM 2e-6 s. Larger CFD steps with the same held forces
+# are not stable on the reduced Case 1's poured bed: at 2e-4 s and at 2.5e-4 s (DEM 2.5e-6 s, either averaging
+# kernel) the Courant number went from 0.1 to 1.8 in a two-step oscillation within 20 to 40 CFD steps, while 1.25e-4
+# s ran its first 120 steps steadily (2026-12-16, issue 15).
 DT_CFD, DT_DEM = 1e-4, 2e-6
-# The reduced cases' steps: the CFD step set by the Courant number (adjustTimeStep) up to DT_CFD_REDUCED, whole DEM
-# steps of DT_DEM_REDUCED. Checked (issue 15): the Courant number at 1.35 m/s (u1 and the boundary layer's
-# overshoot) on the sqrt(3) d cells of Case 1 is 0.72 at 2.5e-4 s, below MAX_CO; the contact of two mobile grains of
-# Case 1 (contact_time) lasts 1.46e-4 s, 58 DEM steps of 2.5e-6 s (the paper's criterion, 50, allows up to 2.9e-6
-# s); the packed bed's drag relaxation time is 6-9e-4 s, 2.4 to 3.6 CFD steps.
-DT_CFD_REDUCED, DT_DEM_REDUCED, MAX_CO = 2.5e-4, 2.5e-6, 0.8
 U1, U2, PERIOD = 1.06, 0.22, 5.0
 LIFT_COEFFICIENT = 1.6  # Saffman, the paper's C_l
 # The bed's pour: a lower friction than the wave's gives the paper's interior Voronoi fraction (0.62; the pour at
@@ -63,19 +59,17 @@ CASES = {
     "sheetflow-case2": dict(d=0.46e-3, rows=120, per_row=60, layers=15, mesh="case2", end=2 * PERIOD, closure="LES",
                             title="Case 2 (coarse sand), full: 60 sqrt(3) d x 163 d x 60 d, 108,000 grains"),
     "sheetflow-case1-reduced": dict(d=0.27e-3, rows=24, per_row=12, layers=20, mesh="case1-reduced",
-                                    end=PERIOD / 4, closure="RAS", dt_cfd=DT_CFD_REDUCED, dt_dem=DT_DEM_REDUCED,
+                                    end=PERIOD / 4, closure="RAS",
                                     title="Case 1 reduced: 12 sqrt(3) d x 278 d x 12 d, 5,760 grains"),
     "sheetflow-case2-reduced": dict(d=0.46e-3, rows=24, per_row=12, layers=15, mesh="case2-reduced",
-                                    end=PERIOD / 4, closure="RAS", dt_cfd=DT_CFD_REDUCED, dt_dem=DT_DEM_REDUCED,
+                                    end=PERIOD / 4, closure="RAS",
                                     title="Case 2 reduced: 12 sqrt(3) d x 163 d x 12 d, 4,320 grains"),
 }
 FIXED_LAYERS = 3
 HEIGHT = 0.075
 
 
-def steps(c):
-    """(CFD step, DEM step, whether the Courant number sets the CFD step) of a case."""
-    return c.get("dt_cfd", DT_CFD), c.get("dt_dem", DT_DEM), "dt_cfd" in c
+WRITE_STEPS = 500  # T / 100
 
 
 def contact_time(d):
@@ -88,38 +82,11 @@ def contact_time(d):
 
 def steps_text(c):
     """The case README's account of its steps and their checks."""
-    dt_cfd, dt_dem, adjust = steps(c)
     tc, cell = contact_time(c["d"]), math.sqrt(3) * c["d"]
-    if not adjust:
-        return (f"CFD {dt_cfd:g} s (Courant {1.35 * dt_cfd / cell:.2g} at 1.35 m/s on the sqrt(3) d cells), DEM "
-                f"{dt_dem:g} s ({tc / dt_dem:.0f} steps per contact of two mobile grains, {tc:.2e} s; the paper's "
-                "criterion is 50), as the paper's Table 1.")
-    return (f"CFD up to {dt_cfd:g} s, set by the Courant number (`adjustTimeStep`, `maxCo {MAX_CO:g}`; "
-            f"{1.35 * dt_cfd / cell:.2g} at 1.35 m/s, u1 and the boundary layer's overshoot, on the sqrt(3) d cells), "
-            f"in whole DEM steps of {dt_dem:g} s ({tc / dt_dem:.0f} per contact of two mobile grains, {tc:.2e} s; the "
-            "paper's criterion is 50), written at the times T/100 (`adjustableRunTime`). The paper's steps (CFD 1e-4 "
-            "s, DEM 2e-6 s) take 2.5 times the CFD steps. That these do not move the phase-averaged q_sf is checked "
-            "against the run at half the CFD step (issue 15: still to be run).")
-
-
-def time_controls(c):
-    """controlDict's step and write entries: every T/100 at the paper's fixed step (writeControl timeStep), or,
-    where the Courant number sets the step, at the times T/100 (adjustableRunTime: the steps end on them)."""
-    dt_cfd, _, adjust = steps(c)
-    if not adjust:
-        return f"""\
-deltaT          {dt_cfd:g};
-writeControl    timeStep;
-writeInterval   {round(PERIOD / 100 / dt_cfd)};           // T/100: the fields, a snapshot and a LAMMPS restart
-"""
-    return f"""\
-deltaT          {dt_cfd:g};
-adjustTimeStep  yes;           // the Courant number sets the step, in whole DEM steps (the case's README.md)
-maxCo           {MAX_CO:g};
-maxDeltaT       {dt_cfd:g};
-writeControl    adjustableRunTime;
-writeInterval   {PERIOD / 100:g};          // T/100: the fields, a snapshot and a LAMMPS restart
-"""
+    return (f"CFD {DT_CFD:g} s (Courant {1.35 * DT_CFD / cell:.2g} at 1.35 m/s, u1 and the boundary layer's "
+            f"overshoot, on the sqrt(3) d cells), DEM {DT_DEM:g} s ({tc / DT_DEM:.0f} steps per contact of two mobile "
+            f"grains, {tc:.2e} s; the paper's criterion is 50), as the paper's Table 1. Larger CFD steps are not "
+            "stable with the held forces: at 2e-4 and 2.5e-4 s the reduced Case 1 diverged within 20 to 40 steps.")
 
 
 def damping(d):
@@ -242,7 +209,10 @@ startFrom       latestTime;
 startTime       0;
 stopAt          endTime;
 endTime         {c['end']:g};          // t/T = {c['end'] / PERIOD:g}
-{time_controls(c)}purgeWrite      0;
+deltaT          {DT_CFD:g};
+writeControl    timeStep;
+writeInterval   {WRITE_STEPS};           // T/100: the fields, a snapshot and a LAMMPS restart
+purgeWrite      0;
 writeFormat     binary;        // full precision: a restart continues the run to round-off
 writeCompression off;
 timeFormat      general;
@@ -344,7 +314,7 @@ pair_style      gran/hooke/history {KN:g} {kt:.6g} {gn:.6g} {gn / 2:.6g} {FRICTI
 pair_coeff      * *
 neighbor        {0.2 * d:.4g} bin
 neigh_modify    delay 0 exclude type 2 2   # the fixed layers' grains do not touch one another
-timestep        {steps(c)[1]:g}
+timestep        {DT_DEM:g}
 group           mobile type 1
 group           bottom type 2
 fix             integrate mobile nve/sphere
@@ -469,8 +439,8 @@ cd "$SLURM_SUBMIT_DIR"
 Written by `tools/sheetflow-case.py` (edit that, not these files). d = {d * 1e3:g} mm, density {RHO_S:g}
 kg/m^3; {c['layers']} layers' worth of grains ({grains:,}: {FIXED_LAYERS} fixed hexagonal layers of {per_layer:,}
 and {loose:,} poured onto them); domain {lx * 1e3:.4g} x {HEIGHT * 1e3:g} x {lz * 1e3:.4g} mm, mesh
-`cases/meshes/{c['mesh']}`; the wave u1 = {U1:g} m/s, u2 = {U2:g} m/s, T = {PERIOD:g} s; {"CFD step up to " if steps(c)[2] else "CFD step "}{steps(c)[0]:g} s,
-DEM step {steps(c)[1]:g} s; contacts K_n = {KN:g} N/m, K_t = 2/7 K_n, gamma_n = {gn:.4g} 1/s (restitution
+`cases/meshes/{c['mesh']}`; the wave u1 = {U1:g} m/s, u2 = {U2:g} m/s, T = {PERIOD:g} s; CFD step {DT_CFD:g} s,
+DEM step {DT_DEM:g} s; contacts K_n = {KN:g} N/m, K_t = 2/7 K_n, gamma_n = {gn:.4g} 1/s (restitution
 {RESTITUTION:g}), friction {FRICTION:g}; Syamlal-O'Brien drag, lift (C_l = {LIFT_COEFFICIENT:g}), buoyancy and
 pressure gradient; {closure}. End time {c['end']:g} s (t/T = {c['end'] / PERIOD:g};
 `foamDictionary -entry endTime -set 5 system/controlDict` for a whole period).
@@ -536,8 +506,7 @@ prescribedDiameter  {c['d']:g};      // m
 prescribedBedHeight {h:.6g};    // m: the grains' volume over the bed area at solid fraction {BED_SOLID_FRACTION:g}
 g                   (0 -{G:g} 0);
 """
-    # at a fixed step, written every T/100 steps, whatever the coupled case's step control
-    control = files["system/controlDict"].replace(time_controls(c), time_controls({}))
+    control = files["system/controlDict"]
     control = re.sub(r"endTime +[^;]+;.*", f"endTime         {periods * PERIOD:g};          // {periods} periods", control)
     control = re.sub(r"writeFormat +binary;.*", "writeFormat     ascii;\nwritePrecision  12;", control)
     control = re.sub(r"deltaT +[^;]+;", f"deltaT          {dt:g};", control)
