@@ -28,7 +28,10 @@ KN, FRICTION, RESTITUTION = 20.0, 0.4, 0.01
 # The paper's steps (Table 1), in every case: CFD 1e-4 s, DEM 2e-6 s. Larger CFD steps with the same held forces
 # are not stable on the reduced Case 1's poured bed: at 2e-4 s and at 2.5e-4 s (DEM 2.5e-6 s, either averaging
 # kernel) the Courant number went from 0.1 to 1.8 in a two-step oscillation within 20 to 40 CFD steps, while 1.25e-4
-# s ran its first 120 steps steadily (2026-12-16, issue 15).
+# s ran its first 120 steps steadily (2026-12-16, issue 15). At 2.5e-4 s it also diverged without lift and with
+# `substep yes` (later, by step 46), but ran 50 steps steadily with the grains held still (no fix nve/sphere) or
+# without the pressure-gradient force on the grains (particlePressureGrad off): the unstable loop is that force,
+# explicit, through the grains' motion, the solid fraction and the pressure.
 DT_CFD, DT_DEM = 1e-4, 2e-6
 U1, U2, PERIOD = 1.06, 0.22, 5.0
 LIFT_COEFFICIENT = 1.6  # Saffman, the paper's C_l
