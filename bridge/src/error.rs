@@ -9,6 +9,20 @@ pub const CLOUD_PROPERTIES: &str = "constant/cloudProperties";
 /// Result alias used throughout the bridge.
 pub type Result<T> = std::result::Result<T, BridgeError>;
 
+/// The one of `known` that `name_of` names `name`, or the message "unknown `what` 'name' (known: ...)": the
+/// lookup of a run-time selected model by its dictionary name.
+pub fn by_name<T: Copy>(
+    name: &str,
+    known: &[T],
+    name_of: impl Fn(T) -> &'static str,
+    what: &str,
+) -> std::result::Result<T, String> {
+    known.iter().copied().find(|&k| name_of(k) == name).ok_or_else(|| {
+        let names: Vec<&str> = known.iter().map(|&k| name_of(k)).collect();
+        format!("unknown {what} '{name}' (known: {})", names.join(", "))
+    })
+}
+
 #[derive(Debug, thiserror::Error)]
 pub enum BridgeError {
     /// An entry of a case dictionary is unknown, malformed or out of range.

@@ -41,16 +41,15 @@ fn box_offsets(n: [usize; 3], h: [f64; 3], periodic: [bool; 3], from: [usize; 3]
             })
             .collect()
     };
-    let (x, y, z) = (axis(0), axis(1), axis(2));
-    let mut out = Vec::with_capacity(n[0] * n[1] * n[2]);
-    for dz in &z {
-        for dy in &y {
-            for dx in &x {
-                out.push([*dx, *dy, *dz]);
-            }
-        }
-    }
-    out
+    by_cell(&axis(0), &axis(1), &axis(2), |dx, dy, dz| [dx, dy, dz])
+}
+
+/// `f(x_i, y_j, z_k)` for every cell (i, j, k) of a box, at index i + n0 (j + n1 k), from the three axes' values.
+fn by_cell<T>(x: &[f64], y: &[f64], z: &[f64], f: impl Fn(f64, f64, f64) -> T) -> Vec<T> {
+    z.iter()
+        .flat_map(|&c| y.iter().flat_map(move |&b| x.iter().map(move |&a| (a, b, c))))
+        .map(|(a, b, c)| f(a, b, c))
+        .collect()
 }
 
 /// `phi`, the smoothing of one unit deposited in cell `from` of the box (see `box_offsets`), against the Gaussian
@@ -110,14 +109,5 @@ pub fn exact_box_kernel(n: [usize; 3], h: [f64; 3], periodic: [bool; 3], from: [
             })
             .collect()
     };
-    let (x, y, z) = (axis(0), axis(1), axis(2));
-    let mut out = Vec::with_capacity(n[0] * n[1] * n[2]);
-    for kz in &z {
-        for ky in &y {
-            for kx in &x {
-                out.push(kx * ky * kz);
-            }
-        }
-    }
-    out
+    by_cell(&axis(0), &axis(1), &axis(2), |kx, ky, kz| kx * ky * kz)
 }

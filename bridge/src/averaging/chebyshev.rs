@@ -21,7 +21,9 @@
 //! target error is chosen so that this is at least −tolerance × max phi ([`target_error`]).
 
 use super::operator::Operator;
-use super::solve::{deinterleave, exchange, flux_update, interleave, HaloBuffers, Work, MAX_FIELDS_TOGETHER};
+use super::solve::{
+    deinterleave, exchange, flux_update, for_fields, interleave, HaloBuffers, Work, MAX_FIELDS_TOGETHER,
+};
 use super::SmoothingReport;
 use crate::mesh::MeshGraph;
 use crate::parallel::Comm;
@@ -169,16 +171,7 @@ pub(super) fn series_steps(
     let mut report = SmoothingReport { cells_solved: op.n(), ..SmoothingReport::default() };
     for together in solved.chunks_mut(MAX_FIELDS_TOGETHER) {
         interleave(together, &mut w.region_phi);
-        match together.len() {
-            1 => apply::<1>(op, w, mesh, comm, &series.h),
-            2 => apply::<2>(op, w, mesh, comm, &series.h),
-            3 => apply::<3>(op, w, mesh, comm, &series.h),
-            4 => apply::<4>(op, w, mesh, comm, &series.h),
-            5 => apply::<5>(op, w, mesh, comm, &series.h),
-            6 => apply::<6>(op, w, mesh, comm, &series.h),
-            7 => apply::<7>(op, w, mesh, comm, &series.h),
-            _ => apply::<8>(op, w, mesh, comm, &series.h),
-        }
+        for_fields!(together.len(), apply(op, w, mesh, comm, &series.h));
         deinterleave(&w.region_phi, together);
         report.applications += series.degree();
     }

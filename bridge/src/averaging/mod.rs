@@ -79,10 +79,7 @@ impl DiffusionScheme {
 impl std::str::FromStr for DiffusionScheme {
     type Err = String;
     fn from_str(s: &str) -> std::result::Result<Self, String> {
-        DiffusionScheme::ALL.into_iter().find(|d| d.name() == s).ok_or_else(|| {
-            let known: Vec<&str> = DiffusionScheme::ALL.iter().map(|d| d.name()).collect();
-            format!("unknown diffusion scheme '{s}' (known: {})", known.join(", "))
-        })
+        crate::error::by_name(s, &DiffusionScheme::ALL, DiffusionScheme::name, "diffusion scheme")
     }
 }
 

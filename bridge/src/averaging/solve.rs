@@ -11,6 +11,24 @@ use crate::parallel::Comm;
 /// Fields solved together at most: the kernels are compiled for 1 to 8 interleaved fields.
 pub(super) const MAX_FIELDS_TOGETHER: usize = 8;
 
+/// `$f::<K>($args)` with K the field count `$k` (1 to MAX_FIELDS_TOGETHER): the kernels take the count as a
+/// constant, so that their inner loops over the interleaved fields unroll.
+macro_rules! for_fields {
+    ($k:expr, $f:ident($($arg:expr),* $(,)?)) => {
+        match $k {
+            1 => $f::<1>($($arg),*),
+            2 => $f::<2>($($arg),*),
+            3 => $f::<3>($($arg),*),
+            4 => $f::<4>($($arg),*),
+            5 => $f::<5>($($arg),*),
+            6 => $f::<6>($($arg),*),
+            7 => $f::<7>($($arg),*),
+            _ => $f::<8>($($arg),*),
+        }
+    };
+}
+pub(super) use for_fields;
+
 /// The smoothing's working vectors, kept by the [`Smoother`](super::Smoother) so that its calls reuse their
 /// allocations.
 #[derive(Default)]
@@ -64,16 +82,7 @@ pub(super) fn implicit_steps(
         let k = together.len();
         interleave(together, &mut w.region_phi);
         for step in 0..steps as usize {
-            let (it, res) = match k {
-                1 => implicit_step::<1>(op, w, mesh, comm, solve),
-                2 => implicit_step::<2>(op, w, mesh, comm, solve),
-                3 => implicit_step::<3>(op, w, mesh, comm, solve),
-                4 => implicit_step::<4>(op, w, mesh, comm, solve),
-                5 => implicit_step::<5>(op, w, mesh, comm, solve),
-                6 => implicit_step::<6>(op, w, mesh, comm, solve),
-                7 => implicit_step::<7>(op, w, mesh, comm, solve),
-                _ => implicit_step::<8>(op, w, mesh, comm, solve),
-            }?;
+            let (it, res) = for_fields!(k, implicit_step(op, w, mesh, comm, solve))?;
             // the initial residual's and each iteration's pass over the operator, and the flux update's; the mean,
             // the initial residual's reduction and two an iteration
             report.applications += it + 2;

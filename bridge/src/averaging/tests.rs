@@ -411,18 +411,25 @@ fn regions_learn_their_layers_and_resume_exactly() {
     assert_eq!(a, b);
 }
 
-/// On a sheet-flow mesh, whose bed cells are 3.4 times flatter than wide (b = 4 d spans 8 of them vertically), the
-/// lines through the cells' top and bottom faces take up the stiff direction: each implicit step converges to
-/// 1e-4 in at most 6 iterations (Jacobi needed 11 to 15 on the Case 1 slab), and the integral stays exact.
-#[test]
-fn lines_take_up_the_flat_cells_stiff_direction() {
+/// A sheet-flow mesh (the Case 1 slab's cells: 0.4677 mm across, 0.1389 mm high in the bed's 60 layers, 0.54 mm
+/// above; periodic in x and z) with a dense bed of random solid fractions up to 0.6 in its lowest 4.4 mm.
+fn sheet_flow_bed() -> (MeshGraph, Vec<f64>) {
     let mesh = crate::mesh::graded_box(
         [vec![0.4677e-3; 20], vec![0.1389e-3; 60], vec![0.54e-3; 6]],
         [0.0; 3],
         [true, false, true],
     );
     let mut rnd = uniform(9);
-    let mut phi: Vec<f64> = mesh.centres().iter().map(|x| if x[1] < 4.4e-3 { 0.6 * rnd() } else { 0.0 }).collect();
+    let phi = mesh.centres().iter().map(|x| if x[1] < 4.4e-3 { 0.6 * rnd() } else { 0.0 }).collect();
+    (mesh, phi)
+}
+
+/// On a sheet-flow mesh, whose bed cells are 3.4 times flatter than wide (b = 4 d spans 8 of them vertically), the
+/// lines through the cells' top and bottom faces take up the stiff direction: each implicit step converges to
+/// 1e-4 in at most 6 iterations (Jacobi needed 11 to 15 on the Case 1 slab), and the integral stays exact.
+#[test]
+fn lines_take_up_the_flat_cells_stiff_direction() {
+    let (mesh, mut phi) = sheet_flow_bed();
     let before = total(&mesh, &phi);
     let s = Smoothing::isotropic(4.0 * 0.27e-3, 6, 1e-4);
     let report = Smoother::new(&mesh, &s).unwrap().smooth(&mesh, &SerialComm, &mut phi).unwrap();
@@ -607,13 +614,7 @@ fn chebyshev_is_self_adjoint_on_its_region() {
 /// integral is kept to round-off.
 #[test]
 fn chebyshev_keeps_a_dense_bed_within_the_fluid_fractions_noise() {
-    let mesh = crate::mesh::graded_box(
-        [vec![0.4677e-3; 20], vec![0.1389e-3; 60], vec![0.54e-3; 6]],
-        [0.0; 3],
-        [true, false, true],
-    );
-    let mut rnd = uniform(9);
-    let mut phi: Vec<f64> = mesh.centres().iter().map(|x| if x[1] < 4.4e-3 { 0.6 * rnd() } else { 0.0 }).collect();
+    let (mesh, mut phi) = sheet_flow_bed();
     let (before, largest_in) = (total(&mesh, &phi), phi.iter().cloned().fold(0.0, f64::max));
     let tolerance = 1e-4;
     let report = Smoother::new(&mesh, &Smoothing::chebyshev(4.0 * 0.27e-3, tolerance))

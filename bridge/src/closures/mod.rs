@@ -103,10 +103,7 @@ impl DragModel {
 impl FromStr for DragModel {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        DragModel::ALL.into_iter().find(|m| m.name() == s).ok_or_else(|| {
-            let names: Vec<&str> = DragModel::ALL.iter().map(|m| m.name()).collect();
-            format!("unknown drag model '{s}' (known: {})", names.join(", "))
-        })
+        crate::error::by_name(s, &DragModel::ALL, DragModel::name, "drag model")
     }
 }
 

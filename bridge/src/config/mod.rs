@@ -328,40 +328,33 @@ mod parse {
         v.trim().parse().map_err(|_| format!("'{v}' is not a non-negative integer"))
     }
 
-    /// A vector in OpenFOAM's form `(x y z)`.
-    pub fn vector(v: &str) -> Parsed<[f64; 3]> {
+    /// N scalars in OpenFOAM's form `(a b c ...)`; `form` names it in the error ("a vector (x y z)").
+    fn components<const N: usize>(v: &str, form: &str) -> Parsed<[f64; N]> {
         let inner = v
             .trim()
             .strip_prefix('(')
             .and_then(|s| s.strip_suffix(')'))
-            .ok_or_else(|| format!("'{v}' is not a vector (x y z)"))?;
+            .ok_or_else(|| format!("'{v}' is not {form}"))?;
         let parts: Vec<&str> = inner.split_whitespace().collect();
-        if parts.len() != 3 {
-            return Err(format!("'{v}' has {} components, not 3", parts.len()));
+        if parts.len() != N {
+            return Err(format!("'{v}' has {} components, not {N}", parts.len()));
         }
-        let mut out = [0.0; 3];
+        let mut out = [0.0; N];
         for (o, p) in out.iter_mut().zip(parts) {
             *o = scalar(p)?;
         }
         Ok(out)
     }
 
+    /// A vector in OpenFOAM's form `(x y z)`.
+    pub fn vector(v: &str) -> Parsed<[f64; 3]> {
+        components(v, "a vector (x y z)")
+    }
+
     /// A tensor in OpenFOAM's form `(xx xy xz yx yy yz zx zy zz)`.
     pub fn tensor(v: &str) -> Parsed<[[f64; 3]; 3]> {
-        let inner = v
-            .trim()
-            .strip_prefix('(')
-            .and_then(|s| s.strip_suffix(')'))
-            .ok_or_else(|| format!("'{v}' is not a tensor (xx xy xz yx yy yz zx zy zz)"))?;
-        let parts: Vec<&str> = inner.split_whitespace().collect();
-        if parts.len() != 9 {
-            return Err(format!("'{v}' has {} components, not 9", parts.len()));
-        }
-        let mut t = [[0.0; 3]; 3];
-        for (k, p) in parts.into_iter().enumerate() {
-            t[k / 3][k % 3] = scalar(p)?;
-        }
-        Ok(t)
+        let c: [f64; 9] = components(v, "a tensor (xx xy xz yx yy yz zx zy zz)")?;
+        Ok([[c[0], c[1], c[2]], [c[3], c[4], c[5]], [c[6], c[7], c[8]]])
     }
 
     /// A drag law by name.
@@ -376,11 +369,11 @@ mod parse {
 
     /// How the fluid velocity reaches the particles.
     pub fn interpolation(v: &str) -> Parsed<Interpolation> {
-        match word(v)?.as_str() {
-            "cell" => Ok(Interpolation::Cell),
-            "cellLinear" => Ok(Interpolation::CellLinear),
-            other => Err(format!("unknown interpolation '{other}' (known: cell, cellLinear)")),
-        }
+        let name_of = |i| match i {
+            Interpolation::Cell => "cell",
+            Interpolation::CellLinear => "cellLinear",
+        };
+        crate::error::by_name(&word(v)?, &[Interpolation::Cell, Interpolation::CellLinear], name_of, "interpolation")
     }
 }
 

@@ -40,6 +40,11 @@ use std::path::{Path, PathBuf};
 use std::rc::Rc;
 use std::time::Instant;
 
+/// An error of the solver's `system/controlDict` entry `entry`, from its message.
+fn control_dict_error(entry: &'static str) -> impl Fn(String) -> BridgeError {
+    move |message| BridgeError::Dictionary { file: "system/controlDict".into(), entry: entry.into(), message }
+}
+
 /// The bridge of one solver process.
 pub struct Bridge {
     case_dir: PathBuf,
@@ -238,11 +243,7 @@ impl Bridge {
     pub fn set_time_step(&mut self, dt_cfd: f64) -> Result<()> {
         let run = self.running_mut()?;
         if run.lammps.is_some() {
-            run.substeps = substeps(dt_cfd, run.dem_time_step).map_err(|message| BridgeError::Dictionary {
-                file: "system/controlDict".into(),
-                entry: "deltaT".into(),
-                message,
-            })?;
+            run.substeps = substeps(dt_cfd, run.dem_time_step).map_err(control_dict_error("deltaT"))?;
         }
         Ok(())
     }
@@ -263,11 +264,7 @@ impl Bridge {
         let to_write = write
             .map(|(start, interval)| dem_steps_to_write(time, start, interval, dt_dem))
             .transpose()
-            .map_err(|message| BridgeError::Dictionary {
-                file: "system/controlDict".into(),
-                entry: "writeInterval".into(),
-                message,
-            })?;
+            .map_err(control_dict_error("writeInterval"))?;
         Ok(adjusted_substeps(dt_wanted, dt_dem, to_write) as f64 * dt_dem)
     }
 
