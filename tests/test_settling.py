@@ -249,7 +249,10 @@ def test_deltaT_edited_during_the_run_re_derives_the_dem_sub_steps(tmp_path):
         p.kill()
     out = log.read_text()
     assert "20 DEM sub-steps per CFD step" in out
-    assert lammps_step(case) == 10000  # 0.1 s of 1e-5 s steps, whatever the step when the edit was read
+    # LAMMPS's step is the time over its 1e-5 s step, whatever the step when the edit was read. (Edited on an odd
+    # step, the 2e-4 s steps end at 0.0999 s: OpenFOAM stops within half a step of endTime.)
+    end = float(re.findall(r"^Time = (\S+)$", out, flags=re.M)[-1])
+    assert end > 0.0998 and lammps_step(case) == round(end / 1e-5), (end, lammps_step(case))
 
     set_entry(control, "deltaT", "1.5e-5")
     code, out = run(["sediFoamRs"], case, check=False)
