@@ -25,13 +25,13 @@ TOP = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 RHO_S, RHO_F, NU, G = 2650.0, 1000.0, 1e-6, 9.81
 KN, FRICTION, RESTITUTION = 20.0, 0.4, 0.01
-# The paper's steps (Table 1), in every case: CFD 1e-4 s, DEM 2e-6 s. Larger CFD steps with the same held forces
-# are not stable on the reduced Case 1's poured bed: at 2e-4 s and at 2.5e-4 s (DEM 2.5e-6 s, either averaging
-# kernel) the Courant number went from 0.1 to 1.8 in a two-step oscillation within 20 to 40 CFD steps, while 1.25e-4
-# s ran its first 120 steps steadily (2026-12-16, issue 15). At 2.5e-4 s it also diverged without lift and with
-# `substep yes` (later, by step 46), but ran 50 steps steadily with the grains held still (no fix nve/sphere) or
-# without the pressure-gradient force on the grains (particlePressureGrad off): the unstable loop is that force,
-# explicit, through the grains' motion, the solid fraction and the pressure.
+# The paper's steps (Table 1), in every case: CFD 1e-4 s, DEM 2e-6 s. The explicit coupling bounds the CFD step
+# by the packed bed's counterflow (counterflow_step_bound): measured on the reduced Case 1's poured bed
+# (2026-12-20, issue 15), 1.2e-4 s ran 300 CFD steps steadily, 1.5e-4 s diverged after about 150 and 2e-4 s
+# (as 2.5e-4 s, DEM 2.5e-6 s) after 20 to 40, in the mode the bound describes: the whole bed's grains moving
+# together one way and its pore fluid the other (eps_f u_f + eps_s u_s = 0 to three digits, uniform across).
+# The grains' pressure force from the pressure of the step's end instead (one pressure for fluid and grains over
+# the step) made it worse, diverging already at 1.2e-4 s after about 60 steps: the lagged coupling stays.
 DT_CFD, DT_DEM = 1e-4, 2e-6
 U1, U2, PERIOD = 1.06, 0.22, 5.0
 LIFT_COEFFICIENT = 1.6  # Saffman, the paper's C_l
@@ -83,13 +83,47 @@ def contact_time(d):
     return math.pi / (math.sqrt(2 * KN / m) * math.sqrt(1 - zeta**2))
 
 
+def drag_relaxation_time(d, eps_f, slip):
+    """The drag relaxation time rho_s / C (s) of a grain of diameter d in a bed of fluid fraction eps_f at the slip
+    `slip` (m/s), with C the Syamlal-O'Brien coefficient per unit grain volume (the cases' drag law, as
+    ../shared/design.md writes it)."""
+    re = d * slip / NU
+    a = eps_f**4.14
+    b = 0.8 * eps_f**1.28 if eps_f <= 0.85 else eps_f**2.65
+    v_r = 0.5 * (a - 0.06 * re + math.sqrt((0.06 * re) ** 2 + 0.12 * re * (2 * b - a) + a * a))
+    c_d = (0.63 + 4.8 * math.sqrt(v_r / re)) ** 2
+    return RHO_S / (0.75 * c_d * RHO_F * slip * eps_f / (d * v_r**2))
+
+
+def counterflow_step_bound(d, eps_f, slip):
+    """The largest CFD step (s) at which the explicit coupling keeps a packed bed's counterflow mode stable.
+
+    When the bed's grains move together at u_s, the pore fluid flows back (eps_f u_f = -eps_s u_s) and the pressure
+    that drives it through the bed pushes on the grains: per unit grain mass the drag is -(u_s - u_f) / tau_d and
+    the pressure force -(eps_s / eps_f^2) u_s / tau_d (its gradient balances the fluid's drag, eps_f grad p = drag
+    on the fluid). The grains at t_n see U and p of the last PISO, the fluid's answer to their velocity at t_n-1:
+    u^n+1 = (1 - a) u^n - b u^n-1 with a = dt / tau_d and b = (dt / tau_d) (eps_s / eps_f) (1 + 1 / eps_f), whose
+    roots have |z|^2 = b: stable for b < 1, that is dt < tau_d eps_f^2 / (eps_s (1 + eps_f))."""
+    eps_s = 1 - eps_f
+    return drag_relaxation_time(d, eps_f, slip) * eps_f**2 / (eps_s * (1 + eps_f))
+
+
 def steps_text(c):
     """The case README's account of its steps and their checks."""
     tc, cell = contact_time(c["d"]), math.sqrt(3) * c["d"]
+    # The poured beds' interior: eps_s 0.612 (the reduced Case 1's averaged profile); slips of a still bed's pores
+    # (1e-5 m/s) to 0.1 mm/s.
+    still, moving = (counterflow_step_bound(c["d"], 0.388, slip) for slip in (1e-5, 1e-4))
     return (f"CFD {DT_CFD:g} s (Courant {1.35 * DT_CFD / cell:.2g} at 1.35 m/s, u1 and the boundary layer's "
             f"overshoot, on the sqrt(3) d cells), DEM {DT_DEM:g} s ({tc / DT_DEM:.0f} steps per contact of two mobile "
-            f"grains, {tc:.2e} s; the paper's criterion is 50), as the paper's Table 1. Larger CFD steps are not "
-            "stable with the held forces: at 2e-4 and 2.5e-4 s the reduced Case 1 diverged within 20 to 40 steps.")
+            f"grains, {tc:.2e} s; the paper's criterion is 50), as the paper's Table 1. The explicit coupling bounds "
+            "the CFD step by the packed bed's counterflow (the grains moving together one way, the pore fluid the "
+            "other): dt < tau_d eps_f^2 / (eps_s (1 + eps_f)), with tau_d the grains' drag relaxation time, "
+            f"{still:.2e} to {moving:.2e} s here (eps_f 0.388, slips of 0 to 0.1 mm/s; tools/sheetflow-case.py "
+            "derives it). Measured on the poured beds: the reduced Case 1 (bound 1.0e-4 to 1.25e-4 s) ran 300 "
+            "steps steadily at 1.2e-4 s and diverged after about 150 at 1.5e-4 s, in that mode; the reduced Case 2 "
+            "(bound 3.0e-4 to 4.0e-4 s, DEM 5e-6 s) ran 400 steps at 2.5e-4 s and 300 at 5e-4 s steadily and "
+            "diverged after about 35 at 7.5e-4 s: the bound holds on the safe side, within a factor 2.")
 
 
 def damping(d):
@@ -238,11 +272,18 @@ interpolationSchemes { default linear; }
 snGradSchemes   { default corrected; }
 wallDist        { method meshWave; }
 """
+    # The pressure solvers, measured on the reduced Case 1's poured bed (2026-12-20): two alternating rounds of 150
+    # CFD steps at 1.2e-4 s on 2 ranks, each from the same bed, the timing file's cfd column per step: PCG with
+    # relTol 0.05 then 0, 94.6 and 94.1 ms (285 iterations a step); GAMG relTol 0.2 then PCG, 75.2 and 69.2 ms
+    # (157); the whole step 156 against 130 ms. GAMG for the last corrector too: 30 cycles, 111 and 95 ms.
     files["system/fvSolution"] = header("dictionary", "fvSolution", "system") + """\
 solvers
 {
-    p       { solver PCG; preconditioner DIC; tolerance 1e-7; relTol 0.05; }
-    pFinal  { $p; relTol 0; }
+    // The first corrector needs a factor 5 (GAMG: 2 to 3 cycles), the last the absolute tolerance (PCG: about
+    // 150 iterations, where GAMG took 30 cycles at 5 iterations' cost each). Against PCG with relTol 0.05 for
+    // both, the reduced Case 1's fluid part of the step is 23% shorter (measured: tools/sheetflow-case.py).
+    p       { solver GAMG; smoother DICGaussSeidel; tolerance 1e-7; relTol 0.2; }
+    pFinal  { solver PCG; preconditioner DIC; tolerance 1e-7; relTol 0; }
     "(U|k|omega)" { solver smoothSolver; smoother symGaussSeidel; tolerance 1e-7; relTol 0; }
 }
 PISO
