@@ -7,13 +7,15 @@ Eq. 9 cut-off, a still bed's fluxes, several snapshot files of a restarted run w
 errors on bad input."""
 import json
 import math
+import os
 import shutil
+import subprocess
 
 import h5py
 import numpy as np
 import pytest
 
-from conftest import TOP, run
+from conftest import TOP, case_env, run
 
 LATTICE = """units si
 atom_style sphere
@@ -508,6 +510,23 @@ def test_bad_input_is_named(tmp_path):
     assert code != 0 and "not a sediFoamRs snapshot file" in out, out
     code, out = run(["sedi-post", "info", "nowhere.h5"], tmp_path, check=False)
     assert code != 0 and "nowhere.h5" in out and "does not exist" in out, out
+
+
+def test_a_period_must_be_positive_and_a_closed_pipe_ends_quietly(tmp_path):
+    synthetic_run(tmp_path / "run.h5", periods=0.5)
+    for period in ["0", "-2", "nan"]:
+        for command in [["transport"], ["profiles", "--phases", "0.25"]]:
+            code, out = run(["sedi-post", command[0], "run.h5", f"--period={period}", *command[1:]], tmp_path,
+                            check=False)
+            assert code == 2 and "the wave period must be a positive number of seconds" in out, out
+    # a reader that has gone (the pipe's read end closed before sedi-post writes, as `| head -1` does to a long
+    # listing): a quiet end with success, not a panic
+    read_end, write_end = os.pipe()
+    os.close(read_end)
+    p = subprocess.run(["sedi-post", "info", "run.h5"], cwd=tmp_path, env=case_env(), stdout=write_end,
+                       stderr=subprocess.PIPE, text=True)
+    os.close(write_end)
+    assert p.returncode == 0 and p.stderr == "", p.stderr
 
 
 def test_help_names_every_command(tmp_path):

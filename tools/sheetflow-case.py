@@ -121,9 +121,11 @@ def steps_text(c):
             "other): dt < tau_d eps_f^2 / (eps_s (1 + eps_f)), with tau_d the grains' drag relaxation time, "
             f"{still:.2e} to {moving:.2e} s here (eps_f 0.388, slips of 0 to 0.1 mm/s; tools/sheetflow-case.py "
             "derives it). Measured on the poured beds: the reduced Case 1 (bound 1.0e-4 to 1.25e-4 s) ran 300 "
-            "steps steadily at 1.2e-4 s and diverged after about 150 at 1.5e-4 s, in that mode; the reduced Case 2 "
-            "(bound 3.0e-4 to 4.0e-4 s, DEM 5e-6 s) ran 400 steps at 2.5e-4 s and 300 at 5e-4 s steadily and "
-            "diverged after about 35 at 7.5e-4 s: the bound holds on the safe side, within a factor 2.")
+            "steps steadily at 1.2e-4 s and diverged after about 150 at 1.5e-4 s, in that mode. The bound is for "
+            "the still bed only: the reduced Case 2 (bound 3.0e-4 to 4.0e-4 s, DEM 5e-6 s) ran 300 steps at 5e-4 s "
+            "steadily and diverged after about 35 at 7.5e-4 s, but at 2.5e-4 s it diverged under the wave's crest, "
+            "at t/T = 0.19 (step 3,767), in the same mode (200 steps before, the bed's grains already moved down "
+            "together at 2 mm/s, the pore fluid up). So the cases keep the paper's step.")
 
 
 def damping(d):

@@ -1,10 +1,40 @@
 //! `sedi-post`: the paper's transport and micromechanics quantities from a sediFoamRs run's snapshot files.
 
-mod commands;
-
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
+
+/// `println!` for the commands' standard output: a reader that closes the pipe early (`sedi-post info F | head`)
+/// ends the program quietly with success, as it does Unix's own tools, instead of a panic.
+macro_rules! out {
+    ($($arg:tt)*) => {
+        $crate::print_line(format_args!($($arg)*))
+    };
+}
+
+mod commands;
+
+/// One line of standard output (see `out!`).
+fn print_line(line: std::fmt::Arguments) {
+    use std::io::Write;
+    let mut stdout = std::io::stdout().lock();
+    if let Err(e) = writeln!(stdout, "{line}").and_then(|()| stdout.flush()) {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+        eprintln!("sedi-post: cannot write to standard output: {e}");
+        std::process::exit(1);
+    }
+}
+
+/// A wave period (s): a positive, finite number of seconds.
+fn period_seconds(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(t) if t.is_finite() && t > 0.0 => Ok(t),
+        Ok(t) => Err(format!("the wave period must be a positive number of seconds, not {t}")),
+        Err(e) => Err(format!("'{text}' is not a number of seconds ({e})")),
+    }
+}
 
 #[derive(Parser)]
 #[command(
@@ -69,7 +99,7 @@ struct Bed {
 #[derive(Args)]
 struct Phases {
     /// the wave period T (s)
-    #[arg(long)]
+    #[arg(long, value_parser = period_seconds)]
     period: f64,
     /// how far from a phase a snapshot may be, in t/T (default half the write interval)
     #[arg(long)]
@@ -196,7 +226,7 @@ struct TransportArgs {
     #[arg(long, default_value_t = 0.08)]
     threshold: f64,
     /// the wave period T (s)
-    #[arg(long)]
+    #[arg(long, value_parser = period_seconds)]
     period: Option<f64>,
     /// periods to skip before measuring; default: the automatic spin-up (the first period k >= 1 whose mean
     /// q_sf the next period's is within --settle of)

@@ -8,22 +8,25 @@ use sedipost::series::Series;
 pub fn run(files: Files) -> Result<()> {
     let s = Series::open(&files.files)?;
     let info = s.info();
-    println!(
+    out!(
         "box {:?} .. {:?}, periodic {:?}, gravity {:?}",
-        info.sim_box.lo, info.sim_box.hi, info.sim_box.periodic, info.gravity
+        info.sim_box.lo,
+        info.sim_box.hi,
+        info.sim_box.periodic,
+        info.gravity
     );
-    println!("fluid mesh: {}", s.mesh().map_or("none".into(), |m| format!("{} cells", m.volume.len())));
-    println!("# file snapshots_counted snapshots_held path");
+    out!("fluid mesh: {}", s.mesh().map_or("none".into(), |m| format!("{} cells", m.volume.len())));
+    out!("# file snapshots_counted snapshots_held path");
     for (f, path) in s.files().iter().enumerate() {
         let (c, h) = s.counted(f);
-        println!("{f} {c} {h} {}", path.display());
+        out!("{f} {c} {h} {}", path.display());
     }
-    println!("# index time particles fluid contacts");
+    out!("# index time particles fluid contacts");
     for i in 0..s.len() {
         let n = s.particle_count(i)?;
         let fluid = s.fluid(i)?.is_some();
         let contacts = s.contacts(i)?.map_or(0, |c| c.len());
-        println!("{i} {:e} {n} {} {contacts}", s.times()[i], if fluid { "yes" } else { "no" });
+        out!("{i} {:e} {n} {} {contacts}", s.times()[i], if fluid { "yes" } else { "no" });
     }
     Ok(())
 }

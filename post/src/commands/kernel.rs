@@ -66,6 +66,6 @@ pub fn run(args: KernelArgs, world: &SimpleCommunicator) -> Result<()> {
             &prof.means[4],
         ],
     )?;
-    println!("{}", comments.join("\n"));
+    out!("{}", comments.join("\n"));
     Ok(())
 }

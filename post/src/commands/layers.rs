@@ -48,6 +48,6 @@ pub fn run(args: LayersArgs) -> Result<()> {
         &["t", "y", "y_rel", "dy", "eps_s", "eps_f", "U_fx", "U_sx", "phi"],
         &refs,
     )?;
-    println!("{}", comments.join("\n"));
+    out!("{}", comments.join("\n"));
     Ok(())
 }

@@ -82,7 +82,7 @@ pub fn run(args: MicroArgs, world: &SimpleCommunicator) -> Result<()> {
         summary.push(format!("supported_weight {:e}", mobile.iter().map(|&k| p.mass(k) * gravity).sum::<f64>()));
         summary.push(format!("supported_submerged_weight {:e}", mobile.iter().map(|&k| submerged(k)).sum::<f64>()));
     }
-    println!("{}", summary.join("\n"));
+    out!("{}", summary.join("\n"));
     write_text(&out.join(format!("micro_{i}_summary.txt")), &summary)?;
     Ok(())
 }

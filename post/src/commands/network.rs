@@ -19,7 +19,7 @@ pub fn run(args: NetworkArgs) -> Result<()> {
         std::fs::create_dir_all(dir).map_err(PostError::io(format!("create {}", dir.display())))?;
     }
     vtk::write_network(&out, &p, &c, &counted, Vector3::from(s.info().gravity).norm())?;
-    println!(
+    out!(
         "wrote {} contacts of {} to {} ({} between fixed grains left out)",
         counted.contact.len(),
         s.name(i),

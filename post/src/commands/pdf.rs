@@ -47,7 +47,7 @@ pub fn run(args: PdfArgs, world: &SimpleCommunicator) -> Result<()> {
             &out,
         )?;
     }
-    println!("wrote probability densities at {} phase(s) to {}", phases.len(), out.display());
+    out!("wrote probability densities at {} phase(s) to {}", phases.len(), out.display());
     Ok(())
 }
 

@@ -41,6 +41,6 @@ pub fn run(args: ProfilesArgs) -> Result<()> {
             &[&m.y, &y_rel, &m.dy, &m.eps_s, &m.u_f, &m.u_s, &m.flux],
         )?;
     }
-    println!("{}\nwrote {} phase profiles to {}", r.comment, phases.len(), out.display());
+    out!("{}\nwrote {} phase profiles to {}", r.comment, phases.len(), out.display());
     Ok(())
 }

@@ -59,7 +59,7 @@ pub fn run(args: TransportArgs) -> Result<()> {
     if let Some(period) = period {
         summary.extend(periods(&t, &q, &names, period, spinup, settle, &out)?);
     }
-    println!("{}", summary.join("\n"));
+    out!("{}", summary.join("\n"));
     write_text(&out.join("transport_summary.txt"), &summary)?;
     Ok(())
 }
