@@ -26,6 +26,21 @@ def test_misspelled_cloud_properties_keyword(case):
     assert not (case / "log.lammps").exists(), "LAMMPS must not have been started"
 
 
+@pytest.mark.parametrize("name, text, why", [
+    ("cloudProperties", "", "(it is empty, or has none)"),
+    ("cloudProperties", "FoamFile { version 2.0; format ascii; class volScalarField; object cloudProperties; }\n"
+                        "lammpsInput \"in.lammps\";\n", "(its class is volScalarField)"),
+    ("driveProperties", "drive meanVelocity;\n", "(it is empty, or has none)"),
+])
+def test_optional_dictionary_that_is_there_but_unreadable(case, name, text, why):
+    # read as absent, the run would go on without its particles (fluid only) or its drive, and end with success
+    (case / "constant" / name).write_text(text)
+    out = solve(case)
+    assert f'"constant/{name}" is there but is not a dictionary OpenFOAM reads: it needs a FoamFile header of ' \
+           f"class dictionary {why}. Remove the file to run without it." in out, out[-2000:]
+    assert not (case / "log.lammps").exists(), "LAMMPS must not have been started"
+
+
 def test_misspelled_keyword_on_two_ranks(case):
     set_entry(case / "constant" / "cloudProperties", "particleBouyancy", "on")
     out = solve(case, 2)

@@ -56,7 +56,7 @@ IOobject cloudPropertiesIO
     IOobject::MUST_READ,
     IOobject::NO_WRITE
 );
-const bool particles = cloudPropertiesIO.typeHeaderOk<IOdictionary>(true);
+const bool particles = optionalDictionary(cloudPropertiesIO);
 if (!particles)
 {
     Info<< "No constant/cloudProperties: a fluid-only run\n" << endl;

@@ -44,6 +44,7 @@ Description
 #include <chrono>
 #include "sediBridge.H"
 #include "fluidDrive.H"
+#include "optionalDictionary.H"
 #include "wallFvPatch.H"
 
 // * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * //

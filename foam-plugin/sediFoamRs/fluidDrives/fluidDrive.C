@@ -4,6 +4,7 @@
 \*---------------------------------------------------------------------------*/
 
 #include "fluidDrive.H"
+#include "optionalDictionary.H"
 #include "addToRunTimeSelectionTable.H"
 
 namespace Foam
@@ -85,7 +86,7 @@ Foam::autoPtr<Foam::fluidDrive> Foam::fluidDrive::New(const fvMesh& mesh)
         IOobject::MUST_READ,
         IOobject::NO_WRITE
     );
-    if (!io.typeHeaderOk<IOdictionary>(true))
+    if (!optionalDictionary(io))
     {
         Info<< "No constant/driveProperties: no drive" << endl;
         return autoPtr<fluidDrive>(new noDrive(mesh, dictionary()));
