@@ -274,17 +274,19 @@ interpolationSchemes { default linear; }
 snGradSchemes   { default corrected; }
 wallDist        { method meshWave; }
 """
-    # The pressure solvers, measured on the reduced Case 1's poured bed (2026-12-20): two alternating rounds of 150
-    # CFD steps at 1.2e-4 s on 2 ranks, each from the same bed, the timing file's cfd column per step: PCG with
-    # relTol 0.05 then 0, 94.6 and 94.1 ms (285 iterations a step); GAMG relTol 0.2 then PCG, 75.2 and 69.2 ms
-    # (157); the whole step 156 against 130 ms. GAMG for the last corrector too: 30 cycles, 111 and 95 ms.
+    # The pressure solvers, measured on the reduced Case 1's poured bed (2026-12-20): alternating rounds of 150 CFD
+    # steps at 1.2e-4 s on 2 ranks, each from the same bed, the timing file's cfd column per step. PCG with relTol
+    # 0.05 then 0 (285 iterations a step): 101.3 and 93.5 ms; GAMG relTol 0.05 then PCG: 77.6 and 82.3 ms. GAMG to
+    # relTol 0.2 was faster still (69 and 75 ms) but the fluid-only RAS check of the reduced Case 2 at 5e-4 s
+    # (tests/test_boundary_layer.py) diverged with it at t = 1.04 s; GAMG for the last corrector too: 30 cycles,
+    # 111 and 95 ms.
     files["system/fvSolution"] = header("dictionary", "fvSolution", "system") + """\
 solvers
 {
-    // The first corrector needs a factor 5 (GAMG: 2 to 3 cycles), the last the absolute tolerance (PCG: about
-    // 150 iterations, where GAMG took 30 cycles at 5 iterations' cost each). Against PCG with relTol 0.05 for
-    // both, the reduced Case 1's fluid part of the step is 23% shorter (measured: tools/sheetflow-case.py).
-    p       { solver GAMG; smoother DICGaussSeidel; tolerance 1e-7; relTol 0.2; }
+    // The first corrector by GAMG (a few cycles to relTol 0.05), the last to the absolute tolerance by PCG
+    // (about 150 iterations, where GAMG took 30 cycles at 5 iterations' cost each): against PCG for both, the
+    // reduced Case 1's fluid part of the step is 15% shorter (measured: tools/sheetflow-case.py).
+    p       { solver GAMG; smoother DICGaussSeidel; tolerance 1e-7; relTol 0.05; }
     pFinal  { solver PCG; preconditioner DIC; tolerance 1e-7; relTol 0; }
     "(U|k|omega)" { solver smoothSolver; smoother symGaussSeidel; tolerance 1e-7; relTol 0; }
 }
