@@ -81,9 +81,14 @@ def settling_parallel(tmp_path_factory):
 def reference_drag(law="syamlal_obrien"):
     """A drag law of the independent reference script (bridge/src/closures/reference/drag_reference.py): the
     force magnitude (N) on a sphere of diameter d at fluid fraction ef and slip speed u, water."""
+    return getattr(drag_reference(), law)
+
+
+def drag_reference():
+    """The independent reference script of the drag laws, bridge/src/closures/reference/drag_reference.py."""
     import importlib.util
     spec = importlib.util.spec_from_file_location(
         "drag_reference", TOP / "bridge" / "src" / "closures" / "reference" / "drag_reference.py")
-    module = {}
-    exec(spec.loader.get_source("drag_reference").split("LAWS = ")[0], module)
-    return module[law]
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module

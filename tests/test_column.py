@@ -2,7 +2,6 @@
 inlet of superficial velocity U_in at the bottom, a fixed pressure at the top, no gravity. In steady plug flow,
 -dp/dy = eps_s C U_in / eps_f^2, C the drag law's coefficient per unit particle volume at the interstitial slip
 U_in / eps_f, taken here from the independent reference script of the closures."""
-import importlib.util
 import math
 import re
 
@@ -10,21 +9,14 @@ import numpy as np
 import pytest
 
 from channel import write, write_numerics
-from conftest import TOP, run
-
-spec = importlib.util.spec_from_file_location(
-    "drag_reference", TOP / "bridge" / "src" / "closures" / "reference" / "drag_reference.py")
+from conftest import drag_reference, run
 
 RHO, NU = 1000.0, 1e-6
 EPS_S, D, U_IN, HEIGHT, NY = 0.4, 1e-3, 0.01, 0.1, 50
 
 
 def reference_law(name):
-    text = spec.loader.get_source("drag_reference")
-    module = {}
-    exec(text.split("LAWS = ")[0], module)  # the law functions, without the table printing
-    return {"SyamlalOBrien": module["syamlal_obrien"], "DiFelice": module["di_felice"],
-            "Gidaspow": module["gidaspow"]}[name]
+    return drag_reference().LAWS[name]
 
 
 def column_case(case, drag):

@@ -22,6 +22,8 @@ import stat
 import sys
 
 TOP = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(TOP, "bridge", "src", "closures", "reference"))
+import drag_reference  # noqa: E402  (water: the cases' RHO_F and NU)
 
 RHO_S, RHO_F, NU, G = 2650.0, 1000.0, 1e-6, 9.81
 KN, FRICTION, RESTITUTION = 20.0, 0.4, 0.01
@@ -84,15 +86,10 @@ def contact_time(d):
 
 
 def drag_relaxation_time(d, eps_f, slip):
-    """The drag relaxation time rho_s / C (s) of a grain of diameter d in a bed of fluid fraction eps_f at the slip
-    `slip` (m/s), with C the Syamlal-O'Brien coefficient per unit grain volume (the cases' drag law, as
-    ../shared/design.md writes it)."""
-    re = d * slip / NU
-    a = eps_f**4.14
-    b = 0.8 * eps_f**1.28 if eps_f <= 0.85 else eps_f**2.65
-    v_r = 0.5 * (a - 0.06 * re + math.sqrt((0.06 * re) ** 2 + 0.12 * re * (2 * b - a) + a * a))
-    c_d = (0.63 + 4.8 * math.sqrt(v_r / re)) ** 2
-    return RHO_S / (0.75 * c_d * RHO_F * slip * eps_f / (d * v_r**2))
+    """The drag relaxation time m / K (s) of a grain of diameter d in a bed of fluid fraction eps_f at the slip
+    `slip` (m/s), K = |f| / slip of the cases' drag law, Syamlal-O'Brien, from the independent reference script of
+    the drag laws (bridge/src/closures/reference/drag_reference.py)."""
+    return RHO_S * drag_reference.vol(d) * slip / drag_reference.syamlal_obrien(d, eps_f, slip)
 
 
 def counterflow_step_bound(d, eps_f, slip):

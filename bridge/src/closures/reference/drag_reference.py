@@ -66,11 +66,12 @@ EPS = [0.4, 0.6, 0.8, 0.80001, 0.85, 0.85001, 0.95, 1.0]
 RE = [0.05, 1.0, 20.0, 300.0, 999.0, 1001.0, 1300.0, 5000.0]
 D = 0.27e-3
 
-print("# law eps_f d(m) slip(m/s) K(kg/s)")
-for name, law in LAWS.items():
-    for ef in EPS:
-        if name == "Gidaspow" and ef == 1.0:
-            continue  # beta / eps_s is 0 / 0 as printed; the Rust code divides it out (tested at eps_f -> 1)
-        for re in RE:
-            u = re * NU / D
-            print(f"{name} {ef!r} {D!r} {u!r} {law(D, ef, u) / u!r}")
+if __name__ == "__main__":
+    print("# law eps_f d(m) slip(m/s) K(kg/s)")
+    for name, law in LAWS.items():
+        for ef in EPS:
+            if name == "Gidaspow" and ef == 1.0:
+                continue  # beta / eps_s is 0 / 0 as printed; the Rust code divides it out (tested at eps_f -> 1)
+            for re in RE:
+                u = re * NU / D
+                print(f"{name} {ef!r} {D!r} {u!r} {law(D, ef, u) / u!r}")
