@@ -340,7 +340,7 @@ def test_transport_rate_and_net_rate_of_a_known_flux(tmp_path):
     print(f"net transport rate {net:.12e} m^2/s (exact {0.5 * 0.3 * 7e-3:.12e}) over 2 periods, stderr {err:.1e}")
     assert abs(net - 0.5 * 0.3 * 7e-3) < 1e-14 and err < 1e-15
     assert s["periods_measured"] == "2" and s["whole_periods"] == "2" and s["spinup_periods"] == "0 given"
-    assert periods.shape == (2, 10) and np.all(periods[:, 3] == 40)
+    assert periods.shape == (2, 9) and np.all(periods[:, 3] == 40)
     # the bed top: eps_s 0.5 up to 7 layers, half of it at 7 mm
     assert abs(float(s["y0"]) - 7e-3) < 1e-15 and np.allclose(t["y_s_rel"], 0.34e-3)
     run([str(TOP / "tools" / "sedi-plot.py"), "post"], tmp_path)
@@ -361,14 +361,14 @@ def test_eq9_integrates_to_the_first_fall_below_the_threshold(tmp_path):
     assert np.abs(t["q_sf_grain_velocity"] - 0.4 * t["q_sf"]).max() < 1e-15
 
 
-def test_a_still_bed_moves_nothing_and_its_floor_is_its_flux(tmp_path):
-    """Grains at rest under a moving fluid: their own flux and the solid velocity's flux are exactly zero, and the
-    still-bed floor (the first snapshot's eps_s under each time's fluid velocity) equals q_sf; grains moving at
-    u(t) give 7 grains' volume times u over the bed's area."""
-    synthetic_run(tmp_path / "still.h5", grain_factor=0.0, periods=0.5)
+def test_a_still_bed_moves_nothing(tmp_path):
+    """Grains at rest under a moving fluid: their own flux and the solid velocity's flux are exactly zero, while
+    Eq. 9 counts q_sf = 0.5 u(t) 7 mm (the still-bed floor); grains moving at u(t) give 7 grains' volume times u
+    over the bed's area."""
+    times = synthetic_run(tmp_path / "still.h5", grain_factor=0.0, periods=0.5)
     t, _, _ = transport(tmp_path, "still.h5")
     assert np.all(t["grain_flux"] == 0) and np.all(t["q_sf_grain_velocity"] == 0)
-    assert np.abs(t["still_bed_floor"] - t["q_sf"]).max() <= 1e-15 * np.abs(t["q_sf"]).max()
+    assert np.allclose(t["q_sf"], 0.5 * 7e-3 * (0.3 + 1.2 * np.sin(np.pi * times)), rtol=1e-12, atol=0)
     times = synthetic_run(tmp_path / "moving.h5", periods=0.5)
     t, _, _ = transport(tmp_path, "moving.h5")
     u = 0.3 + 1.2 * np.sin(np.pi * times)
@@ -432,7 +432,20 @@ def test_validate_reports_a_restarted_run_from_its_snapshot_files(poured, tmp_pa
         rows = [[k * step, k, (k - k0) * 1.0, (k - k0) * 0.5] + [0.0] * 5 for k in range(k0 + 1, last + 1)]
         np.savetxt(timing, rows, header="sedibridge timing\ntime steps cfd dem routing location averaging closures "
                    "fix_exchange", comments="# ")
+    # the same bed held still (scripts/validate -held-still) over two periods: q_sf = 8e-3 m x (u0 + u1 sin wt),
+    # the grains at rest
+    still = tmp_path / "still"
+    (still / "postProcessing" / "snapshots" / "0").mkdir(parents=True)
+    shutil.copy(h5, still / "bed.h5")
+    synthetic_run(still / "postProcessing" / "snapshots" / "0" / "snapshots.h5", period=T, bed=16, cells_y=40,
+                  times=np.arange(1, 2 * samples + 1) * step, grain_factor=0.0, lx=lx, lz=lz)
     report = tmp_path / "report"
+    run([str(TOP / "scripts" / "validate"), "sheetflow-case1-reduced", "-held-still", "-post-only", "-dir",
+         str(still), "-report", str(report), "-spinup", "1"], tmp_path)
+    held = json.loads((report / "held-still.json").read_text())
+    assert held["periods_measured"] == 1 and held["grain_flux_max_abs_mm2_s"] == 0
+    floor = dict(zip(held["floor_phase"], held["floor_mm2_s"]))
+    assert abs(floor[0.25] / (8e3 * 1.5) - 1) < 1e-9 and abs(floor[0.75] / (8e3 * -0.9) - 1) < 1e-9
     run([str(TOP / "scripts" / "validate"), "sheetflow-case1-reduced", "-post-only", "-dir", str(case), "-report",
          str(report)], tmp_path)
     summary = json.loads((report / "summary.json").read_text())
@@ -445,11 +458,11 @@ def test_validate_reports_a_restarted_run_from_its_snapshot_files(poured, tmp_pa
     assert summary["spinup_periods"] == 1 and summary["periods_measured"] == 3
     assert abs(summary["net_transport_mm2_s"] / (8e3 * np.mean(a[1:])) - 1) < 1e-9
     assert abs(summary["net_transport_stderr_mm2_s"] / (8e3 * np.std(a[1:], ddof=1) / math.sqrt(3)) - 1) < 1e-9
-    # the phase average over periods 1-3: 8e-3 m (mean a + u1 sin), peak at t/T = 0.25, where the still bed's
-    # floor is q_sf itself
+    # the phase average over periods 1-3: 8e-3 m (mean a + u1 sin), peak at t/T = 0.25, where the bed held still
+    # gives 8e-3 m (u0 + u1)
     assert summary["qsf_peak_phase"] == 0.25 and summary["grain_flux_peak_phase"] == 0.25
     assert abs(summary["qsf_peak_mm2_s"] / (8e3 * (np.mean(a[1:]) + 1.2)) - 1) < 1e-9
-    assert abs(summary["still_bed_floor_mm2_s"] / summary["qsf_peak_mm2_s"] - 1) < 1e-9
+    assert abs(summary["still_bed_floor_mm2_s"] / (8e3 * 1.5) - 1) < 1e-9
     assert 0.55 < summary["voronoi_peak"] < 0.68 and 4 <= summary["cn_peak"] <= 6
     assert summary["contact_force_peak_log"] > 0
     assert summary["crest_bed_shear_pa"] is not None and summary["bed_shear_phase_lead_deg"] is not None

@@ -6,8 +6,9 @@ Reads a folder written by sedi-post and draws what it finds:
   profiles_phase_*.dat      -> profiles.png/.pdf: eps_s, U_f,x and phi = eps_s U_f,x against height, one line
                                per phase (the paper's eight)
   transport.dat             -> transport.png/.pdf: q_sf (Eq. 9), the same with the grains' velocity, the grains'
-                               own flux, the total load and the still-bed floor against t/T (or t), with the net
-                               rate of transport_summary.txt in the title
+                               own flux and the total load against t/T (or t), with the net rate of
+                               transport_summary.txt in the title; with --floor JSON, the still-bed floor (the
+                               phase-averaged q_sf of the bed held still: held-still.json of scripts/validate)
   pdf_{voronoi,cn,resultant,normal_sum}_phase_*.dat -> pdf.png/.pdf: the per-grain densities, one line per phase
   pdf_contact_force{,_log}_phase_*.dat -> contact_force.png/.pdf: the per-contact F_n / m g, linear and log10 bins
   cn_vs_voronoi_phase_*.dat -> cn_vs_voronoi.png/.pdf: mean coordination number against the Voronoi fraction
@@ -17,6 +18,7 @@ Heights are above the initial bed top y0 (the tables' y_rel), in units of the di
 --d or the tables' header), else in mm.
 """
 import argparse
+import json
 import glob
 import os
 import re
@@ -91,7 +93,7 @@ def plot_profiles(folder, out, d):
     return save(fig, out, "profiles")
 
 
-def plot_transport(folder, out):
+def plot_transport(folder, out, floor=None):
     path = os.path.join(folder, "transport.dat")
     if not os.path.exists(path):
         return []
@@ -102,10 +104,14 @@ def plot_transport(folder, out):
     for col, style, label in [("q_sf", "r-", r"$q_{sf}$, Eq. 9 ($\varepsilon_s U_{f,x}$)"),
                               ("q_sf_grain_velocity", "b-", r"Eq. 9 with $\varepsilon_s U_{s,x}$"),
                               ("grain_flux", "g-", r"grains' own flux $\sum V_p u_x / A$"),
-                              ("total_load", "k--", "total load (whole column)"),
-                              ("still_bed_floor", "m:", "still-bed floor")]:
+                              ("total_load", "k--", "total load (whole column)")]:
         if col in names:
             ax.plot(x, t[:, names.index(col)] * 1e6, style, label=label)
+    if floor and xlabel == "t/T":
+        held = json.load(open(floor))
+        ph = np.array(held["floor_phase"])
+        ax.plot(x, np.interp(x % 1.0, ph, held["floor_mm2_s"], period=1.0), "m:",
+                label="still-bed floor (Eq. 9 of the bed held still)")
     ax.axhline(0, color="k", lw=0.5)
     ax.set_xlabel(xlabel)
     ax.set_ylabel(r"flux (mm$^2$/s)")
@@ -184,6 +190,7 @@ def main():
     parser.add_argument("--out", help="where the figures go (default: the folder)")
     parser.add_argument("--d", type=float, help="grain diameter (m): heights in d (default: the tables' header)")
     parser.add_argument("--formats", default="png,pdf", help="figure formats, comma-separated (default png,pdf)")
+    parser.add_argument("--floor", help="held-still.json: the still-bed floor to draw beside the fluxes")
     args = parser.parse_args()
     global FORMATS
     FORMATS = tuple(args.formats.split(","))
@@ -191,7 +198,7 @@ def main():
         sys.exit(f"sedi-plot: '{args.folder}' is not a folder of sedi-post tables")
     out = args.out or args.folder
     os.makedirs(out, exist_ok=True)
-    written = (plot_profiles(args.folder, out, args.d) + plot_transport(args.folder, out)
+    written = (plot_profiles(args.folder, out, args.d) + plot_transport(args.folder, out, args.floor)
                + plot_pdfs(args.folder, out) + plot_kernel(args.folder, out, args.d))
     if not written:
         sys.exit(f"sedi-plot: no sedi-post tables in '{args.folder}'")

@@ -13,7 +13,8 @@ summary.json holds, in the units its keys name (null where the run cannot give a
   periods_measured, spinup_periods                  from sedi-post transport (given, or its automatic spin-up)
   qsf_peak_phase, qsf_peak_mm2_s                    the peak of the phase-averaged q_sf (Eq. 9)
   grain_flux_at_peak_mm2_s, grain_flux_peak_phase   the grains' own flux at q_sf's peak, and where it peaks
-  still_bed_floor_mm2_s                             the still-bed floor at q_sf's peak
+  still_bed_floor_mm2_s                             the still-bed floor at q_sf's peak: the phase-averaged q_sf of
+                                                    the run of the bed held still, from OUT/held-still.json
   crest_bed_shear_pa                                the peak of the phase-averaged bed shear stress (wave_bl)
   bed_shear_phase_lead_deg                          its first harmonic's lead over u1 sin(wt) (whole periods)
   bl_height_mm                                      the first maximum of U_f,x at t/T = 0.25 above the bed top
@@ -25,6 +26,11 @@ summary.json holds, in the units its keys name (null where the run cannot give a
                                                     fractions of its parts
 Phase averages are over the measured periods (after the spin-up) when there are any, else over all snapshots
 (the report says which).
+
+With --held-still, CASE_DIR is a run of the bed held still (scripts/validate -held-still), and the report is
+held-still.md and held-still.json instead: its phase-averaged q_sf (the still-bed floor: floor_phase,
+floor_mm2_s), the largest |grains' own flux| (zero for a bed that does not move), and the boundary layer's
+figures over the still grains.
 """
 import argparse
 import glob
@@ -146,6 +152,108 @@ def timing(case_dir):
             "per_period": per, "basis": basis, "whole": whole, "end": float(last)}
 
 
+def boundary_layer(post, basis, y0, give, values, reasons):
+    """The wave boundary layer's figures from POST/layers.dat (given to `give`) and the report's lines on them:
+    the crest bed shear stress and its first harmonic's lead (the momentum integral above y0, wave_bl), and the
+    height of the first maximum of U_f,x at t/T = 0.25."""
+    lay = columns(os.path.join(post, "layers.dat"))
+    times = np.unique(lay["t"])
+    m = len(lay["t"]) // len(times)
+    grid = lambda c: lay[c].reshape(len(times), m)  # noqa: E731
+    y, dy = grid("y")[0], grid("dy")[0]
+    eps_f, u = grid("eps_f"), grid("U_fx")
+    if len(times) >= 3:
+        t_mid, tau = wave_bl.bed_shear(times, y, dy, eps_f, u, y0)
+        ph_tau, tau_avg = basis.average(t_mid, tau)
+        kt = int(np.argmax(tau_avg))
+        give("crest_bed_shear_pa", float(tau_avg[kt]))
+        keep = basis.select(t_mid)
+        try:
+            give("bed_shear_phase_lead_deg", float(wave_bl.harmonic_lead_deg(t_mid[keep], tau[keep])))
+        except ValueError as e:
+            give("bed_shear_phase_lead_deg", None, str(e))
+        crest_phase = float(ph_tau[kt])
+    else:
+        give("crest_bed_shear_pa", None, f"the bed shear stress needs 3 snapshots, the run has {len(times)}")
+        give("bed_shear_phase_lead_deg", None, reasons["crest_bed_shear_pa"])
+        crest_phase = None
+    ph_u, u_avg = basis.average(times, u)
+    near = int(np.argmin(np.abs(ph_u - 0.25)))
+    if len(ph_u) and abs(ph_u[near] - 0.25) <= 0.5 / basis.bins + 1e-9:
+        height = wave_bl.bl_height(y, u_avg[near], y0)
+        if height is None:
+            give("bl_height_mm", None, "the velocity at t/T = 0.25 has no maximum above the lid's (no overshoot: "
+                 "the layer fills the column)")
+        else:
+            give("bl_height_mm", 1e3 * height)
+    else:
+        give("bl_height_mm", None, f"no snapshot at t/T = 0.25 in {basis.text}")
+    lines = ["## Wave boundary layer", "",
+              "The bed shear stress tau_b by the momentum integral above the initial bed top (tools/wave_bl.py), "
+              "phase-averaged over " + basis.text + ".", "",
+              "| | gate (issue 13) | this run |", "| --- | --- | --- |"]
+    for key, label in [("crest_bed_shear_pa", "crest bed shear stress (Pa)"),
+                       ("bed_shear_phase_lead_deg", "phase lead of tau_b's first harmonic over u1 sin(wt) (deg)"),
+                       ("bl_height_mm", "first maximum of U_f,x at t/T = 0.25 above the bed top (mm)")]:
+        v = values[key]
+        shown = (f"{v:.2f}" + (f" at t/T = {crest_phase:.3f}" if key == "crest_bed_shear_pa" else "")
+                 if v is not None else f"not available: {reasons[key]}")
+        lines.append(f"| {label} | {GATES[key]} | {shown} |")
+    lines += [""]
+    return lines
+
+
+def held_still_transport(values, phases, avg, tr, y0, d, basis, out):
+    """The held-still report's transport lines: the floor (its q_sf) at the phases, the grains' own flux, which a
+    bed that does not move must not have (recorded as grain_flux_max_abs_mm2_s), and, where the case's report
+    (OUT/summary.json) is there, the floor at its q_sf peak (floor_at_case_peak_mm2_s, case_qsf_peak_mm2_s)."""
+    values["grain_flux_max_abs_mm2_s"] = float(np.abs(tr["grain_flux"]).max() * 1e6)
+    values["grain_velocity_flux_max_abs_mm2_s"] = float(np.abs(tr["q_sf_grain_velocity"]).max() * 1e6)
+    lines = ["## The still-bed floor", "",
+             f"y = 0 is the initial bed top y0 = {y0 * 1e3:.3f} mm ({y0 / d:.2f} d, d = {d * 1e3:.3g} mm). The "
+             f"bed's grains are held still (in.lammps: sedi_held_still 1) under the case's wave, fluid and coupling; "
+             f"phase averages over {basis.text}.", "",
+             f"The grains' own flux: at most {values['grain_flux_max_abs_mm2_s']:.3g} mm^2/s in magnitude, with "
+             f"U_s,x {values['grain_velocity_flux_max_abs_mm2_s']:.3g} mm^2/s (a bed that does not move: 0).", "",
+             "| t/T | floor: q_sf of the bed held still (Eq. 9, mm^2/s) | total load (mm^2/s) |", "| --- | --- | --- |"]
+    for ph in np.arange(0.0, 1.0, 0.05):
+        j = int(np.argmin(np.abs((phases - ph + 0.5) % 1.0 - 0.5)))
+        lines.append(f"| {phases[j]:.2f} | {avg[j, 0] * 1e6:.1f} | {avg[j, 3] * 1e6:.1f} |")
+    k = int(np.argmax(avg[:, 0]))
+    lines += ["", f"Its peak: {avg[k, 0] * 1e6:.1f} mm^2/s at t/T = {phases[k]:.2f}. The case's report "
+              "(report.md) reads the floor at its own q_sf peak's phase from held-still.json.", ""]
+    case_summary = os.path.join(out, "summary.json")
+    values["floor_at_case_peak_mm2_s"] = values["case_qsf_peak_mm2_s"] = None
+    if os.path.exists(case_summary):
+        case = json.load(open(case_summary))
+        if case.get("qsf_peak_mm2_s") and case.get("qsf_peak_phase") is not None:
+            at = float(np.interp(case["qsf_peak_phase"], phases, avg[:, 0], period=1.0)) * 1e6
+            values["floor_at_case_peak_mm2_s"], values["case_qsf_peak_mm2_s"] = at, case["qsf_peak_mm2_s"]
+            lines += [f"At the case's q_sf peak (summary.json beside this: {case['qsf_peak_mm2_s']:.1f} mm^2/s at "
+                      f"t/T = {case['qsf_peak_phase']:.2f}) the floor is {at:.1f} mm^2/s, "
+                      f"{at / case['qsf_peak_mm2_s']:.0%} of the peak (gate: at most 15%).", ""]
+    return lines
+
+
+def write_held_still(out, values, reasons, floor, command, lines):
+    """held-still.md and held-still.json: the floor's phase curve and the boundary layer over the still grains."""
+    keep = ("wall_s_per_period", "wall_split", "periods_measured", "spinup_periods", "grain_flux_max_abs_mm2_s",
+            "grain_velocity_flux_max_abs_mm2_s", "crest_bed_shear_pa", "bed_shear_phase_lead_deg", "bl_height_mm",
+            "floor_at_case_peak_mm2_s", "case_qsf_peak_mm2_s")
+    record = {k: values.get(k) for k in keep}
+    record.update(command=command, floor_phase=[float(x) for x in floor["phase"]],
+                  floor_mm2_s=[float(x) * 1e6 for x in floor["q_sf"]],
+                  null_reasons={k: v for k, v in reasons.items() if k in keep})
+    if reasons:
+        lines += ["## Not available", ""] + [f"- {k}: {v}" for k, v in sorted(record["null_reasons"].items())] + [""]
+    with open(os.path.join(out, "held-still.md"), "w") as f:
+        f.write("\n".join(lines))
+    with open(os.path.join(out, "held-still.json"), "w") as f:
+        json.dump(record, f, indent=2, sort_keys=True)
+        f.write("\n")
+    print(os.path.join(out, "held-still.md"))
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("case_dir")
@@ -154,6 +262,8 @@ def main():
     p.add_argument("--name", default=None, help="the case's name for the title (default: CASE_DIR's folder name)")
     p.add_argument("--command", default=None, help="the command that reproduces the run, for the report")
     p.add_argument("--out", default=None, help="folder of report.md and summary.json (default: POST)")
+    p.add_argument("--held-still", action="store_true",
+                   help="CASE_DIR is a run of the bed held still: write held-still.{md,json} (its q_sf: the floor)")
     a = p.parse_args()
     paper = PAPER[a.case]
     out = a.out or a.post
@@ -166,7 +276,8 @@ def main():
             reasons[key] = reason or "not computed"
 
     name = a.name or os.path.basename(os.path.abspath(a.case_dir))
-    lines = [f"# Validation: {name} against the paper (Case {a.case})", ""]
+    lines = [f"# The bed of {name} held still: the still-bed floor of Eq. 9" if a.held_still else
+             f"# Validation: {name} against the paper (Case {a.case})", ""]
     if a.command:
         lines += [f"Rerun: `{a.command}`", ""]
 
@@ -211,14 +322,29 @@ def main():
          why_net if not measured else "one measured period: no standard error")
     basis = Basis(tr["t"], measured)
     phases, avg = basis.average(tr["t"], np.stack([tr[k] for k in ("q_sf", "q_sf_grain_velocity", "grain_flux",
-                                                                   "total_load", "still_bed_floor")], axis=1))
+                                                                   "total_load")], axis=1))
     k = int(np.argmax(avg[:, 0]))
     kg = int(np.argmax(avg[:, 2]))
     give("qsf_peak_phase", float(phases[k]))
     give("qsf_peak_mm2_s", float(avg[k, 0] * 1e6))
     give("grain_flux_at_peak_mm2_s", float(avg[k, 2] * 1e6))
     give("grain_flux_peak_phase", float(phases[kg]))
-    give("still_bed_floor_mm2_s", float(avg[k, 4] * 1e6))
+    held_path = os.path.join(out, "held-still.json")
+    if a.held_still:
+        floor = {"phase": phases, "q_sf": avg[:, 0]}
+    elif os.path.exists(held_path):
+        held = json.load(open(held_path))
+        floor = {"phase": np.array(held["floor_phase"]), "q_sf": np.array(held["floor_mm2_s"]) * 1e-6,
+                 "source": f"the run of the bed held still ({held['command']}; held-still.md)"}
+    else:
+        floor = None
+    floor_at = (lambda ph: float(np.interp(ph, floor["phase"], floor["q_sf"], period=1.0))) if floor else None
+    give("still_bed_floor_mm2_s", floor_at(phases[k]) * 1e6 if floor else None,
+         f"no run of the bed held still ({held_path}: scripts/validate {name} -held-still)")
+    if a.held_still:
+        lines += held_still_transport(values, phases, avg, tr, y0, d, basis, out)
+        lines += boundary_layer(a.post, basis, y0, give, values, reasons)
+        return write_held_still(out, values, reasons, floor, a.command, lines)
 
     lines += ["## Transport rate", "",
               f"y = 0 is the initial bed top y0 = {y0 * 1e3:.3f} mm of the mesh ({y0 / d:.2f} d, d = "
@@ -236,73 +362,31 @@ def main():
               f"t/T = {values['qsf_peak_phase']:.3f} |",
               f"| grains' own flux (sum of V_p u_x / area) | | | {values['grain_flux_at_peak_mm2_s']:.1f} mm^2/s at "
               f"q_sf's peak; peaks at t/T = {values['grain_flux_peak_phase']:.3f} |",
-              f"| still-bed floor at q_sf's peak | | | {values['still_bed_floor_mm2_s']:.1f} mm^2/s "
-              f"({values['still_bed_floor_mm2_s'] / values['qsf_peak_mm2_s']:.0%} of the peak; gate: at most 15%) |",
+              "| still-bed floor at q_sf's peak | | | " + (
+                  f"{values['still_bed_floor_mm2_s']:.1f} mm^2/s ({values['still_bed_floor_mm2_s'] / values['qsf_peak_mm2_s']:.0%} "
+                  "of the peak; gate: at most 15%) |" if floor else f"not available: {reasons['still_bed_floor_mm2_s']} |"),
               ""]
     if per:
         lines += ["Each whole period's means (mm^2/s; measured: after the spin-up):", "",
-                  "| period | q_sf (Eq. 9) | with U_s,x | grains' own flux | total load | still-bed floor | measured |",
-                  "| --- | --- | --- | --- | --- | --- | --- |"]
+                  "| period | q_sf (Eq. 9) | with U_s,x | grains' own flux | total load | measured |",
+                  "| --- | --- | --- | --- | --- | --- |"]
         for j in range(len(per["period"])):
             means = " | ".join(f"{per[c][j] * 1e6:.1f}" for c in ("q_sf", "q_sf_grain_velocity", "grain_flux",
-                                                                  "total_load", "still_bed_floor"))
+                                                                  "total_load"))
             lines.append(f"| {int(per['period'][j])} | {means} | {'yes' if per['measured'][j] else 'no'} |")
         nets = ", ".join(f"{c} {float(s[f'net_{c}'].split()[0]) * 1e6:.1f}" for c in
-                         ("q_sf_grain_velocity", "grain_flux", "total_load", "still_bed_floor")
+                         ("q_sf_grain_velocity", "grain_flux", "total_load")
                          if f"net_{c}" in s and measured)
         lines += ["", f"Net rates over the measured periods (mm^2/s): {nets}." if nets else "", ""]
     lines += ["q_sf is the paper's Eq. 9: phi = eps_s U_f,x integrated from the bottom to the first height where "
               "eps_s < 0.08. Beside it: the same with the grains' velocity U_s,x, the grains' own flux (their "
               "volume times velocity over the bed's area, the whole column), the total load (phi over the whole "
-              "column: what the experiments measure), and the still-bed floor (Eq. 9 of the first snapshot's eps_s "
-              "under each time's fluid velocity: what the averaging's smear of a bed that does not move gives).",
+              "column: what the experiments measure), and the still-bed floor: Eq. 9 of the same bed held still "
+              "under the same wave (" + (floor["source"] if floor else "not run") + "), what the averaging's smear "
+              "of a bed that does not move counts as transport.",
               "", "![fluxes against t/T](transport.png)", ""]
 
-    # ---- the boundary layer
-    lay = columns(os.path.join(a.post, "layers.dat"))
-    times = np.unique(lay["t"])
-    m = len(lay["t"]) // len(times)
-    grid = lambda c: lay[c].reshape(len(times), m)  # noqa: E731
-    y, dy = grid("y")[0], grid("dy")[0]
-    eps_f, u = grid("eps_f"), grid("U_fx")
-    if len(times) >= 3:
-        t_mid, tau = wave_bl.bed_shear(times, y, dy, eps_f, u, y0)
-        ph_tau, tau_avg = basis.average(t_mid, tau)
-        kt = int(np.argmax(tau_avg))
-        give("crest_bed_shear_pa", float(tau_avg[kt]))
-        keep = basis.select(t_mid)
-        try:
-            give("bed_shear_phase_lead_deg", float(wave_bl.harmonic_lead_deg(t_mid[keep], tau[keep])))
-        except ValueError as e:
-            give("bed_shear_phase_lead_deg", None, str(e))
-        crest_phase = float(ph_tau[kt])
-    else:
-        give("crest_bed_shear_pa", None, f"the bed shear stress needs 3 snapshots, the run has {len(times)}")
-        give("bed_shear_phase_lead_deg", None, reasons["crest_bed_shear_pa"])
-        crest_phase = None
-    ph_u, u_avg = basis.average(times, u)
-    near = int(np.argmin(np.abs(ph_u - 0.25)))
-    if len(ph_u) and abs(ph_u[near] - 0.25) <= 0.5 / basis.bins + 1e-9:
-        height = wave_bl.bl_height(y, u_avg[near], y0)
-        if height is None:
-            give("bl_height_mm", None, "the velocity at t/T = 0.25 has no maximum above the lid's (no overshoot: "
-                 "the layer fills the column)")
-        else:
-            give("bl_height_mm", 1e3 * height)
-    else:
-        give("bl_height_mm", None, f"no snapshot at t/T = 0.25 in {basis.text}")
-    lines += ["## Wave boundary layer", "",
-              "The bed shear stress tau_b by the momentum integral above the initial bed top (tools/wave_bl.py), "
-              "phase-averaged over " + basis.text + ".", "",
-              "| | gate (issue 13) | this run |", "| --- | --- | --- |"]
-    for key, label in [("crest_bed_shear_pa", "crest bed shear stress (Pa)"),
-                       ("bed_shear_phase_lead_deg", "phase lead of tau_b's first harmonic over u1 sin(wt) (deg)"),
-                       ("bl_height_mm", "first maximum of U_f,x at t/T = 0.25 above the bed top (mm)")]:
-        v = values[key]
-        shown = (f"{v:.2f}" + (f" at t/T = {crest_phase:.3f}" if key == "crest_bed_shear_pa" else "")
-                 if v is not None else f"not available: {reasons[key]}")
-        lines.append(f"| {label} | {GATES[key]} | {shown} |")
-    lines += [""]
+    lines += boundary_layer(a.post, basis, y0, give, values, reasons)
 
     # ---- profiles at the phases
     profiles = sorted(glob.glob(os.path.join(a.post, "profiles_phase_*.dat")), key=phase_of)
@@ -316,7 +400,8 @@ def main():
             pr = columns(path)
             ph = phase_of(path)
             j = int(np.argmin(np.abs(phases - ph)))
-            fluxes = " | ".join(f"{avg[j, c] * 1e6:.1f}" for c in range(5))
+            fluxes = " | ".join([f"{avg[j, c] * 1e6:.1f}" for c in range(4)] +
+                                [f"{floor_at(phases[j]) * 1e6:.1f}" if floor else "not run"])
             lines.append(f"| {ph:.2f} | {ys_avg[j] / d:.1f} | {pr['U_fx'].max():.3f} | {pr['phi'].max() * 1e3:.2f} | "
                          f"{fluxes} |")
         lines += ["", "The fluxes are the phase averages of transport.dat at the nearest sampled phase. The paper "

@@ -116,30 +116,27 @@ pub fn integral_to(y: &[f64], dy: &[f64], phi: &[f64], top: f64) -> f64 {
 /// - `q_sf`: the paper's Eq. 9, q_sf = ∫ phi dy with phi = eps_s U_f,x, from the bottom to y_s ([`sheet_top`]);
 /// - `y_s`: that top;
 /// - `q_sf_grain_velocity`: the same integral with the grains' velocity, ∫ eps_s U_s,x dy to y_s;
-/// - `total_load`: ∫ eps_s U_f,x dy over the whole column (the measured rates are total load);
-/// - `still_bed_floor`: Eq. 9 for the bed held still, ∫ eps_s0 U_f,x dy from the bottom to where `still` (the
-///   still bed's eps_s0 per layer) falls below the threshold: what the averaging's smear of a bed that does not
-///   move gives, not transport.
+/// - `total_load`: ∫ eps_s U_f,x dy over the whole column (the measured rates are total load).
+///
+/// The still-bed floor, Eq. 9's flux of a bed that does not move, is the `q_sf` of a run of the bed held still
+/// (scripts/validate -held-still): its fluid is not the moving bed's.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Fluxes {
     pub q_sf: f64,
     pub y_s: f64,
     pub q_sf_grain_velocity: f64,
     pub total_load: f64,
-    pub still_bed_floor: f64,
 }
 
-/// The [`Fluxes`] of layers `l`, with `still` the eps_s of the bed held still on the same layers.
-pub fn fluxes(l: &Layers, still: &[f64], threshold: f64) -> Fluxes {
+/// The [`Fluxes`] of layers `l`.
+pub fn fluxes(l: &Layers, threshold: f64) -> Fluxes {
     let y_s = sheet_top(&l.y, &l.dy, &l.eps_s, threshold);
     let grains: Vec<f64> = l.eps_s.iter().zip(&l.u_s).map(|(e, u)| e * u).collect();
-    let floor: Vec<f64> = still.iter().zip(&l.u_f).map(|(e, u)| e * u).collect();
     Fluxes {
         q_sf: integral_to(&l.y, &l.dy, &l.flux, y_s),
         y_s,
         q_sf_grain_velocity: integral_to(&l.y, &l.dy, &grains, y_s),
         total_load: integral_to(&l.y, &l.dy, &l.flux, f64::INFINITY),
-        still_bed_floor: integral_to(&l.y, &l.dy, &floor, sheet_top(&l.y, &l.dy, still, threshold)),
     }
 }
 
@@ -321,12 +318,12 @@ mod tests {
     #[test]
     fn transport_rate_of_a_uniform_sheet() {
         let l = bed(0.1, 20, 7, 2.0);
-        let f = fluxes(&l, &l.eps_s, 0.08);
+        let f = fluxes(&l, 0.08);
         assert!((f.q_sf - 0.5 * 2.0 * 0.7).abs() < 1e-12, "{f:?}");
         assert!((f.y_s - (0.65 + 0.84 * 0.1)).abs() < 1e-12, "{f:?}");
-        assert_eq!((f.q_sf_grain_velocity, f.total_load, f.still_bed_floor), (f.q_sf, f.q_sf, f.q_sf));
+        assert_eq!((f.q_sf_grain_velocity, f.total_load), (f.q_sf, f.q_sf));
         let empty = bed(0.1, 20, 0, 2.0);
-        assert_eq!(fluxes(&empty, &empty.eps_s, 0.08).q_sf, 0.0);
+        assert_eq!(fluxes(&empty, 0.08).q_sf, 0.0);
     }
 
     #[test]
@@ -340,13 +337,11 @@ mod tests {
         l.u_f = vec![u; 12];
         l.u_s = vec![0.5 * u; 12];
         l.flux = l.eps_s.iter().map(|e| e * u).collect();
-        let f = fluxes(&l, &bed(1e-3, 12, 3, 0.0).eps_s, 0.08);
+        let f = fluxes(&l, 0.08);
         assert!((f.y_s - 5.9e-3).abs() < 1e-15, "{f:?}");
         assert!((f.q_sf - u * (2.5 + 0.09) * 1e-3).abs() < 1e-15, "{f:?}");
         assert!((f.q_sf_grain_velocity - 0.5 * f.q_sf).abs() < 1e-15, "{f:?}");
         assert!((f.total_load - u * (2.5 + 0.1 + 0.05 + 0.2) * 1e-3).abs() < 1e-15, "{f:?}");
-        // the still bed of 3 layers: cut at 2.5 + 0.84 layers
-        assert!((f.still_bed_floor - u * 0.5 * 3e-3).abs() < 1e-15, "{f:?}");
     }
 
     #[test]

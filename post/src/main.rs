@@ -131,8 +131,9 @@ enum Command {
     /// over every period from --spinup on (profiles_phase_<phase>.dat)
     Profiles(ProfilesArgs),
     /// The transport rate q_sf(t) (paper's Eq. 9: eps_s U_f,x integrated from the bottom to where eps_s first
-    /// falls below the threshold), beside it the same with the grains' velocity, the grains' own flux, the total
-    /// load and the still-bed floor, at every snapshot with fluid fields (transport.dat); with --period each whole
+    /// falls below the threshold), beside it the same with the grains' velocity, the grains' own flux and the
+    /// total load, at every snapshot with fluid fields (transport.dat; of a run of the bed held still, q_sf is
+    /// the still-bed floor); with --period each whole
     /// period's means (transport_periods.dat), the spin-up, and the net rates over the measured periods with
     /// their standard errors (transport_summary.txt)
     Transport(TransportArgs),

@@ -38,11 +38,10 @@ pub fn layers_at(s: &Series, fl: &Fluid, i: usize) -> Result<eulerian::Layers> {
     Ok(eulerian::average(&fl.layers, &fl.centre_y, &mesh.volume, &mesh.height, &f.eps_s, &ux, &usx))
 }
 
-/// The bed at the start: the still bed's eps_s per layer (the first snapshot with fluid fields: the coupling's
-/// own averaging of the bed before it moves), the initial bed top y0 (m, of `--bed`'s grains deposited on the
-/// layers, or of that first snapshot) and the grain diameter d (m, the largest) for y/d.
+/// The bed at the start: the initial bed top y0 (m, of `--bed`'s grains deposited on the layers, or of the first
+/// snapshot with fluid fields: the coupling's own averaging of the bed before it moves) and the grain diameter d
+/// (m, the largest) for y/d.
 pub struct Reference {
-    pub still: Vec<f64>,
     pub y0: f64,
     pub d: f64,
     pub comment: String,
@@ -70,8 +69,7 @@ pub fn reference(s: &Series, fl: &Fluid, bed: &Bed) -> Result<Reference> {
     };
     let (y0, interior) = eulerian::bed_top(&l.y, &l.dy, &eps).map_err(|e| e.at(&source))?;
     let comment = format!(
-        "y0 {y0:e} m: the initial bed top, where {source} falls to half its interior value {interior:.4}; d {d:e} m; still bed: the eps_s of {}",
-        s.name(first)
+        "y0 {y0:e} m: the initial bed top, where {source} falls to half its interior value {interior:.4}; d {d:e} m"
     );
-    Ok(Reference { still: l.eps_s, y0, d, comment })
+    Ok(Reference { y0, d, comment })
 }

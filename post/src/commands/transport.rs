@@ -14,14 +14,14 @@ pub fn run(args: TransportArgs) -> Result<()> {
     let fl = fluid_snapshots(&s)?;
     let r = reference(&s, &fl, &bed)?;
     let area = bed_area(&s);
-    let names = ["q_sf", "q_sf_grain_velocity", "grain_flux", "total_load", "still_bed_floor"];
-    let (mut t, mut ys, mut q): (Vec<f64>, Vec<f64>, [Vec<f64>; 5]) = Default::default();
+    let names = ["q_sf", "q_sf_grain_velocity", "grain_flux", "total_load"];
+    let (mut t, mut ys, mut q): (Vec<f64>, Vec<f64>, [Vec<f64>; 4]) = Default::default();
     for &i in &fl.with {
-        let f = eulerian::fluxes(&layers_at(&s, &fl, i)?, &r.still, threshold);
+        let f = eulerian::fluxes(&layers_at(&s, &fl, i)?, threshold);
         let g = eulerian::grain_flux(&s.particles(i)?, area);
         t.push(s.times()[i]);
         ys.push(f.y_s);
-        for (c, v) in q.iter_mut().zip([f.q_sf, f.q_sf_grain_velocity, g, f.total_load, f.still_bed_floor]) {
+        for (c, v) in q.iter_mut().zip([f.q_sf, f.q_sf_grain_velocity, g, f.total_load]) {
             c.push(v);
         }
     }
@@ -35,7 +35,7 @@ pub fn run(args: TransportArgs) -> Result<()> {
     ];
     let comments = vec![
         format!("sedi-post transport {}: fluxes in m^2/s", s.label()),
-        format!("q_sf: Eq. 9, eps_s U_f,x from the bottom to y_s, the first height where eps_s < {threshold}; q_sf_grain_velocity: eps_s U_s,x to y_s; grain_flux: sum of V_p u_x / bed area ({area:e} m^2); total_load: eps_s U_f,x over the whole column; still_bed_floor: eps_s0 U_f,x by Eq. 9, eps_s0 the still bed's"),
+        format!("q_sf: Eq. 9, eps_s U_f,x from the bottom to y_s, the first height where eps_s < {threshold}; q_sf_grain_velocity: eps_s U_s,x to y_s; grain_flux: sum of V_p u_x / bed area ({area:e} m^2); total_load: eps_s U_f,x over the whole column"),
         r.comment.clone(),
     ];
     let phase: Vec<f64> = t.iter().map(|&ti| period.map_or(f64::NAN, |p| ti / p)).collect();
@@ -43,18 +43,8 @@ pub fn run(args: TransportArgs) -> Result<()> {
     table::write(
         &out.join("transport.dat"),
         &comments,
-        &[
-            "t",
-            "t_over_T",
-            "y_s",
-            "y_s_rel",
-            "q_sf",
-            "q_sf_grain_velocity",
-            "grain_flux",
-            "total_load",
-            "still_bed_floor",
-        ],
-        &[&t, &phase, &ys, &y_rel, &q[0], &q[1], &q[2], &q[3], &q[4]],
+        &["t", "t_over_T", "y_s", "y_s_rel", "q_sf", "q_sf_grain_velocity", "grain_flux", "total_load"],
+        &[&t, &phase, &ys, &y_rel, &q[0], &q[1], &q[2], &q[3]],
     )?;
     if let Some(period) = period {
         summary.extend(periods(&t, &q, &names, period, spinup, settle, &out)?);
