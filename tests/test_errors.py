@@ -155,3 +155,4 @@ def test_fix_fluid_drag_needs_spheres(case):
     script.write_text(text + "\n")
     out = solve(case)
     assert "ERROR: Fix fluid/drag requires atom style sphere" in out
+

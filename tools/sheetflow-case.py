@@ -345,8 +345,11 @@ internalField   uniform 0;
 # Contacts (Table 1): K_n {KN:g} N/m, K_t 2/7 K_n, restitution {RESTITUTION:g} between two mobile grains
 # (gamma_n {gn:.4g} 1/s, gamma_t gamma_n / 2), friction {FRICTION:g}; DEM step {DT_DEM:g} s (M = 50 per CFD step).
 # The bed (bed.data) comes from Allrun.pre. When sediFoamRs restarts from a write time it sets sedi_restarting
-# to 1 and sedi_restart_file to LAMMPS's restart of that time.
+# to 1 and sedi_restart_file to LAMMPS's restart of that time. sedi_held_still 1 holds the bed still (no grain
+# moves, at rest; the wave and the coupling as ever): Eq. 9's flux of a bed that does not move, the still-bed
+# floor (scripts/validate -held-still).
 variable        sedi_restarting index 0
+variable        sedi_held_still index 0
 units           si
 atom_style      sphere
 atom_modify     map array
@@ -362,7 +365,8 @@ neigh_modify    delay 0 exclude type 2 2   # the fixed layers' grains do not tou
 timestep        {DT_DEM:g}
 group           mobile type 1
 group           bottom type 2
-fix             integrate mobile nve/sphere
+if "${{sedi_held_still}} == 0" then "fix integrate mobile nve/sphere" else &
+   "velocity mobile set 0 0 0" "set group mobile omega 0 0 0"
 fix             weight mobile gravity {G:g} vector 0 -1 0
 fix             fixed bottom freeze
 fix             fluid mobile fluid/drag
@@ -413,7 +417,7 @@ if [ "${{1:-}}" = "-results" ]; then
   log.sediFoamRs                              the solver's log, with progress (simulated time, steps/s, time left)
   <time> folders (processor*/ on N ranks)     fields (binary): U, p, k, nut, epss, epsf, Us, Kd, fParticle
   lammpsRestart/<time>                        LAMMPS's state at each write time (a run continues from the latest),
-  lammpsRestart/<time>.smoothing              with the averaging's, so that it continues exactly
+  lammpsRestart/<time>.sedibridge             with the bridge's, so that it continues exactly
   postProcessing/snapshots/0/snapshots.h5     grains, contacts and fluid fields at the write times (open
                                               snapshots.xmf in ParaView); bed.h5: the bed at t/T = 0
   postProcessing/timing/0/timing.dat          where the wall time went
@@ -454,7 +458,7 @@ fi
 #!/usr/bin/env bash
 # Remove everything a run of this case wrote (the bed too: -keep-bed keeps bed.data and bed.h5).
 cd "$(dirname "$0")"
-rm -rf [1-9]* 0.[0-9]* processor* postProcessing lammpsRestart constant/polyMesh log.* case.foam start.data post
+rm -rf [1-9]* 0.[0-9]* processor* postProcessing lammpsRestart constant/polyMesh log.* case.foam start.data post .sediFoamRs.lock
 [ "${1:-}" = "-keep-bed" ] || rm -f bed.data bed.h5 bed.xmf
 """
     files["job.slurm"] = f"""\

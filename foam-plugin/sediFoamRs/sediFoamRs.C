@@ -45,6 +45,7 @@ Description
 #include "sediBridge.H"
 #include "fluidDrive.H"
 #include "optionalDictionary.H"
+#include "runLock.H"
 #include "wallFvPatch.H"
 
 // * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * //
@@ -62,6 +63,7 @@ int main(int argc, char *argv[])
     #include "addCheckCaseOptions.H"
     #include "setRootCaseLists.H"
     #include "createTime.H"
+    const runLock lock(runTime);  // before any output is opened
     #include "createMesh.H"
     #include "createControl.H"
     #include "createTimeControls.H"

@@ -26,7 +26,7 @@ use crate::error::{BridgeError, Result, CLOUD_PROPERTIES};
 use crate::geom::{bounds_of, Bounds, Vector3};
 use crate::host::FixApi;
 use crate::io::heap;
-use crate::io::restart::{averaging_state_file, AveragingState};
+use crate::io::restart::{restart_state_file, RestartState};
 use crate::io::timing::{SediTimer, Timers, TimingWriter};
 use crate::io::traffic::{RankTraffic, TrafficWriter};
 use crate::mesh::CellShapes;
@@ -62,8 +62,9 @@ pub struct Bridge {
     last_cell: TagMap<u32>,
     /// built at the first coupling step (its default bandwidth depends on the particles)
     smoother: Option<Smoother>,
-    /// the averaging's state read back with a restart, for the smoother when it is built
-    resumed: AveragingState,
+    /// the bridge's state read back with a restart: the averaging's, for the smoother when it is built, and the
+    /// CFD steps before this start
+    resumed: RestartState,
     /// the particle phase of the last coupling step, per cell: eps_s, U_s (m/s), Kd (1/s)
     eps_s: Vec<f64>,
     u_s: Vec<[f64; 3]>,
@@ -110,7 +111,7 @@ impl Bridge {
             rank_boxes: None,
             last_cell: TagMap::default(),
             smoother: None,
-            resumed: AveragingState::default(),
+            resumed: RestartState::default(),
             eps_s: Vec::new(),
             u_s: Vec::new(),
             k_d: Vec::new(),
@@ -216,7 +217,7 @@ impl Bridge {
         run::lammps_input(&self.case_dir, &self.config)?;
         let restart = run::lammps_restart_file(&self.case_dir, start_time)?;
         if let Some(file) = &restart {
-            self.resumed = AveragingState::read(&averaging_state_file(file))?;
+            self.resumed = RestartState::read(&restart_state_file(file))?;
         }
         let start = Start {
             case_dir: &self.case_dir,

@@ -7,7 +7,7 @@ use super::routing::Particles;
 use super::{Bridge, LAMMPS_RESTART_DIR};
 use crate::closures::{GrainForces, HeldForce};
 use crate::error::{BridgeError, Result};
-use crate::io::restart::{averaging_state_file, AveragingState};
+use crate::io::restart::{restart_state_file, RestartState};
 use crate::io::snapshot::{CellGeometry, FluidCell, FluidMesh, FluidSnapshot};
 use crate::io::trajectory::TrajectoryRow;
 use crate::mesh::CellShapes;
@@ -54,11 +54,24 @@ impl Bridge {
         out.flush()
     }
 
-    /// At a write time `time` (s; `time_name` as the solver names its folder), collective: LAMMPS's restart
-    /// (`lammpsRestart`), then the snapshot (`snapshots`). The bridge's messages count to the writing.
+    /// At a write time `time` (s; `time_name` as the solver names its folder), collective: the snapshot
+    /// (`snapshots`, flushed), then LAMMPS's restart (`lammpsRestart`) and the bridge's state beside it. In that
+    /// order a run stopped in between keeps the snapshot, and its restart from the write time before writes it
+    /// again; the other way round, the restart of this time would continue without ever writing its snapshot.
+    /// The bridge's messages count to the writing.
+    ///
+    /// The environment variable `SEDIBRIDGE_ABORT_BEFORE_RESTART`, set to a time's folder name, aborts every rank
+    /// between the two writes of that time: a fault hook for the tests.
     pub fn write(&mut self, time: f64, time_name: &str, u: &[[f64; 3]], p: &[f64]) -> Result<()> {
         let comm = Rc::clone(&self.comm);
         let _writing = traffic::enter(comm.as_ref(), Part::Writing);
+        if self.config.snapshots {
+            self.write_snapshot(time, u, p)?;
+        }
+        if std::env::var_os("SEDIBRIDGE_ABORT_BEFORE_RESTART").is_some_and(|t| t == time_name) {
+            eprintln!("sedibridge: SEDIBRIDGE_ABORT_BEFORE_RESTART={time_name}: aborting after the snapshot");
+            std::process::abort();
+        }
         if self.config.lammps_restart && self.running()?.lammps.is_some() {
             let dir = self.case_dir.join(LAMMPS_RESTART_DIR);
             if self.comm.rank() == 0 {
@@ -70,12 +83,12 @@ impl Bridge {
             lammps.command(&format!("write_restart {}", dir.join(time_name).display()))?;
             run.needs_setup = true;
             if self.comm.rank() == 0 {
-                let state = AveragingState { region_layers: self.smoother.as_ref().and_then(|s| s.layers_needed()) };
-                state.write(&averaging_state_file(&dir.join(time_name)))?;
+                let state = RestartState {
+                    region_layers: self.smoother.as_ref().and_then(|s| s.layers_needed()),
+                    cfd_steps: self.resumed.cfd_steps + self.running()?.step,
+                };
+                state.write(&restart_state_file(&dir.join(time_name)))?;
             }
-        }
-        if self.config.snapshots {
-            self.write_snapshot(time, u, p)?;
         }
         Ok(())
     }
@@ -99,7 +112,7 @@ impl Bridge {
             table.lookup(&[tag], &mut held).map_or([0.0; 3], |_| held[0].force)
         };
         let grains = probe.gather(lammps, self.comm.as_ref(), fluid_force, with_contacts)?;
-        let (step, first) = (run.step, run.snapshots_written == 0);
+        let (step, first) = (self.resumed.cfd_steps + run.step, run.snapshots_written == 0);
         let whole_mesh = if first { self.gather_snapshot_mesh()? } else { None };
         let cells: Vec<FluidCell> =
             (0..n).map(|c| FluidCell { eps_s: self.eps_s[c], u: u[c], u_s: self.u_s[c], p: p[c] }).collect();

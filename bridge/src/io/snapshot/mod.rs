@@ -9,7 +9,8 @@
 //! /mesh/height           (cells)     vertical (y) extent (m)   }
 //! /mesh/points           (points x 3)                          } only when every cell is a hexahedron:
 //! /mesh/hexahedra        (cells x 8) VTK/XDMF vertex order     } the fluid grid of the XDMF file
-//! /snapshots/000000      attrs: time (s), step (CFD steps, or DEM steps for LAMMPS-only runs)
+//! /snapshots/000000      attrs: time (s), step (CFD steps from the run's first start, counted across
+//!                        restarts; DEM steps for LAMMPS-only runs)
 //!   particles/ tag, type, d (m), density (kg/m^3), x (m), v (m/s), fluid_force (N), contacts (the number of
 //!              grains it overlaps)
 //!   fluid/     eps_s, U (m/s), Us (m/s), p (m^2/s^2, kinematic), in the order of /mesh/centre

@@ -1,0 +1,103 @@
+"""Faults lose nothing: a second run started in the folder of a running one is refused before it writes, and a
+run stopped between a write time's snapshot and its LAMMPS restart (a deterministic fault hook) keeps the
+snapshot, and its restart from the write time before continues as the uninterrupted run, its snapshots' step
+counting on."""
+import os
+import signal
+import subprocess
+import time
+
+import h5py
+import numpy as np
+import pytest
+
+from conftest import case_env, copy_case, mpirun, run, set_entry
+
+
+@pytest.fixture
+def case(tmp_path):
+    return copy_case("settling", tmp_path / "settling")
+
+
+def snapshots(path):
+    """(time, step, grain positions by tag) of each snapshot in a snapshot file, in time order."""
+    with h5py.File(path) as f:
+        out = []
+        for g in f["snapshots"].values():
+            order = np.argsort(g["particles/tag"][()])
+            out.append((float(g.attrs["time"]), int(g.attrs["step"]), g["particles/x"][()][order]))
+    return sorted(out, key=lambda s: s[0])
+
+
+
+def test_second_run_in_a_running_case_folder_is_refused_before_it_writes(case):
+    """A second sediFoamRs started in the folder of a running one stops at once with an error that names the lock
+    and the first run's pid, on every rank; the first run goes on and its files are whole (the snapshot file
+    opens and holds every write time, the timing table has no NUL bytes, log.lammps is the first's). After the
+    first is killed with SIGKILL the operating system has released the lock: a new run in the folder goes
+    through."""
+    set_entry(case / "system" / "controlDict", "endTime", "0.3")
+    with open(case / "log.first", "w") as log:
+        first = subprocess.Popen(["sediFoamRs"], cwd=case, env=case_env(), stdout=log, stderr=subprocess.STDOUT)
+    lock = case / ".sediFoamRs.lock"
+    deadline = time.time() + 120
+    while not ((case / "log.first").read_text().count("\nTime = ") > 5 and lock.exists()):
+        assert first.poll() is None and time.time() < deadline, (case / "log.first").read_text()[-2000:]
+        time.sleep(0.2)
+    for cmd in (["sediFoamRs"], [*mpirun(2), "sediFoamRs", "-parallel"]):
+        if len(cmd) > 1:
+            run(["decomposePar", "-force"], case)
+        code, out = run(cmd, case, check=False)
+        assert code != 0 and first.poll() is None, out[-2000:]
+        assert f'is not free for this run: "{case}/.sediFoamRs.lock": another run holds it (pid {first.pid} on' in out, \
+            out[-2000:]
+    assert first.wait(timeout=600) == 0, (case / "log.first").read_text()[-2000:]
+    with h5py.File(case / "postProcessing" / "snapshots" / "0" / "snapshots.h5") as f:
+        times = sorted(float(g.attrs["time"]) for g in f["snapshots"].values())
+    assert len(times) == 30 and abs(times[-1] - 0.3) < 1e-9, times
+    assert b"\0" not in (case / "postProcessing" / "timing" / "0" / "timing.dat").read_bytes()
+    assert "Total wall time" in (case / "log.lammps").read_text()
+
+    set_entry(case / "system" / "controlDict", "endTime", "0.02")
+    with open(case / "log.killed", "w") as log:
+        killed = subprocess.Popen(["sediFoamRs"], cwd=case, env=case_env(), stdout=log, stderr=subprocess.STDOUT)
+    while "\nTime = " not in (case / "log.killed").read_text():
+        assert killed.poll() is None, (case / "log.killed").read_text()[-2000:]
+        time.sleep(0.1)
+    os.kill(killed.pid, signal.SIGKILL)
+    killed.wait()
+    code, out = run(["sediFoamRs"], case, check=False)
+    assert code == 0 and "is not free" not in out, out[-2000:]
+
+
+def test_a_run_stopped_between_the_snapshot_and_the_restart_keeps_the_snapshot(case, tmp_path):
+    """SEDIBRIDGE_ABORT_BEFORE_RESTART=0.02 stops the run after the snapshot of t = 0.02 and before its LAMMPS
+    restart: the snapshot file opens and holds t = 0.02, lammpsRestart/ has 0.01 and not 0.02. Restarted from 0.01
+    (the latest write with a LAMMPS restart), the run goes on to the end: its snapshots from 0.02 on equal the
+    uninterrupted run's to the bit (both write binary fields), with the same step numbers (100 CFD steps of 1e-4 s
+    per 0.01 s)."""
+    whole = copy_case("settling", tmp_path / "whole")
+    for folder in (whole, case):  # full precision: the restart continues the run to the bit
+        set_entry(folder / "system" / "controlDict", "writeFormat", "binary")
+    run(["sediFoamRs"], whole)
+    reference = snapshots(whole / "postProcessing" / "snapshots" / "0" / "snapshots.h5")
+    assert [s[1] for s in reference] == [round(s[0] / 1e-4) for s in reference], [s[:2] for s in reference]
+    env = {**case_env(), "SEDIBRIDGE_ABORT_BEFORE_RESTART": "0.02"}
+    p = subprocess.run(["sediFoamRs"], cwd=case, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                       text=True, timeout=600)
+    assert p.returncode != 0 and "SEDIBRIDGE_ABORT_BEFORE_RESTART=0.02: aborting after the snapshot" in p.stdout, \
+        p.stdout[-2000:]
+    stopped = snapshots(case / "postProcessing" / "snapshots" / "0" / "snapshots.h5")
+    assert abs(stopped[-1][0] - 0.02) < 1e-12, [s[:2] for s in stopped]
+    restarts = case / "lammpsRestart"
+    assert (restarts / "0.01").exists() and (restarts / "0.01.sedibridge").exists()
+    assert not (restarts / "0.02").exists()
+    set_entry(case / "system" / "controlDict", "startTime", "0.01")
+    run(["sediFoamRs"], case)
+    continued = snapshots(case / "postProcessing" / "snapshots" / "0.01" / "snapshots.h5")
+    later = [s for s in reference if s[0] > 0.01 + 1e-9]
+    continued = [s for s in continued if s[0] > 0.01 + 1e-9]
+    assert [s[1] for s in continued] == [s[1] for s in later]
+    for mine, theirs in zip(continued, later):
+        # the times only to their sums' round-off (OpenFOAM adds the steps from the start time)
+        assert abs(mine[0] - theirs[0]) < 1e-12 and np.array_equal(mine[2], theirs[2]), (mine[:2], theirs[:2])
