@@ -101,3 +101,29 @@ def test_a_run_stopped_between_the_snapshot_and_the_restart_keeps_the_snapshot(c
     for mine, theirs in zip(continued, later):
         # the times only to their sums' round-off (OpenFOAM adds the steps from the start time)
         assert abs(mine[0] - theirs[0]) < 1e-12 and np.array_equal(mine[2], theirs[2]), (mine[:2], theirs[:2])
+
+
+@pytest.mark.parametrize("scheme", ["Euler", "Chebyshev"])
+def test_a_rank_without_cells_reaches_every_collective(case, tmp_path, scheme):
+    """The settling case on a mesh of one cell, on two ranks: the second holds no cells (and no grains), and the
+    averaging's solves must still meet the first's in every reduction (the run hung in the smoothing, whose bound
+    of face layers was each rank's own and 0 on a mesh without faces). It runs to the end, its grains where the
+    serial run puts them."""
+    finals = []
+    for folder, ranks in ((case, 1), (copy_case("settling", tmp_path / "parallel"), 2)):
+        text = (folder / "system" / "blockMeshDict").read_text()
+        (folder / "system" / "blockMeshDict").write_text(text.replace("(8 16 8) simpleGrading", "(1 1 1) simpleGrading"))
+        set_entry(folder / "constant" / "cloudProperties", "diffusionScheme", scheme)
+        set_entry(folder / "system" / "controlDict", "endTime", "0.002")
+        set_entry(folder / "system" / "controlDict", "writeInterval", "10")
+        run(["blockMesh"], folder)
+        if ranks > 1:
+            code, out = run(["decomposePar"], folder)
+            assert "Processor 1: Number of cells = 0" in out, out[-2000:]
+            run([*mpirun(2), "sediFoamRs", "-parallel"], folder, timeout=120)
+        else:
+            run(["sediFoamRs"], folder, timeout=120)
+        last = snapshots(folder / "postProcessing" / "snapshots" / "0" / "snapshots.h5")[-1]
+        assert abs(last[0] - 0.002) < 1e-12
+        finals.append(last[2])
+    assert np.allclose(finals[0], finals[1], rtol=0, atol=1e-12), finals

@@ -150,6 +150,9 @@ pub struct Smoother {
     max_iterations: u32,
     /// `Euler`: the bound of the layers; `Chebyshev`: the series' degree, once made
     layers: u32,
+    /// `Euler`: whether `layers` is yet the largest of all ranks' bounds (each rank's comes from its own cells,
+    /// none from a rank without cells, and the ranks' solves must agree on it)
+    layers_shared: bool,
     mesh: MeshDiffusion,
     full: Operator,
     region: Operator,
@@ -224,6 +227,7 @@ impl Smoother {
             tolerance: s.tolerance,
             max_iterations: s.max_iterations,
             layers: 0,
+            layers_shared: false,
             mesh: MeshDiffusion::default(),
             full: Operator::default(),
             region: Operator::default(),
@@ -304,7 +308,7 @@ impl Smoother {
     /// ignores them.
     pub fn resume_layers(&mut self, layers: Option<u32>) {
         if self.scheme == DiffusionScheme::Euler {
-            self.layers_needed = layers.map(|l| l.clamp(1, self.layers.max(1)));
+            self.layers_needed = layers; // clamped to the ranks' bound at the first smoothing
         }
     }
 
@@ -375,6 +379,11 @@ impl Smoother {
             scatter(op, use_region, &solved, fields, alongside);
             return Ok(report);
         }
+        if !self.layers_shared {
+            self.layers = comm.max(f64::from(self.layers)) as u32;
+            self.layers_needed = self.layers_needed.map(|l| l.clamp(1, self.layers.max(1)));
+            self.layers_shared = true;
+        }
         // OpenFOAM's residual normalisation refers to the mean over the whole mesh, however many cells are solved.
         let n_total = comm.sum(n as f64);
         let tail = region_tail(self.tolerance);
@@ -418,11 +427,12 @@ impl Smoother {
                     .max()
                     .map(|l| l.clamp(1, self.layers));
             }
-            if (0..deposits).all(|j| edge[j] <= tail * total[j]) {
+            // A whole-mesh solve is the smoothing itself, whatever the bound (0 on a mesh without faces).
+            if !use_region || (0..deposits).all(|j| edge[j] <= tail * total[j]) {
                 scatter(op, use_region, &solved, fields, alongside);
                 return Ok(report);
             }
-            layers *= 2;
+            layers = (2 * layers).max(1);
         }
     }
 
