@@ -107,7 +107,7 @@ FixFluidDrag::FixFluidDrag(LAMMPS *lmp, int narg, char **arg) :
   bridge = it->second.table;
   api = it->second.api;
   check(api->attach(bridge), "attach");
-  if (rhof > 0.0) check(api->set_carrier_density(bridge, rhof), "rhof");
+  check(api->set_options(bridge, rhof, cvm, substep), "options");
 
   peratom_flag = 1;
   size_peratom_cols = 3;

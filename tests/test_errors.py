@@ -1,5 +1,7 @@
 """Misuse gets a clear error that names the file, the entry or the particle, raised by sediFoamRs before LAMMPS
 or OpenFOAM stop on their own, and without losing what was written."""
+import re
+
 import pytest
 
 from conftest import TOP, copy_case, mpirun, run, set_entry
@@ -156,3 +158,23 @@ def test_fix_fluid_drag_needs_spheres(case):
     out = solve(case)
     assert "ERROR: Fix fluid/drag requires atom style sphere" in out
 
+
+
+@pytest.mark.parametrize("substep, remedy", [
+    ("", "holds the drag over the CFD step of 1e-4 s: give the fix 'substep yes' (the drag follows the grain at every "
+         "DEM step), or a CFD step below 4.711e-6 s"),
+    (" substep yes", "the fix updates the drag every DEM step of 1e-5 s: give LAMMPS a timestep below 4.711e-6 s"),
+])
+def test_drag_held_over_a_step_longer_than_twice_the_relaxation_time(case, substep, remedy):
+    """Grains of 4 um relax to the fluid in m/K = rho_p d^2 / (18 mu) = 2.4e-6 s (Stokes), far below the CFD step
+    (1e-4 s) over which the fix holds the drag, and below half the DEM step (1e-5 s) over which 'substep yes'
+    holds it: the explicit drag would overshoot and grow until LAMMPS loses the atoms. The bridge stops at the
+    first coupling step, naming a grain and the remedy."""
+    script = case / "in.lammps"
+    text = script.read_text().replace("diameter 80e-6", "diameter 4e-6")
+    script.write_text(text.replace("fix             fluid all fluid/drag", "fix             fluid all fluid/drag" + substep))
+    out = solve(case)
+    # Stokes: 2650 kg/m^3 (4e-6 m)^2 / (18 x 1e-3 Pa s) = 2.356e-6 s
+    assert "its drag relaxation time m/K is 2.356e-6 s, below half the step" in out, out[-2000:]
+    assert remedy in out and re.search(r"particle [1-4]: at CFD step 0 \(t = 0 s\)", out), out[-2000:]
+    assert "Lost atoms" not in out

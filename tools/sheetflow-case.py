@@ -46,7 +46,8 @@ POUR_FRICTION = 0.1
 # by Eq. 9, counts a flux that no grain makes (the still-bed floor: 26 mm^2/s under the crest for the reduced
 # Case 1's poured bed and the fluid-only check's crest profile; 9 mm^2/s at 2 d up), but at 2 d up (by
 # smoothDirection, or isotropic) the coupled reduced Case 1 diverged within 140 CFD steps (the Courant number
-# 0.04 -> 2 in a two-step oscillation at the bed surface), and at 4 d it ran on: the report gives the floor.
+# 0.04 -> 2 in a two-step oscillation at the bed surface), and at 4 d it ran on: the report gives the floor,
+# measured on the bed held still (scripts/validate -held-still; 21.6 mm^2/s at the reduced Case 1's first peak).
 BANDWIDTH = 4.0
 # The bed's solid fraction for its height estimate and the fluid-only check's porous bed: the paper's Voronoi peak.
 BED_SOLID_FRACTION = 0.62
@@ -515,7 +516,8 @@ pressure gradient; {closure}. End time {c['end']:g} s (t/T = {c['end'] / PERIOD:
   backward-Euler steps (`diffusionScheme Euler`, heavier tails), which these figures were measured with, a still
   bed's averaged solid fraction reached 3.2 d above its top into fast fluid and, by Eq. 9, counted a flux of about
   26 mm^2/s under the crest that no grain makes (the reduced Case 1's poured bed under the fluid-only check's crest
-  profile; 9 mm^2/s with 2 d up), which the run's report gives beside q_sf as the still-bed floor; and a smaller
+  profile; 9 mm^2/s with 2 d up): the still-bed floor, which `scripts/validate {name} -held-still` measures on the
+  bed held still under the wave (docs/validation/{name}/held-still.md) and the run's report gives beside q_sf; and a smaller
   vertical bandwidth was not stable with the held forces at the paper's CFD step: at 2 d up (by `smoothDirection
   (1 0 0 0 0.25 0 0 0 1)`, or isotropic) the coupled reduced Case 1 diverged within 140 CFD steps (the Courant
   number 0.04 -> 2 in a two-step oscillation), at 4 d it ran on.

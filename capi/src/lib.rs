@@ -14,7 +14,7 @@
 
 use sedibridge::closures::{CellFlow, FluidProperties, HeldForce};
 use sedibridge::error::{BridgeError, Result};
-use sedibridge::host::{FixApi, ForceTable};
+use sedibridge::host::{FixApi, FixOptions, ForceTable};
 use sedibridge::io::heap::Counting;
 use sedibridge::io::timing::SediTimer;
 use sedibridge::mesh::{Face, MeshGraph, PolyMesh, ProcessorFace, ProcessorPatch};
@@ -496,10 +496,14 @@ unsafe extern "C" fn fix_forces(ctx: *const ForceTable, n: i32, tags: *const i32
     })
 }
 
-/// A fix gives the carrier density `rho` (kg/m^3) for the added mass; the bridge checks it against the fluid's.
-unsafe extern "C" fn fix_set_carrier_density(ctx: *const ForceTable, rho: f64) -> i32 {
+/// A fix gives its options (see `FixApi::set_options`).
+unsafe extern "C" fn fix_set_options(ctx: *const ForceTable, rhof: f64, cvm: f64, substep: i32) -> i32 {
     guard_status(|| {
-        table(ctx)?.set_carrier_density(rho);
+        table(ctx)?.set_fix_options(FixOptions {
+            carrier_density: (rhof > 0.0).then_some(rhof),
+            added_mass_coefficient: cvm,
+            holds_drag: substep == 0,
+        });
         Ok(())
     })
 }
@@ -510,7 +514,7 @@ static FIX_API: FixApi = FixApi {
     detach: fix_detach,
     generation: fix_generation,
     forces: fix_forces,
-    set_carrier_density: fix_set_carrier_density,
+    set_options: fix_set_options,
     last_error: sedi_last_error,
 };
 

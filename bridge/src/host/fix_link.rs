@@ -10,14 +10,25 @@ use crate::error::{BridgeError, Result};
 use crate::tag_map::TagMap;
 use std::cell::{Cell, RefCell};
 
+/// How `fix fluid/drag` applies the forces, from its arguments.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FixOptions {
+    /// the carrier density (kg/m^3) for the added mass (`rhof`), checked against the fluid's; none without it
+    pub carrier_density: Option<f64>,
+    /// the added-mass coefficient C_vm (`cvm`), with `rhof`
+    pub added_mass_coefficient: f64,
+    /// the drag held over the DEM sub-steps of a CFD step (`substep no`, the default), not updated at each
+    pub holds_drag: bool,
+}
+
 /// The forces of the atoms that LAMMPS owns on this rank, by tag.
 #[derive(Default)]
 pub struct ForceTable {
     generation: Cell<u64>,
     forces: RefCell<TagMap<HeldForce>>,
     fix_instances: Cell<u32>,
-    /// the carrier density (kg/m^3) a fix was given for the added mass, checked against the fluid's
-    carrier_density: Cell<Option<f64>>,
+    /// how the fix applies the forces, as its arguments set it
+    fix_options: Cell<FixOptions>,
     /// wall seconds the fix spent fetching forces
     lookup_seconds: Cell<f64>,
 }
@@ -74,11 +85,12 @@ impl ForceTable {
     pub fn fix_instances(&self) -> u32 {
         self.fix_instances.get()
     }
-    pub fn set_carrier_density(&self, rho: f64) {
-        self.carrier_density.set(Some(rho));
+    pub fn set_fix_options(&self, options: FixOptions) {
+        self.fix_options.set(options);
     }
-    pub fn carrier_density(&self) -> Option<f64> {
-        self.carrier_density.get()
+    /// The fix's options; the defaults (no added mass, the drag updated) until a fix gives its own.
+    pub fn fix_options(&self) -> FixOptions {
+        self.fix_options.get()
     }
 }
 
@@ -94,8 +106,10 @@ pub struct FixApi {
     pub generation: unsafe extern "C" fn(table: *const ForceTable, out: *mut u64) -> i32,
     /// the held forces of the atoms `tags` (n of them), into `held` (n records)
     pub forces: unsafe extern "C" fn(table: *const ForceTable, n: i32, tags: *const i32, held: *mut HeldForce) -> i32,
-    /// the fix's carrier density (kg/m^3) for the added mass, which the bridge checks against the fluid's
-    pub set_carrier_density: unsafe extern "C" fn(table: *const ForceTable, rho: f64) -> i32,
+    /// the fix's options: the carrier density `rhof` (kg/m^3, 0 without it) and `cvm` of the added mass, which
+    /// the bridge checks against the fluid's density, and `substep` (1: yes, 0: no, the drag held), by which
+    /// it checks the held drag's stability
+    pub set_options: unsafe extern "C" fn(table: *const ForceTable, rhof: f64, cvm: f64, substep: i32) -> i32,
     /// the message of the last failed call on this thread
     pub last_error: extern "C" fn() -> *const libc::c_char,
 }

@@ -6,6 +6,6 @@ pub mod fix_link;
 pub mod lammps;
 pub mod probe;
 
-pub use fix_link::{register_fix_styles, FixApi, FixLibrary, ForceTable};
+pub use fix_link::{register_fix_styles, FixApi, FixLibrary, FixOptions, ForceTable};
 pub use lammps::{Lammps, LocalAtoms};
 pub use probe::SnapshotProbe;

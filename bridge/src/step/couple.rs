@@ -4,10 +4,10 @@
 use super::routing::{owned_grains, reply, route, GrainState, Particles, StepAt};
 use super::Bridge;
 use crate::averaging::{deposit, fluid_fraction, Smoother};
-use crate::closures::{grain_forces, CellFlow, FluidAtCells, GrainForces, Grains};
+use crate::closures::{grain_forces, CellFlow, FluidAtCells, GrainForces, Grains, HeldForce};
 use crate::error::{BridgeError, Result};
 use crate::geom::{sphere_volume, Vector3};
-use crate::host::LocalAtoms;
+use crate::host::{FixOptions, LocalAtoms};
 use crate::io::timing::{SediTimer, Stopwatch};
 use crate::mesh::MeshGraph;
 use crate::parallel::{Comm, RankBoxes};
@@ -118,6 +118,7 @@ impl Bridge {
         force_density: &mut [[f64; 3]],
     ) -> Result<(GrainForces, Vec<f64>)> {
         let fluid = self.fluid.expect("checked at start");
+        let held_over = self.held_drag_step()?;
         let config = &self.config;
         let mesh = self.mesh.as_ref().ok_or_else(|| BridgeError::usage("the mesh was not handed to the bridge"))?;
         let n_cells = mesh.n_cells();
@@ -183,6 +184,9 @@ impl Bridge {
         };
         let forces = grain_forces(&config.closures(), &fluid, &grains, &seen)
             .map_err(|e| BridgeError::from(e).at_step(at.step, at.time))?;
+        if let Some(held_over) = held_over {
+            check_drag_relaxation(comm, held_over, at, p, &forces.held, fluid.rho)?;
+        }
         clock.stop(&mut self.timers);
 
         // The particle phase on the mesh: eps_s, U_s = (V_p u_p averaged) / eps_s, Kd = (K averaged) / rho_f,
@@ -226,4 +230,76 @@ impl Bridge {
         let eps_f = p.cell.iter().map(|&c| eps_f_cells[c as usize]).collect();
         Ok((forces, eps_f))
     }
+
+    /// How `fix fluid/drag` holds the drag, for [`check_drag_relaxation`]; none without LAMMPS (a prescribed bed).
+    fn held_drag_step(&self) -> Result<Option<HeldDrag>> {
+        let run = self.running()?;
+        Ok(run.lammps.as_ref().map(|_| {
+            let options = run.table().fix_options();
+            HeldDrag {
+                step: if options.holds_drag { run.substeps as f64 * run.dem_time_step } else { run.dem_time_step },
+                options,
+            }
+        }))
+    }
+}
+
+/// The step over which `fix fluid/drag` holds a grain's drag (s), with its options.
+#[derive(Clone, Copy, Debug)]
+struct HeldDrag {
+    step: f64,
+    options: FixOptions,
+}
+
+/// The explicit drag is stable for a grain only while the step over which it is held, dt, is below twice the
+/// grain's drag relaxation time tau = m / K (m its mass, plus the added mass C_vm rho_f V_p when the fix has
+/// `rhof`; K its drag coefficient): over a step its slip goes from s to (1 − dt / tau) s. dt is the CFD step when
+/// `fix fluid/drag` holds the drag over the sub-steps (its default), the DEM step with `substep yes`. Collective:
+/// every rank stops, with the grain of the shortest tau named.
+fn check_drag_relaxation(
+    comm: &dyn Comm,
+    held_drag: HeldDrag,
+    at: StepAt,
+    p: &Particles,
+    held: &[HeldForce],
+    rho_f: f64,
+) -> Result<()> {
+    let HeldDrag { step: dt, options } = held_drag;
+    let tau = |i: usize| {
+        let v = sphere_volume(p.d[i]);
+        let added = options.carrier_density.map_or(0.0, |_| options.added_mass_coefficient * rho_f * v);
+        (p.rho[i] * v + added) / held[i].drag_coefficient
+    };
+    let shortest = (0..p.len()).filter(|&i| held[i].drag_coefficient > 0.0).min_by(|&a, &b| tau(a).total_cmp(&tau(b)));
+    let mut ratio = [shortest.map_or(0.0, |i| dt / (2.0 * tau(i)))];
+    comm.max_many(&mut ratio);
+    if ratio[0] <= 1.0 {
+        return Ok(());
+    }
+    let mut tag = [shortest.filter(|&i| dt / (2.0 * tau(i)) == ratio[0]).map_or(-1.0, |i| f64::from(p.tag[i]))];
+    comm.max_many(&mut tag);
+    let tau_min = dt / (2.0 * ratio[0]);
+    let remedy = if options.holds_drag {
+        format!(
+            "fix fluid/drag holds the drag over the CFD step of {dt:e} s: give the fix 'substep yes' (the drag \
+             follows the grain at every DEM step), or a CFD step below {:.3e} s (system/controlDict deltaT)",
+            2.0 * tau_min
+        )
+    } else {
+        format!(
+            "the fix updates the drag every DEM step of {dt:e} s: give LAMMPS a timestep below {:.3e} s",
+            2.0 * tau_min
+        )
+    };
+    Err(BridgeError::Particle {
+        tag: tag[0] as i64,
+        message: format!(
+            "at CFD step {} (t = {} s) its drag relaxation time m/K is {tau_min:.3e} s, below half the step over \
+             which its drag is held: the explicit drag overshoots the fluid's velocity and grows (the slip times \
+             {:.3} a step). {remedy}",
+            at.step,
+            at.time,
+            1.0 - 2.0 * ratio[0]
+        ),
+    })
 }

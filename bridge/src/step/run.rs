@@ -162,7 +162,7 @@ impl CoupledRun {
             ));
         }
         let rho_f = s.rho_f;
-        if let Some(rho) = run.table().carrier_density().filter(|r| (r - rho_f).abs() > 1e-9 * rho_f) {
+        if let Some(rho) = run.table().fix_options().carrier_density.filter(|r| (r - rho_f).abs() > 1e-9 * rho_f) {
             return Err(script_error(format!(
                 "fix fluid/drag gives 'rhof {rho}' but the fluid's density is {rho_f} kg/m^3 \
                  (constant/transportProperties rhob)"
