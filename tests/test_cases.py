@@ -107,7 +107,7 @@ def test_reduced_case_is_post_processed_and_reported(reduced):
     post, report_dir = reduced / "post", reduced.parent / "report"
     names = [line for line in (post / "transport.dat").read_text().splitlines() if line.startswith("# ")][-1][2:].split()
     t = np.loadtxt(post / "transport.dat", ndmin=2)
-    assert t.shape == (2, 9) and np.all(np.isfinite(t))
+    assert t.shape == (2, 8) and np.all(np.isfinite(t))
     q = dict(zip(names, t.T))
     # U = -u2 offshore: what moves, moves offshore, by Eq. 9 and by the grains' own flux
     assert np.all(q["q_sf"] <= 1e-12) and np.all(q["grain_flux"] <= 1e-12)

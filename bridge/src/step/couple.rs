@@ -184,9 +184,8 @@ impl Bridge {
         };
         let forces = grain_forces(&config.closures(), &fluid, &grains, &seen)
             .map_err(|e| BridgeError::from(e).at_step(at.step, at.time))?;
-        if let Some(held_over) = held_over {
-            check_drag_relaxation(comm, held_over, at, p, &forces.held, fluid.rho)?;
-        }
+        // the grain whose held drag is least stable here, judged after the reaction's sums (no reduction of its own)
+        let least_stable = held_over.and_then(|h| least_stable_drag(h, p, &forces.held, fluid.rho));
         clock.stop(&mut self.timers);
 
         // The particle phase on the mesh: eps_s, U_s = (V_p u_p averaged) / eps_s, Kd = (K averaged) / rho_f,
@@ -198,7 +197,7 @@ impl Bridge {
         let k_d = exchanged.next().expect("four fields");
         let r: Vec<Vec<f64>> = exchanged.collect();
         // The reaction conserves momentum: its integral is minus the sum of the forces, over all ranks.
-        let mut sums = [0.0; 7];
+        let mut sums = [0.0; 8];
         for j in 0..n_cells {
             force_density[j] = [r[0][j], r[1][j], r[2][j]];
             for c in 0..3 {
@@ -211,7 +210,12 @@ impl Bridge {
             }
             sums[6] += Vector3::from(*f).norm();
         }
+        sums[7] = f64::from(u8::from(least_stable.is_some_and(|(ratio, _)| ratio > 1.0)));
         comm.sum_many(&mut sums);
+        if sums[7] > 0.0 {
+            let held_over = held_over.expect("only a held drag is judged");
+            return Err(unstable_drag(comm, held_over, at, p, least_stable));
+        }
         let (integral, sum_forces, magnitude) = ([sums[0], sums[1], sums[2]], [sums[3], sums[4], sums[5]], sums[6]);
         let imbalance = (0..3).map(|c| (integral[c] + sum_forces[c]).abs()).fold(0.0, f64::max);
         if imbalance > 1e-10 * magnitude {
@@ -231,7 +235,7 @@ impl Bridge {
         Ok((forces, eps_f))
     }
 
-    /// How `fix fluid/drag` holds the drag, for [`check_drag_relaxation`]; none without LAMMPS (a prescribed bed).
+    /// How `fix fluid/drag` holds the drag, for [`least_stable_drag`]; none without LAMMPS (a prescribed bed).
     fn held_drag_step(&self) -> Result<Option<HeldDrag>> {
         let run = self.running()?;
         Ok(run.lammps.as_ref().map(|_| {
@@ -254,29 +258,34 @@ struct HeldDrag {
 /// The explicit drag is stable for a grain only while the step over which it is held, dt, is below twice the
 /// grain's drag relaxation time tau = m / K (m its mass, plus the added mass C_vm rho_f V_p when the fix has
 /// `rhof`; K its drag coefficient): over a step its slip goes from s to (1 − dt / tau) s. dt is the CFD step when
-/// `fix fluid/drag` holds the drag over the sub-steps (its default), the DEM step with `substep yes`. Collective:
-/// every rank stops, with the grain of the shortest tau named.
-fn check_drag_relaxation(
-    comm: &dyn Comm,
-    held_drag: HeldDrag,
-    at: StepAt,
-    p: &Particles,
-    held: &[HeldForce],
-    rho_f: f64,
-) -> Result<()> {
+/// `fix fluid/drag` holds the drag over the sub-steps (its default), the DEM step with `substep yes`. Returns, of
+/// this rank's grains, dt / (2 tau) of the shortest tau (unstable above 1) and the grain's index.
+fn least_stable_drag(held_drag: HeldDrag, p: &Particles, held: &[HeldForce], rho_f: f64) -> Option<(f64, usize)> {
     let HeldDrag { step: dt, options } = held_drag;
     let tau = |i: usize| {
         let v = sphere_volume(p.d[i]);
         let added = options.carrier_density.map_or(0.0, |_| options.added_mass_coefficient * rho_f * v);
         (p.rho[i] * v + added) / held[i].drag_coefficient
     };
-    let shortest = (0..p.len()).filter(|&i| held[i].drag_coefficient > 0.0).min_by(|&a, &b| tau(a).total_cmp(&tau(b)));
-    let mut ratio = [shortest.map_or(0.0, |i| dt / (2.0 * tau(i)))];
+    (0..p.len())
+        .filter(|&i| held[i].drag_coefficient > 0.0)
+        .min_by(|&a, &b| tau(a).total_cmp(&tau(b)))
+        .map(|i| (dt / (2.0 * tau(i)), i))
+}
+
+/// The error of an unstable held drag (see [`least_stable_drag`]), naming the grain of the shortest relaxation
+/// time over all ranks. Collective: every rank returns it.
+fn unstable_drag(
+    comm: &dyn Comm,
+    held_drag: HeldDrag,
+    at: StepAt,
+    p: &Particles,
+    least_stable: Option<(f64, usize)>,
+) -> BridgeError {
+    let HeldDrag { step: dt, options } = held_drag;
+    let mut ratio = [least_stable.map_or(0.0, |(r, _)| r)];
     comm.max_many(&mut ratio);
-    if ratio[0] <= 1.0 {
-        return Ok(());
-    }
-    let mut tag = [shortest.filter(|&i| dt / (2.0 * tau(i)) == ratio[0]).map_or(-1.0, |i| f64::from(p.tag[i]))];
+    let mut tag = [least_stable.filter(|(r, _)| *r == ratio[0]).map_or(-1.0, |(_, i)| f64::from(p.tag[i]))];
     comm.max_many(&mut tag);
     let tau_min = dt / (2.0 * ratio[0]);
     let remedy = if options.holds_drag {
@@ -291,7 +300,7 @@ fn check_drag_relaxation(
             2.0 * tau_min
         )
     };
-    Err(BridgeError::Particle {
+    BridgeError::Particle {
         tag: tag[0] as i64,
         message: format!(
             "at CFD step {} (t = {} s) its drag relaxation time m/K is {tau_min:.3e} s, below half the step over \
@@ -301,5 +310,5 @@ fn check_drag_relaxation(
             at.time,
             1.0 - 2.0 * ratio[0]
         ),
-    })
+    }
 }
