@@ -216,9 +216,11 @@ def held_still_transport(values, phases, avg, tr, y0, d, basis, out):
              f"The grains' own flux: at most {values['grain_flux_max_abs_mm2_s']:.3g} mm^2/s in magnitude, with "
              f"U_s,x {values['grain_velocity_flux_max_abs_mm2_s']:.3g} mm^2/s (a bed that does not move: 0).", "",
              "| t/T | floor: q_sf of the bed held still (Eq. 9, mm^2/s) | total load (mm^2/s) |", "| --- | --- | --- |"]
-    for ph in np.arange(0.0, 1.0, 0.05):
-        j = int(np.argmin(np.abs((phases - ph + 0.5) % 1.0 - 0.5)))
-        lines.append(f"| {phases[j]:.2f} | {avg[j, 0] * 1e6:.1f} | {avg[j, 3] * 1e6:.1f} |")
+    for ph in np.arange(0.0, 1.0, 0.05):  # the sampled phases nearest to every 0.05 of the period
+        gap = np.abs((phases - ph + 0.5) % 1.0 - 0.5)
+        j = int(np.argmin(gap))
+        if gap[j] <= 0.5 / basis.bins + 1e-9:
+            lines.append(f"| {phases[j]:.2f} | {avg[j, 0] * 1e6:.1f} | {avg[j, 3] * 1e6:.1f} |")
     k = int(np.argmax(avg[:, 0]))
     lines += ["", f"Its peak: {avg[k, 0] * 1e6:.1f} mm^2/s at t/T = {phases[k]:.2f}. The case's report "
               "(report.md) reads the floor at its own q_sf peak's phase from held-still.json.", ""]
