@@ -203,7 +203,7 @@ def boundary_layer(post, basis, y0, give, values, reasons):
     return lines
 
 
-def held_still_transport(values, phases, avg, tr, y0, d, basis, out):
+def held_still_transport(values, phases, avg, tr, y0, d, basis, out, floor_at):
     """The held-still report's transport lines: the floor (its q_sf) at the phases, the grains' own flux, which a
     bed that does not move must not have (recorded as grain_flux_max_abs_mm2_s), and, where the case's report
     (OUT/summary.json) is there, the floor at its q_sf peak (floor_at_case_peak_mm2_s, case_qsf_peak_mm2_s)."""
@@ -229,7 +229,7 @@ def held_still_transport(values, phases, avg, tr, y0, d, basis, out):
     if os.path.exists(case_summary):
         case = json.load(open(case_summary))
         if case.get("qsf_peak_mm2_s") and case.get("qsf_peak_phase") is not None:
-            at = float(np.interp(case["qsf_peak_phase"], phases, avg[:, 0], period=1.0)) * 1e6
+            at = floor_at(case["qsf_peak_phase"]) * 1e6
             values["floor_at_case_peak_mm2_s"], values["case_qsf_peak_mm2_s"] = at, case["qsf_peak_mm2_s"]
             lines += [f"At the case's q_sf peak (summary.json beside this: {case['qsf_peak_mm2_s']:.1f} mm^2/s at "
                       f"t/T = {case['qsf_peak_phase']:.2f}) the floor is {at:.1f} mm^2/s, "
@@ -344,7 +344,7 @@ def main():
     give("still_bed_floor_mm2_s", floor_at(phases[k]) * 1e6 if floor else None,
          f"no run of the bed held still ({held_path}: scripts/validate {name} -held-still)")
     if a.held_still:
-        lines += held_still_transport(values, phases, avg, tr, y0, d, basis, out)
+        lines += held_still_transport(values, phases, avg, tr, y0, d, basis, out, floor_at)
         lines += boundary_layer(a.post, basis, y0, give, values, reasons)
         return write_held_still(out, values, reasons, floor, a.command, lines)
 

@@ -262,15 +262,11 @@ struct HeldDrag {
 /// this rank's grains, dt / (2 tau) of the shortest tau (unstable above 1) and the grain's index.
 fn least_stable_drag(held_drag: HeldDrag, p: &Particles, held: &[HeldForce], rho_f: f64) -> Option<(f64, usize)> {
     let HeldDrag { step: dt, options } = held_drag;
-    let tau = |i: usize| {
-        let v = sphere_volume(p.d[i]);
-        let added = options.carrier_density.map_or(0.0, |_| options.added_mass_coefficient * rho_f * v);
-        (p.rho[i] * v + added) / held[i].drag_coefficient
-    };
+    let added_density = options.carrier_density.map_or(0.0, |_| options.added_mass_coefficient * rho_f);
+    // dt / (2 tau) = dt K / (2 m), one pass
     (0..p.len())
-        .filter(|&i| held[i].drag_coefficient > 0.0)
-        .min_by(|&a, &b| tau(a).total_cmp(&tau(b)))
-        .map(|i| (dt / (2.0 * tau(i)), i))
+        .map(|i| (dt * held[i].drag_coefficient / (2.0 * (p.rho[i] + added_density) * sphere_volume(p.d[i])), i))
+        .max_by(|a, b| a.0.total_cmp(&b.0))
 }
 
 /// The error of an unstable held drag (see [`least_stable_drag`]), naming the grain of the shortest relaxation

@@ -85,12 +85,17 @@ impl Bridge {
             if self.comm.rank() == 0 {
                 let state = RestartState {
                     region_layers: self.smoother.as_ref().and_then(|s| s.layers_needed()),
-                    cfd_steps: self.resumed.cfd_steps + self.running()?.step,
+                    cfd_steps: self.cfd_steps_done()?,
                 };
                 state.write(&restart_state_file(&dir.join(time_name)))?;
             }
         }
         Ok(())
+    }
+
+    /// The CFD steps from the run's first start: those before this start (the restart's state) and this start's.
+    fn cfd_steps_done(&self) -> Result<u64> {
+        Ok(self.resumed.cfd_steps + self.running()?.step)
     }
 
     /// Write a snapshot at a write time (collective): LAMMPS's grains with the fluid force of the last coupling
@@ -112,7 +117,7 @@ impl Bridge {
             table.lookup(&[tag], &mut held).map_or([0.0; 3], |_| held[0].force)
         };
         let grains = probe.gather(lammps, self.comm.as_ref(), fluid_force, with_contacts)?;
-        let (step, first) = (self.resumed.cfd_steps + run.step, run.snapshots_written == 0);
+        let (step, first) = (self.cfd_steps_done()?, run.snapshots_written == 0);
         let whole_mesh = if first { self.gather_snapshot_mesh()? } else { None };
         let cells: Vec<FluidCell> =
             (0..n).map(|c| FluidCell { eps_s: self.eps_s[c], u: u[c], u_s: self.u_s[c], p: p[c] }).collect();
