@@ -32,6 +32,7 @@
 #include "domain.h"
 #include "error.h"
 #include "force.h"
+#include "group.h"
 #include "lammps.h"
 #include "memory.h"
 #include "modify.h"
@@ -41,6 +42,7 @@
 
 #include "sedibridge.h"
 
+#include <algorithm>
 #include <cstring>
 #include <map>
 #include <vector>
@@ -156,6 +158,29 @@ void FixFluidDrag::init()
                  "Fix fluid/drag must be defined after every fix that adds or sets forces; fix {} (style {}) comes "
                  "after it (leave grains held by fix freeze out of fix fluid/drag's group)",
                  modify->fix[i]->id, modify->fix[i]->style);
+  }
+
+  // A grain that a fix moves but that is outside this fix's group would feel no fluid force (particles.dat and
+  // the fluid's reaction would still count one): name the first such atom and the fix that moves it.
+  for (int i = 0; i < modify->nfix; i++) {
+    const Fix *mover = modify->fix[i];
+    if (!mover->time_integrate) continue;
+    tagint first = MAXTAGINT;
+    bigint count = 0;
+    for (int j = 0; j < atom->nlocal; j++)
+      if ((atom->mask[j] & mover->groupbit) && !(atom->mask[j] & groupbit)) {
+        count++;
+        first = std::min(first, atom->tag[j]);
+      }
+    bigint total = 0;
+    tagint first_all = MAXTAGINT;
+    MPI_Allreduce(&count, &total, 1, MPI_LMP_BIGINT, MPI_SUM, world);
+    MPI_Allreduce(&first, &first_all, 1, MPI_LMP_TAGINT, MPI_MIN, world);
+    if (total > 0)
+      error->all(FLERR,
+                 "Fix fluid/drag: fix {} (style {}) moves {} atoms outside fix fluid/drag's group {} (atom {} "
+                 "first): they would feel no fluid force. Give fix fluid/drag the group that fix {} moves",
+                 mover->id, mover->style, total, group->names[igroup], first_all, mover->id);
   }
 }
 
@@ -336,6 +361,41 @@ extern "C" const char *sedi_lammps_pair_style(void *handle)
   auto lmp = static_cast<LAMMPS *>(handle);
   if (!lmp || !lmp->force || !lmp->force->pair) return nullptr;
   return lmp->force->pair_style;
+}
+
+/* ----------------------------------------------------------------------
+   called by sedibridge after the input script: the acceleration (m/s^2 in SI units) of the index-th fix gravity
+   and its ID, and 1; 0 when there is no such fix. LAMMPS's library interface reaches no fix's extract().
+------------------------------------------------------------------------- */
+
+extern "C" int sedi_lammps_gravity(void *handle, int index, double *acceleration, const char **id)
+{
+  auto lmp = static_cast<LAMMPS *>(handle);
+  if (!lmp || !lmp->modify) return 0;
+  int seen = 0;
+  for (int i = 0; i < lmp->modify->nfix; i++) {
+    Fix *fix = lmp->modify->fix[i];
+    if (strcmp(fix->style, "gravity") != 0) continue;
+    if (seen++ != index) continue;
+    int dim = 0;
+    auto gvec = static_cast<const double *>(fix->extract("gvec", dim));
+    for (int d = 0; d < 3; d++) acceleration[d] = gvec ? gvec[d] : 0.0;
+    *id = fix->id;
+    return 1;
+  }
+  return 0;
+}
+
+/* ----------------------------------------------------------------------
+   called by sedibridge after the input script: per direction, 1 if both ends of the box are fixed ('boundary f'),
+   0 if periodic or shrink-wrapped (s, m), whose extent follows the atoms
+------------------------------------------------------------------------- */
+
+extern "C" void sedi_lammps_fixed_boundaries(void *handle, int *fixed)
+{
+  auto lmp = static_cast<LAMMPS *>(handle);
+  for (int d = 0; d < 3; d++)
+    fixed[d] = lmp && lmp->domain && lmp->domain->boundary[d][0] == 1 && lmp->domain->boundary[d][1] == 1;
 }
 
 /* ----------------------------------------------------------------------

@@ -178,3 +178,59 @@ def test_drag_held_over_a_step_longer_than_twice_the_relaxation_time(case, subst
     assert "its drag relaxation time m/K is 2.356e-6 s, below half the step" in out, out[-2000:]
     assert remedy in out and re.search(r"particle [1-4]: at CFD step 0 \(t = 0 s\)", out), out[-2000:]
     assert "Lost atoms" not in out
+
+
+FIX_FLUID = "fix             fluid all fluid/drag"
+GRAVITY = "fix             weight all gravity 9.81 vector 0 -1 0"
+BOX = "region          box block 0 0.004 0 0.008 0 0.004 units box"
+
+
+@pytest.mark.parametrize("old, new, message", [
+    # a script that runs LAMMPS before the solver does: LAMMPS would stay ahead of the fluid all run
+    (FIX_FLUID, f"run 10\n{FIX_FLUID}",
+     "LAMMPS is at step 10 before the coupled run starts at time 0 (DEM step 0): the script runs LAMMPS itself"),
+    # the grains' weight (LAMMPS) and their buoyancy (the bridge, from g) under different gravities
+    (GRAVITY, GRAVITY.replace("9.81", "98.1"),
+     "fix weight gravity pulls with (0 -98.1 0) m/s^2, but constant/cloudProperties gives g (0 -9.81 0)"),
+    (GRAVITY, GRAVITY.replace("0 -1 0", "0 0 -1"),
+     "fix weight gravity pulls with (0 0 -9.81) m/s^2, but constant/cloudProperties gives g (0 -9.81 0)"),
+    (GRAVITY, "", "has no fix gravity, but constant/cloudProperties gives g (0 -9.81 0)"),
+    # LAMMPS periodic where the mesh has walls: a grain would pass through the wall
+    ("boundary        f f f", "boundary        p f f",
+     "makes the box periodic along x ('boundary' p), but the fluid mesh has no cyclic patches along x"),
+    # a box smaller than the mesh: a grain placed above 7 mm is never created
+    (BOX, BOX.replace("0 0.008", "0 0.007"),
+     "LAMMPS's box spans 0 to 0.007 m along y, the fluid mesh 0 to 0.008 m: the box must cover the mesh"),
+    # grains that fix nve/sphere moves but the fluid does not push
+    (FIX_FLUID, "group           some id 1 2\nfix             fluid some fluid/drag",
+     "Fix fluid/drag: fix integrate (style nve/sphere) moves 2 atoms outside fix fluid/drag's group some (atom 3 "
+     "first): they would feel no fluid force"),
+])
+def test_lammps_and_the_case_disagree(case, old, new, message):
+    """What the script and the case must agree on is checked before the coupled run starts, each disagreement
+    named with the entry to change (the settling case's box is 4 x 8 x 4 mm, walls all round, g (0 -9.81 0))."""
+    script = case / "in.lammps"
+    assert old in script.read_text()
+    script.write_text(script.read_text().replace(old, new))
+    out = solve(case)
+    assert message in out, out[-2000:]
+    assert "Lost atoms" not in out
+
+
+@pytest.mark.parametrize("scheme", ["Euler", "Chebyshev"])
+def test_bandwidth_wider_than_the_domain(case, scheme):
+    """0.2 m, 25 times the settling box's 8 mm height: refused before LAMMPS starts, whatever the kernel."""
+    set_entry(case / "constant" / "cloudProperties", "diffusionScheme", scheme)
+    set_entry(case / "constant" / "cloudProperties", "diffusionBandWidth", "0.2")
+    out = solve(case)
+    assert "entry 'diffusionBandWidth': 0.2 m is wider than the fluid mesh, at most 0.008 m across" in out, out[-2000:]
+    assert not (case / "log.lammps").exists(), "LAMMPS must not have been started"
+
+
+@pytest.mark.parametrize("value, says", [("water", "has no number"), ("-1000", "-1000 is not positive")])
+def test_fluid_density_that_is_not_one(case, value, says):
+    set_entry(case / "constant" / "transportProperties", "rhob", value)
+    out = solve(case)
+    assert f"constant/transportProperties: entry 'rhob': {says}; expected the fluid density in kg/m^3" in out, \
+        out[-2000:]
+    assert not (case / "log.lammps").exists(), "LAMMPS must not have been started"

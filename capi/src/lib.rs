@@ -185,6 +185,17 @@ pub unsafe extern "C" fn sedi_bridge_set_drive_acceleration(b: *mut SediBridge, 
     })
 }
 
+/// The directions (x, y, z) in which the fluid mesh is periodic (cyclic patches), 1 or 0 each, the same on every
+/// rank: checked against LAMMPS's periodic box at the start.
+#[no_mangle]
+pub unsafe extern "C" fn sedi_bridge_set_periodic(b: *mut SediBridge, periodic: *const i32) -> SediStatus {
+    guard(|| {
+        let p = slice(periodic, 3, "periodic")?;
+        bridge(b)?.set_periodic([p[0] != 0, p[1] != 0, p[2] != 0]);
+        Ok(())
+    })
+}
+
 /// Hand over this rank's mesh as a graph: `n_cells` cells with their volumes (m^3) and centres (3 n_cells, m);
 /// `n_faces` faces between two cells of this rank (internal faces and cyclic pairs) with their two cells,
 /// coefficient |S_f|/|d| (m) and unit normal from the first to the second cell (3 n_faces); `n_proc` processor

@@ -39,7 +39,15 @@ singlePhaseTransportModel laminarTransport(U, phi);
 
 // Fluid density (kg/m^3), SediFoam's keyword, and the kinematic viscosity
 // (m^2/s) that the closures use.
-const dimensionedScalar rhob("rhob", dimDensity, laminarTransport);
+const dimensionedScalar rhob
+(
+    positivePhysicalEntry
+    (
+        laminarTransport, "rhob", dimDensity,
+        "the fluid density in kg/m^3, e.g. rhob 1000;"
+    )
+);
+// (the transport model has read and checked nu already)
 const dimensionedScalar nu("nu", dimViscosity, laminarTransport);
 
 autoPtr<incompressible::turbulenceModel> turbulence

@@ -12,6 +12,7 @@
 #include "surfaceInterpolate.H"
 #include "cyclicFvPatch.H"
 #include "processorFvPatch.H"
+#include "processorCyclicPolyPatch.H"
 
 #include <charconv>
 #include <vector>
@@ -173,6 +174,56 @@ void Foam::sediBridge::setMesh()
         ),
         "cells"
     );
+
+    // The directions in which cyclic patches make the mesh periodic, over all
+    // ranks (a cyclic split between ranks is a processorCyclic patch on each):
+    // the bridge checks them against LAMMPS's periodic box
+    const polyBoundaryMesh& patches = mesh_.boundaryMesh();
+    List<vector> cyclicNormals(patches.size(), Zero);
+    forAll(patches, patchi)
+    {
+        const polyPatch& pp = patches[patchi];
+        label cyclici = -1;
+        if (isA<processorCyclicPolyPatch>(pp))
+        {
+            cyclici = refCast<const processorCyclicPolyPatch>(pp).referPatchID();
+        }
+        else if (isA<cyclicPolyPatch>(pp) && !isA<processorPolyPatch>(pp))
+        {
+            cyclici = patchi;
+        }
+        if (cyclici >= 0 && pp.size())
+        {
+            cyclicNormals[cyclici] = cmptMag(pp.faceAreas()[0]/mag(pp.faceAreas()[0]));
+        }
+    }
+    int32_t periodic[3] = {0, 0, 0};
+    forAll(cyclicNormals, patchi)
+    {
+        // (the same global patches, in the same order, on every rank)
+        const vector n = returnReduce(cyclicNormals[patchi], maxOp<vector>());
+        if (mag(n) == 0)
+        {
+            continue;
+        }
+        direction axis = 0;
+        for (direction d = 1; d < 3; ++d)
+        {
+            if (n[d] > n[axis])
+            {
+                axis = d;
+            }
+        }
+        if (n[axis] < 1 - 1e-6)
+        {
+            FatalErrorInFunction
+                << "cyclic patch " << patches[patchi].name() << " is not normal to"
+                << " an axis (its normal " << n << "): the grains' periodic box"
+                << " in LAMMPS is orthogonal" << exit(FatalError);
+        }
+        periodic[axis] = 1;
+    }
+    check(sedi_bridge_set_periodic(handle_, periodic), "periodicity");
 
     const scalarField& V = mesh_.V();
     const vectorField& C = mesh_.C().primitiveField();

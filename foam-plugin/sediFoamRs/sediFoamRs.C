@@ -45,6 +45,7 @@ Description
 #include "sediBridge.H"
 #include "fluidDrive.H"
 #include "optionalDictionary.H"
+#include "physicalEntry.H"
 #include "runLock.H"
 #include "wallFvPatch.H"
 

@@ -141,7 +141,12 @@ fn fix_library_path() -> Result<std::path::PathBuf> {
 pub struct FixLibrary {
     refresh: unsafe extern "C" fn(*mut libc::c_void) -> i32,
     pair_style: unsafe extern "C" fn(*mut libc::c_void) -> *const libc::c_char,
+    gravity: Gravity,
+    fixed_boundaries: FixedBoundaries,
 }
+
+type Gravity = unsafe extern "C" fn(*mut libc::c_void, i32, *mut f64, *mut *const libc::c_char) -> i32;
+type FixedBoundaries = unsafe extern "C" fn(*mut libc::c_void, *mut i32);
 
 impl FixLibrary {
     /// Before a `run N pre no`: have every `fix fluid/drag` put the new forces into the atoms' forces, which the
@@ -157,6 +162,26 @@ impl FixLibrary {
     pub fn pair_style(&self, lammps: &super::Lammps) -> Option<String> {
         let name = unsafe { (self.pair_style)(lammps.raw()) };
         (!name.is_null()).then(|| unsafe { std::ffi::CStr::from_ptr(name) }.to_string_lossy().into_owned())
+    }
+
+    /// Every `fix gravity` of `lammps`: its ID and acceleration (m/s^2), as the fix's `gvec` holds it.
+    pub fn gravities(&self, lammps: &super::Lammps) -> Vec<(String, [f64; 3])> {
+        let mut found = Vec::new();
+        loop {
+            let (mut a, mut id) = ([0.0f64; 3], std::ptr::null());
+            if unsafe { (self.gravity)(lammps.raw(), found.len() as i32, a.as_mut_ptr(), &mut id) } == 0 || id.is_null()
+            {
+                return found;
+            }
+            found.push((unsafe { std::ffi::CStr::from_ptr(id) }.to_string_lossy().into_owned(), a));
+        }
+    }
+
+    /// Per direction, whether both ends of LAMMPS's box are fixed (`boundary f`), not periodic or shrink-wrapped.
+    pub fn fixed_boundaries(&self, lammps: &super::Lammps) -> [bool; 3] {
+        let mut fixed = [0i32; 3];
+        unsafe { (self.fixed_boundaries)(lammps.raw(), fixed.as_mut_ptr()) };
+        fixed.map(|f| f != 0)
     }
 }
 
@@ -179,17 +204,22 @@ pub fn register_fix_styles(lammps: &super::Lammps, ctx: *mut ForceTable, api: *c
     let lib = unsafe { libloading::Library::new(&path) }
         .map_err(|e| BridgeError::Lammps(format!("cannot load {}: {e}", path.display())))?;
     let symbol_error = |e: libloading::Error| BridgeError::Lammps(format!("{}: {e}", path.display()));
-    let (status, refresh, pair_style) = unsafe {
+    let (status, library) = unsafe {
         let register: libloading::Symbol<Register> = lib.get(b"sedi_lammps_register_fix\0").map_err(symbol_error)?;
         let refresh: libloading::Symbol<Refresh> = lib.get(b"sedi_lammps_refresh_forces\0").map_err(symbol_error)?;
         let pair_style: libloading::Symbol<PairStyle> = lib.get(b"sedi_lammps_pair_style\0").map_err(symbol_error)?;
-        (register(lammps.raw(), ctx, api), *refresh, *pair_style)
+        let gravity: libloading::Symbol<Gravity> = lib.get(b"sedi_lammps_gravity\0").map_err(symbol_error)?;
+        let fixed: libloading::Symbol<FixedBoundaries> =
+            lib.get(b"sedi_lammps_fixed_boundaries\0").map_err(symbol_error)?;
+        let library =
+            FixLibrary { refresh: *refresh, pair_style: *pair_style, gravity: *gravity, fixed_boundaries: *fixed };
+        (register(lammps.raw(), ctx, api), library)
     };
     std::mem::forget(lib);
     if status != 0 {
         return Err(BridgeError::Lammps(format!("{} could not register fix fluid/drag", path.display())));
     }
-    Ok(FixLibrary { refresh, pair_style })
+    Ok(library)
 }
 
 #[cfg(test)]

@@ -35,7 +35,7 @@ use crate::parallel::{gather_to_root, Comm, Counted, MpiComm, RankBoxes, SerialC
 use crate::tag_map::TagMap;
 use mpi::environment::Universe;
 use mpi::topology::{Communicator, SimpleCommunicator};
-use run::{CoupledRun, Start};
+use run::{CoupledRun, MeshDomain, Start};
 use std::path::{Path, PathBuf};
 use std::rc::Rc;
 use std::time::Instant;
@@ -57,6 +57,8 @@ pub struct Bridge {
     cell_shapes: Option<CellShapes>,
     /// the bounding box of this rank's cells, and every rank's (gathered at the first coupling step)
     mesh_bounds: Bounds,
+    /// the directions in which the mesh is periodic (its cyclic patches), as the solver found them
+    mesh_periodic: [bool; 3],
     rank_boxes: Option<RankBoxes>,
     /// the cell of each particle this rank coupled at the last step, the start of the next step's search
     last_cell: TagMap<u32>,
@@ -108,6 +110,7 @@ impl Bridge {
             locator: None,
             cell_shapes: None,
             mesh_bounds: bounds_of(&[]),
+            mesh_periodic: [false; 3],
             rank_boxes: None,
             last_cell: TagMap::default(),
             smoother: None,
@@ -168,6 +171,22 @@ impl Bridge {
         Ok(())
     }
 
+    /// The directions (x, y, z) in which the mesh is periodic: its cyclic patches, over all ranks.
+    pub fn set_periodic(&mut self, periodic: [bool; 3]) {
+        self.mesh_periodic = periodic;
+    }
+
+    /// The whole mesh's extent and periodic directions (collective).
+    fn mesh_domain(&self) -> MeshDomain {
+        let [lo, hi] = self.mesh_bounds;
+        let mut extremes = [-lo[0], -lo[1], -lo[2], hi[0], hi[1], hi[2]];
+        self.comm.max_many(&mut extremes);
+        MeshDomain {
+            bounds: [[-extremes[0], -extremes[1], -extremes[2]], [extremes[3], extremes[4], extremes[5]]],
+            periodic: self.mesh_periodic,
+        }
+    }
+
     fn mesh(&self) -> Result<&MeshGraph> {
         self.mesh.as_ref().ok_or_else(|| BridgeError::usage("the mesh was not handed to the bridge"))
     }
@@ -190,6 +209,10 @@ impl Bridge {
         };
         // The averaging's settings are checked now, before LAMMPS starts (its bandwidth may wait for the
         // particles' diameters).
+        let domain = self.mesh_domain();
+        if let Some(b) = self.config.diffusion_bandwidth {
+            run::check_bandwidth(b, &domain)?;
+        }
         let smoothing = self.config.smoothing(self.config.diffusion_bandwidth.unwrap_or(0.0));
         Smoother::new(self.mesh()?, &smoothing)?;
         if self.comm.rank() == 0 {
@@ -226,6 +249,7 @@ impl Bridge {
             dt_cfd,
             start_time,
             restart: restart.as_deref(),
+            domain,
             rank: self.comm.rank(),
             fix_api: self.fix_api,
         };

@@ -3,6 +3,7 @@
 
 use crate::config::CouplingConfig;
 use crate::error::{BridgeError, Result, CLOUD_PROPERTIES};
+use crate::geom::{Bounds, SimulationBox};
 use crate::host::{register_fix_styles, FixApi, FixLibrary, ForceTable, Lammps, SnapshotProbe};
 use crate::io::snapshot::{RunInfo, SnapshotWriter};
 use crate::io::trajectory::TrajectoryWriter;
@@ -104,6 +105,8 @@ pub(super) struct Start<'a> {
     /// the solver's start time as it names its time folders, and LAMMPS's restart written then (none at 0)
     pub start_time: &'a str,
     pub restart: Option<&'a Path>,
+    /// the fluid mesh's extent and periodic directions, which LAMMPS's box must agree with
+    pub domain: MeshDomain,
     pub rank: usize,
     /// the calls `fix fluid/drag` makes into the bridge
     pub fix_api: &'static FixApi,
@@ -168,22 +171,17 @@ impl CoupledRun {
                  (constant/transportProperties rhob)"
             )));
         }
+        let library = run.fix_library.as_ref().expect("registered above");
+        check_gravity(&library.gravities(lammps), s.config.g).map_err(script_error)?;
+        check_box(&lammps.simulation_box()?, library.fixed_boundaries(lammps), &s.domain).map_err(script_error)?;
         run.dem_time_step = lammps.timestep()?;
         run.substeps = substeps(s.dt_cfd, run.dem_time_step).map_err(script_error)?;
-        if let Some(file) = s.restart {
-            // LAMMPS keeps its step count in the restart; a script that read its data file instead starts at 0.
-            // From the time and the DEM step: the CFD step may have changed on the way (adjustTimeStep).
-            let expected = (s.start_time.parse::<f64>().unwrap_or(0.0) / run.dem_time_step).round() as u64;
-            let step = lammps.step()?;
-            if step != expected {
-                return Err(script_error(format!(
-                    "the run restarts at time {} (DEM step {expected}) from {}, but LAMMPS is at step \
-                     {step}: read it with `variable sedi_restarting index 0` and \
-                     if \"${{sedi_restarting}} == 1\" then \"read_restart ${{sedi_restart_file}}\" else \"read_data ...\"",
-                    s.start_time,
-                    file.display()
-                )));
-            }
+        // LAMMPS keeps its step count in the restart; a script that read its data file instead starts at 0. From
+        // the time and the DEM step: the CFD step may have changed on the way (adjustTimeStep).
+        let expected = (s.start_time.parse::<f64>().unwrap_or(0.0) / run.dem_time_step).round() as u64;
+        let step = lammps.step()?;
+        if step != expected {
+            return Err(script_error(step_mismatch(s.start_time, s.restart, run.dem_time_step, expected, step)));
         }
         if s.config.snapshots {
             let pair_style = run.fix_library.as_ref().and_then(|f| f.pair_style(lammps));
@@ -198,6 +196,131 @@ impl CoupledRun {
             run.trajectory = Some(TrajectoryWriter::create(s.case_dir, s.start_time)?);
         }
         Ok(run)
+    }
+}
+
+/// What the fluid mesh spans, over all ranks: its bounding box (m) and the directions in which its cyclic patches
+/// make it periodic.
+#[derive(Clone, Copy, Debug)]
+pub struct MeshDomain {
+    pub bounds: Bounds,
+    pub periodic: [bool; 3],
+}
+
+const AXES: [&str; 3] = ["x", "y", "z"];
+
+/// The smoothing's bandwidth against the mesh: beyond the mesh's largest extent the kernel spreads each grain over
+/// the whole domain, which no averaging means (the paper's is 4 d).
+pub(super) fn check_bandwidth(bandwidth: f64, domain: &MeshDomain) -> Result<()> {
+    let [lo, hi] = domain.bounds;
+    let largest = (0..3).map(|d| hi[d] - lo[d]).fold(0.0, f64::max);
+    if bandwidth > largest {
+        return Err(BridgeError::Dictionary {
+            file: CLOUD_PROPERTIES.into(),
+            entry: "diffusionBandWidth".into(),
+            message: format!(
+                "{bandwidth} m is wider than the fluid mesh, at most {largest} m across: the averaging would spread \
+                 every grain over the whole domain (a few grain diameters is usual: the paper's kernel is 4 d)"
+            ),
+        });
+    }
+    Ok(())
+}
+
+/// Every `fix gravity` of the script (ID, acceleration in m/s^2) against the dictionary's `g`, from which the bridge
+/// computes the grains' buoyancy: they must be the same vector, and a non-zero `g` needs a fix gravity.
+pub(super) fn check_gravity(fixes: &[(String, [f64; 3])], g: [f64; 3]) -> std::result::Result<(), String> {
+    let norm = |a: [f64; 3]| (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+    let show = |a: [f64; 3]| format!("({} {} {})", a[0], a[1], a[2]);
+    if fixes.is_empty() && norm(g) > 0.0 {
+        return Err(format!(
+            "has no fix gravity, but {CLOUD_PROPERTIES} gives g {}: the grains would get the fluid's buoyancy \
+             against g and no weight. Add 'fix ID group gravity {} vector ...', or set g (0 0 0)",
+            show(g),
+            norm(g)
+        ));
+    }
+    for (id, a) in fixes {
+        let gap = norm([a[0] - g[0], a[1] - g[1], a[2] - g[2]]);
+        if gap > 1e-9 * norm(g).max(norm(*a)) {
+            return Err(format!(
+                "fix {id} gravity pulls with {} m/s^2, but {CLOUD_PROPERTIES} gives g {}: the grains' weight and \
+                 their buoyancy must use the same gravity",
+                show(*a),
+                show(g)
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// LAMMPS's box against the fluid mesh: periodic in the same directions, over the same span where periodic, and
+/// where both ends are fixed (`boundary f`), at least over the mesh (grains could not reach the rest of the fluid,
+/// and LAMMPS drops the atoms placed there). Shrink-wrapped directions follow the grains and are not checked.
+pub(super) fn check_box(b: &SimulationBox, fixed: [bool; 3], mesh: &MeshDomain) -> std::result::Result<(), String> {
+    let [lo, hi] = mesh.bounds;
+    for d in 0..3 {
+        let (axis, length) = (AXES[d], hi[d] - lo[d]);
+        let tolerance = 1e-6 * length;
+        let spans = format!(
+            "LAMMPS's box spans {} to {} m along {axis}, the fluid mesh {} to {} m",
+            b.lo[d], b.hi[d], lo[d], hi[d]
+        );
+        match (b.periodic[d], mesh.periodic[d]) {
+            (true, false) => {
+                return Err(format!(
+                    "makes the box periodic along {axis} ('boundary' p), but the fluid mesh has no cyclic patches \
+                     along {axis}: grains would pass through the fluid's boundary. Make it f (a wall) or s"
+                ))
+            }
+            (false, true) => {
+                return Err(format!(
+                    "makes the box non-periodic along {axis}, but the fluid mesh is periodic there (cyclic \
+                     patches): grains would stop at a boundary the fluid does not have. Make it p ('boundary')"
+                ))
+            }
+            (true, true) if (b.lo[d] - lo[d]).abs() > tolerance || (b.hi[d] - hi[d]).abs() > tolerance => {
+                return Err(format!("{spans}: along a periodic direction they must be the same"));
+            }
+            (false, false) if fixed[d] && (b.lo[d] > lo[d] + tolerance || b.hi[d] < hi[d] - tolerance) => {
+                return Err(format!(
+                    "{spans}: the box must cover the mesh, or the grains cannot reach all of the fluid and \
+                     atoms placed outside the box are not created"
+                ));
+            }
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
+/// The error of a LAMMPS step count that does not match the solver's start time, with the causes it can have.
+fn step_mismatch(start_time: &str, restart: Option<&Path>, dt_dem: f64, expected: u64, step: u64) -> String {
+    let Some(file) = restart else {
+        return format!(
+            "LAMMPS is at step {step} before the coupled run starts at time {start_time} (DEM step {expected}): the \
+             script runs LAMMPS itself ('run' or 'minimize'). Leave the runs to the solver, which runs LAMMPS \
+             deltaT / timestep steps every CFD step"
+        );
+    };
+    let head = format!(
+        "the run restarts at time {start_time} (DEM step {expected} of {dt_dem} s) from {}, but LAMMPS is at step \
+         {step}",
+        file.display()
+    );
+    if step == 0 {
+        format!(
+            "{head}: the script reads its data file instead of the restart. Read it with `variable sedi_restarting \
+             index 0` and if \"${{sedi_restarting}} == 1\" then \"read_restart ${{sedi_restart_file}}\" else \
+             \"read_data ...\""
+        )
+    } else {
+        format!(
+            "{head}, {} s at this timestep: either the DEM timestep differs from the one the restart was written \
+             with (keep LAMMPS's 'timestep' across a restart), or the script runs LAMMPS itself after reading the \
+             restart (leave the runs to the solver)",
+            step as f64 * dt_dem
+        )
     }
 }
 
@@ -270,6 +393,56 @@ mod tests {
                 assert_eq!(steps, left.div_ceil(most), "{left} DEM steps at up to {most} a CFD step");
             }
         }
+    }
+
+    /// The reduced sheet-flow case's box (cyclic in x and z, walls in y) against LAMMPS boxes.
+    #[test]
+    fn lammps_box_must_match_the_periodic_mesh_and_cover_it_elsewhere() {
+        let mesh = MeshDomain { bounds: [[0.0, 0.0, 0.0], [5.6e-3, 75e-3, 3.24e-3]], periodic: [true, false, true] };
+        let lammps =
+            |hi_y: f64, periodic: [bool; 3]| SimulationBox { lo: [0.0; 3], hi: [5.6e-3, hi_y, 3.24e-3], periodic };
+        let fixed = [false, true, false];
+        assert_eq!(check_box(&lammps(75e-3, [true, false, true]), fixed, &mesh), Ok(()));
+        // taller than the mesh: a grain above it is caught when it gets there
+        assert_eq!(check_box(&lammps(80e-3, [true, false, true]), fixed, &mesh), Ok(()));
+        let low = check_box(&lammps(70e-3, [true, false, true]), fixed, &mesh).unwrap_err();
+        assert!(low.contains("along y") && low.contains("must cover the mesh"), "{low}");
+        // shrink-wrapped: follows the grains
+        assert_eq!(check_box(&lammps(70e-3, [true, false, true]), [false; 3], &mesh), Ok(()));
+        let walls = check_box(&lammps(75e-3, [false, false, true]), fixed, &mesh).unwrap_err();
+        assert!(walls.contains("non-periodic along x"), "{walls}");
+        let through = check_box(&lammps(75e-3, [true, true, true]), fixed, &mesh).unwrap_err();
+        assert!(through.contains("periodic along y"), "{through}");
+        let mut short = lammps(75e-3, [true, false, true]);
+        short.hi[2] = 3.0e-3;
+        assert!(check_box(&short, fixed, &mesh).unwrap_err().contains("along z"));
+    }
+
+    #[test]
+    fn gravity_of_the_script_must_be_the_dictionarys() {
+        let g = [0.0, -9.81, 0.0];
+        assert_eq!(check_gravity(&[("weight".into(), g)], g), Ok(()));
+        assert_eq!(check_gravity(&[], [0.0; 3]), Ok(()));
+        let tenfold = check_gravity(&[("weight".into(), [0.0, -98.1, 0.0])], g).unwrap_err();
+        assert!(tenfold.starts_with("fix weight gravity pulls with (0 -98.1 0) m/s^2"), "{tenfold}");
+        assert!(check_gravity(&[], g).unwrap_err().starts_with("has no fix gravity"));
+    }
+
+    #[test]
+    fn a_step_mismatch_names_its_likely_cause() {
+        let restart = Path::new("lammpsRestart/0.01");
+        assert!(step_mismatch("0", None, 1e-5, 0, 10).contains("runs LAMMPS itself"));
+        assert!(step_mismatch("0.01", Some(restart), 1e-5, 1000, 0).contains("reads its data file instead"));
+        let other = step_mismatch("0.01", Some(restart), 1e-5, 1000, 500);
+        assert!(other.contains("0.005 s at this timestep") && other.contains("DEM timestep differs"), "{other}");
+    }
+
+    #[test]
+    fn bandwidth_wider_than_the_mesh_is_refused() {
+        let mesh = MeshDomain { bounds: [[0.0; 3], [4e-3, 8e-3, 4e-3]], periodic: [false; 3] };
+        assert!(check_bandwidth(1.08e-3, &mesh).is_ok());
+        let e = check_bandwidth(0.2, &mesh).unwrap_err().to_string();
+        assert!(e.contains("diffusionBandWidth") && e.contains("at most 0.008 m across"), "{e}");
     }
 
     #[test]
