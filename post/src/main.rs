@@ -274,8 +274,8 @@ struct NetworkArgs {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    // A run writing its snapshot file holds HDF5's lock on it; every snapshot is flushed whole before the next, so
-    // reading it meanwhile (watching a run) is safe: do not ask for the lock.
+    // A run writing its snapshot file holds HDF5's lock on it for the whole run: do not ask for it. The reader takes
+    // the snapshot file's own lock instead (sedibridge's SnapshotLock), so it sees whole snapshots only.
     std::env::set_var("HDF5_USE_FILE_LOCKING", "FALSE");
     match commands::run(cli.command) {
         Ok(()) => ExitCode::SUCCESS,

@@ -21,6 +21,11 @@
 //! Particles are sorted by tag. Contacts are between grains only (LAMMPS's `pair/local` does not see the
 //! contacts of `fix wall/gran`). The file is flushed after every snapshot and the XDMF file rewritten, so a run
 //! that stops keeps everything it wrote.
+//!
+//! A run can be watched: the writer holds an exclusive `flock` on the sidecar `<file>.lock` while it changes the
+//! file (its creation, the mesh, each snapshot) and a reader a shared one for as long as it is open, so a reader
+//! sees only whole snapshots and the run waits at its next write time for a reader still reading. (HDF5's own
+//! lock would refuse the reader for the whole run; readers open the file without it.)
 
 mod reader;
 #[cfg(test)]
@@ -34,6 +39,43 @@ use crate::error::BridgeError;
 use crate::geom::{sphere_volume, SimulationBox};
 use crate::tag_map::TagMap;
 use std::path::Path;
+
+/// An advisory lock on a snapshot file, held on its sidecar `<file>.lock` (created if absent) and released when
+/// dropped: exclusive while a writer changes the file, shared while a reader reads it.
+pub(crate) struct SnapshotLock {
+    _file: std::fs::File,
+}
+
+impl SnapshotLock {
+    pub(crate) fn exclusive(path: &Path) -> crate::error::Result<Self> {
+        Self::take(path, libc::LOCK_EX)
+    }
+
+    pub(crate) fn shared(path: &Path) -> crate::error::Result<Self> {
+        Self::take(path, libc::LOCK_SH)
+    }
+
+    fn take(path: &Path, operation: i32) -> crate::error::Result<Self> {
+        use std::os::fd::AsRawFd;
+        let mut name = path.as_os_str().to_owned();
+        name.push(".lock");
+        let lock = std::path::PathBuf::from(name);
+        let file = std::fs::OpenOptions::new()
+            .create(true)
+            .truncate(false)
+            .write(true)
+            .open(&lock)
+            .map_err(BridgeError::io(format!("open {}", lock.display())))?;
+        // blocks until the other side lets go: a writer's snapshot, or a reader's read
+        while unsafe { libc::flock(file.as_raw_fd(), operation) } != 0 {
+            let e = std::io::Error::last_os_error();
+            if e.kind() != std::io::ErrorKind::Interrupted {
+                return Err(BridgeError::io(format!("lock {}", lock.display()))(e));
+            }
+        }
+        Ok(SnapshotLock { _file: file })
+    }
+}
 
 /// The value of the root attribute `format`.
 pub const FORMAT: &str = "sediFoamRs snapshots 1";

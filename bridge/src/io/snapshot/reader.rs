@@ -9,6 +9,8 @@ pub struct SnapshotReader {
     path: PathBuf,
     file: hdf5::File,
     times: Vec<f64>,
+    /// dropped after `file` (fields drop in order): the HDF5 file is closed before a writer may go on
+    _lock: SnapshotLock,
 }
 
 impl SnapshotReader {
@@ -20,6 +22,8 @@ impl SnapshotReader {
                 reason: "does not exist".into(),
             });
         }
+        // held while the reader is open: a run writing the file waits for it, and it sees only whole snapshots
+        let lock = SnapshotLock::shared(path)?;
         let file = hdf5::File::open(path).map_err(h5err(path, "open"))?;
         let format: hdf5::types::VarLenUnicode =
             file.attr("format").and_then(|a| a.read_scalar()).map_err(|_| BridgeError::Hdf5 {
@@ -46,7 +50,7 @@ impl SnapshotReader {
                 .map_err(h5err(path, format!("/{name} attribute 'time'")))?;
             times.push(t);
         }
-        Ok(SnapshotReader { path: path.into(), file, times })
+        Ok(SnapshotReader { path: path.into(), file, times, _lock: lock })
     }
 
     pub fn path(&self) -> &Path {

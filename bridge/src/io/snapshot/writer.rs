@@ -28,6 +28,7 @@ impl SnapshotWriter {
         if let Some(dir) = path.parent() {
             std::fs::create_dir_all(dir).map_err(BridgeError::io(format!("create {}", dir.display())))?;
         }
+        let _lock = SnapshotLock::exclusive(path)?;
         let file = hdf5::File::create(path).map_err(h5err(path, "create"))?;
         let attr = |name: &str, v: &[f64]| -> Result<()> {
             file.new_attr::<f64>().shape(v.len()).create(name).and_then(|a| a.write(v)).map_err(h5err(path, name))
@@ -47,6 +48,7 @@ impl SnapshotWriter {
             .and_then(|a| a.write_scalar(&format))
             .map_err(h5err(path, "format"))?;
         file.create_group("snapshots").map_err(h5err(path, "/snapshots"))?;
+        file.flush().map_err(h5err(path, "flush"))?;
         Ok(SnapshotWriter { path: path.to_path_buf(), file, written: Vec::new(), mesh: None })
     }
 
@@ -75,6 +77,7 @@ impl SnapshotWriter {
 
     /// Write the fluid mesh (once, before the first snapshot with fluid fields).
     pub fn write_mesh(&mut self, mesh: &FluidMesh) -> Result<()> {
+        let _lock = SnapshotLock::exclusive(&self.path)?;
         let g = self.file.create_group("mesh").map_err(h5err(&self.path, "/mesh"))?;
         self.dataset(&g, "centre", &flat3(&mesh.centre), 3)?;
         self.dataset(&g, "volume", &mesh.volume, 0)?;
@@ -86,7 +89,7 @@ impl SnapshotWriter {
             self.dataset(&g, "hexahedra", &cells, 8)?;
         }
         self.mesh = Some((mesh.centre.len(), mesh.points.len(), hex));
-        Ok(())
+        self.file.flush().map_err(h5err(&self.path, "flush"))
     }
 
     /// Write one snapshot: the particles, and the fluid fields and the contacts when given. Flushes the file and
@@ -99,6 +102,7 @@ impl SnapshotWriter {
         fluid: Option<&FluidSnapshot>,
         contacts: Option<&Contacts>,
     ) -> Result<()> {
+        let _lock = SnapshotLock::exclusive(&self.path)?;
         let index = self.written.len();
         let name = snapshot_group(index);
         let g = self.file.create_group(&name).map_err(h5err(&self.path, &name))?;
