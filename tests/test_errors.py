@@ -234,3 +234,20 @@ def test_fluid_density_that_is_not_one(case, value, says):
     assert f"constant/transportProperties: entry 'rhob': {says}; expected the fluid density in kg/m^3" in out, \
         out[-2000:]
     assert not (case / "log.lammps").exists(), "LAMMPS must not have been started"
+
+
+@pytest.mark.parametrize("np_", [1, 2])
+def test_grain_lost_through_a_wall_is_named(case, np_):
+    """Without the settling case's floor (fix wall/gran), a grain started 0.2 mm above the bottom of the box at
+    1 m/s downwards leaves LAMMPS's box (f, the mesh's bottom) within 3 CFD steps: LAMMPS drops it and would stop
+    with "Lost atoms: original 4 current 3" only; the bridge names it, where and how fast it went, and why."""
+    script = case / "in.lammps"
+    text = script.read_text()
+    text = text.replace("create_atoms    1 single 0.0011 0.0041 0.0011", "create_atoms    1 single 0.0011 0.0002 0.0011")
+    text = text.replace("velocity        all set 0 0 0", "velocity        all set 0 -1 0")
+    script.write_text("\n".join(line for line in text.splitlines() if "wall/gran" not in line) + "\n")
+    out = solve(case, np_)
+    assert re.search(r"LAMMPS lost 1 of its 4 grains over the last CFD step's DEM steps: grain 1 \(last coupled at "
+                     r"x = \[0\.0011\d*, [0-9.e-]+, 0\.0011\d*\] m, v = \[[^]]+\] m/s: at that velocity it left "
+                     r"through the lower y boundary of LAMMPS's box \(0 m\) within the CFD step\)", out), out[-2000:]
+    assert "ERROR: Lost atoms" not in out

@@ -42,6 +42,11 @@ impl ForceTable {
         self.generation.set(self.generation.get() + 1);
     }
 
+    /// The published records of this rank's atoms, by tag (for naming the grains LAMMPS lost since).
+    pub fn records(&self) -> Vec<(i32, HeldForce)> {
+        self.forces.borrow().iter().map(|(&tag, &h)| (tag, h)).collect()
+    }
+
     pub fn generation(&self) -> u64 {
         self.generation.get()
     }

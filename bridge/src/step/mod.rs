@@ -62,6 +62,8 @@ pub struct Bridge {
     rank_boxes: Option<RankBoxes>,
     /// the cell of each particle this rank coupled at the last step, the start of the next step's search
     last_cell: TagMap<u32>,
+    /// the grains LAMMPS owned at the last coupling step, over all ranks: fewer now, and it lost some
+    grains_coupled: Option<u64>,
     /// built at the first coupling step (its default bandwidth depends on the particles)
     smoother: Option<Smoother>,
     /// the bridge's state read back with a restart: the averaging's, for the smoother when it is built, and the
@@ -113,6 +115,7 @@ impl Bridge {
             mesh_periodic: [false; 3],
             rank_boxes: None,
             last_cell: TagMap::default(),
+            grains_coupled: None,
             smoother: None,
             resumed: RestartState::default(),
             eps_s: Vec::new(),

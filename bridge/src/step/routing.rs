@@ -131,7 +131,8 @@ pub fn owned_grains(local: &LocalAtoms, sim_box: Option<&SimulationBox>) -> Resu
 
 /// Route this rank's `owned` grains to the ranks whose cells hold them (collective; see the module). `locate`
 /// finds a received grain's local cell. With `lammps_atoms` (LAMMPS's global count), the counts are checked: every
-/// atom owned once and coupled once. Returns this rank's particles, sorted by tag.
+/// atom owned once and coupled once. Returns this rank's particles, sorted by tag, and the grains LAMMPS owns
+/// over all ranks.
 pub fn route(
     comm: &dyn Comm,
     boxes: &RankBoxes,
@@ -140,7 +141,7 @@ pub fn route(
     at: StepAt,
     locate: impl Fn(&GrainState) -> Option<u32>,
     timers: &mut Timers,
-) -> Result<Particles> {
+) -> Result<(Particles, u64)> {
     let clock = Stopwatch::start(comm, SediTimer::Routing);
     let outside = |g: &GrainState| BridgeError::Particle {
         tag: g.tag,
@@ -206,7 +207,60 @@ pub fn route(
         check_count(at.step, total, totals[0], totals[1])?;
     }
     clock.stop(timers);
-    Ok(particles.sorted_by_tag())
+    Ok((particles.sorted_by_tag(), totals[0]))
+}
+
+/// One grain that LAMMPS lost, as the bridge last coupled it.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct LostGrain {
+    pub tag: i64,
+    /// position (m) and velocity (m/s) at the last coupling step
+    pub x: [f64; 3],
+    pub v: [f64; 3],
+}
+
+/// The error naming the grains that LAMMPS lost over the last CFD step's DEM steps (`lost`, sorted by tag; at
+/// most the first three are described), with the likely cause of each: at its last velocity it left LAMMPS's box
+/// through a fixed boundary within the step (`dt_cfd`, s), or it was inside and a force overshot.
+pub fn lost_grains_error(
+    at: StepAt,
+    before: u64,
+    now: u64,
+    lost: &[LostGrain],
+    sim_box: &SimulationBox,
+    dt_cfd: f64,
+) -> BridgeError {
+    const AXES: [&str; 3] = ["x", "y", "z"];
+    let describe = |g: &LostGrain| {
+        let reached: Vec<f64> = (0..3).map(|d| g.x[d] + g.v[d] * dt_cfd).collect();
+        let exit = (0..3).filter(|&d| !sim_box.periodic[d]).find_map(|d| {
+            if reached[d] < sim_box.lo[d] {
+                Some(format!("the lower {} boundary of LAMMPS's box ({} m)", AXES[d], sim_box.lo[d]))
+            } else if reached[d] > sim_box.hi[d] {
+                Some(format!("the upper {} boundary of LAMMPS's box ({} m)", AXES[d], sim_box.hi[d]))
+            } else {
+                None
+            }
+        });
+        let cause = match exit {
+            Some(boundary) => format!("at that velocity it left through {boundary} within the CFD step"),
+            None => "it was inside the box and would have stayed there at that velocity: a force overshot within \
+                     the step (grains overlapping far, a DEM timestep too large for the contacts, or a drag held \
+                     over too long a step)"
+                .into(),
+        };
+        format!("grain {} (last coupled at x = {:?} m, v = {:?} m/s: {cause})", g.tag, g.x, g.v)
+    };
+    let named: Vec<String> = lost.iter().take(3).map(describe).collect();
+    let more = if lost.len() > 3 { format!(", and {} more", lost.len() - 3) } else { String::new() };
+    BridgeError::Numerical(format!(
+        "CFD step {} (t = {} s): LAMMPS lost {} of its {before} grains over the last CFD step's DEM steps: {}{more}",
+        at.step,
+        at.time,
+        before - now,
+        named.join("; ")
+    ))
 }
 
 /// The check the routing makes at every step: as many particles coupled on the fluid ranks as LAMMPS holds.

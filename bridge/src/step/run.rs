@@ -153,6 +153,10 @@ impl CoupledRun {
         let lammps = run.lammps.as_ref().expect("opened above");
         run.fix_library = Some(register_fix_styles(lammps, run.forces, s.fix_api)?);
         lammps.file(&input)?;
+        // LAMMPS drops an atom that leaves a fixed boundary and, at its next thermo output, stops with "Lost
+        // atoms" and the counts only: told to warn, it goes on, and the bridge names the grains at the next
+        // coupling step from their last records (`Bridge::route`).
+        lammps.command("thermo_modify lost warn")?;
 
         let script_error = |message: String| BridgeError::LammpsInput { path: input.clone(), message };
         let units = lammps.units()?;

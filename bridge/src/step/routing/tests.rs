@@ -63,7 +63,10 @@ fn route_on_threads(all: &[(i32, [f64; 3])], at: StepAt) -> Vec<Result<Particles
                 scope.spawn(move || {
                     let owned = owned_grains(&local_atoms(rank, all), Some(&sim_box()))?;
                     let mut timers = Timers::default();
-                    route(&comm, boxes, &owned, Some(all.len() as u64), at, |g| slab_cell(rank, g.x), &mut timers)
+                    let (p, grains) =
+                        route(&comm, boxes, &owned, Some(all.len() as u64), at, |g| slab_cell(rank, g.x), &mut timers)?;
+                    assert_eq!(grains, all.len() as u64, "the grains LAMMPS owns over all ranks");
+                    Ok(p)
                 })
             })
             .collect();
@@ -127,7 +130,7 @@ fn forces_reach_the_owner_ranks() {
                 let owned = owned_grains(&local, Some(&sim_box())).unwrap();
                 let at = StepAt { step: 0, time: 0.0 };
                 let mut timers = Timers::default();
-                let p = route(&comm, boxes, &owned, None, at, |g| slab_cell(rank, g.x), &mut timers).unwrap();
+                let (p, _) = route(&comm, boxes, &owned, None, at, |g| slab_cell(rank, g.x), &mut timers).unwrap();
                 let held: Vec<HeldForce> = p
                     .tag
                     .iter()
@@ -195,7 +198,8 @@ fn routing_counts_the_records_it_sends() {
                     };
                     let owned = owned_grains(&local, None).unwrap();
                     let (at, mut timers) = (StepAt { step: 0, time: 0.0 }, Timers::default());
-                    let p = route(&comm, boxes, &owned, Some(N), at, |g| slab_cell(rank, g.x), &mut timers).unwrap();
+                    let (p, _) =
+                        route(&comm, boxes, &owned, Some(N), at, |g| slab_cell(rank, g.x), &mut timers).unwrap();
                     assert_eq!(p.len() as u64, if rank == 1 { N } else { 0 });
                     let routed = comm.traffic().unwrap().counts();
                     let clock = Stopwatch::start(&comm, SediTimer::Routing);
@@ -243,4 +247,26 @@ fn routing_counts_the_records_it_sends() {
         }
         assert_eq!(all[location], Counts::default());
     }
+}
+
+/// The lost grains' causes: through a fixed face of the box within the step, or, staying inside at their last
+/// velocity, a force that overshot; the first three are named.
+#[test]
+fn lost_grains_are_named_with_their_likely_cause() {
+    let sim_box = SimulationBox { lo: [0.0; 3], hi: [1.0; 3], periodic: [true, false, false] };
+    let grain = |tag, x: [f64; 3], v: [f64; 3]| LostGrain { tag, x, v };
+    let lost = [
+        grain(4, [0.5, 0.99, 0.5], [0.0, 2.0, 0.0]),
+        grain(7, [0.5, 0.5, 0.5], [0.0, 0.0, 0.0]),
+        // through the periodic x: not an exit
+        grain(9, [0.99, 0.5, 0.5], [5.0, 0.0, 0.0]),
+        grain(11, [0.5, 0.5, 0.01], [0.0, 0.0, -1.0]),
+    ];
+    let at = StepAt { step: 12, time: 0.5 };
+    let msg = lost_grains_error(at, 20, 16, &lost, &sim_box, 0.1).to_string();
+    assert!(msg.contains("CFD step 12 (t = 0.5 s): LAMMPS lost 4 of its 20 grains"), "{msg}");
+    assert!(msg.contains("grain 4 (last coupled at x = [0.5, 0.99, 0.5] m, v = [0.0, 2.0, 0.0] m/s: at that velocity it left through the upper y boundary of LAMMPS's box (1 m)"), "{msg}");
+    assert!(msg.contains("grain 7 (") && msg.contains("grain 9 (") && !msg.contains("grain 11 ("), "{msg}");
+    assert_eq!(msg.matches("it was inside the box").count(), 2, "{msg}");
+    assert!(msg.ends_with(", and 1 more"), "{msg}");
 }
