@@ -61,11 +61,11 @@ def check_run(case, grains, max_deficit=0.005):
 
 @pytest.fixture(scope="module")
 def reduced(tmp_path_factory):
-    """scripts/validate on the reduced Case 1: its bed poured (5,760 grains), 40 CFD steps written every 20,
-    post-processed and reported."""
+    """scripts/validate on the reduced Case 1: its bed poured (5,760 grains), 16 CFD steps of 2.5e-4 s written
+    every 8, post-processed and reported."""
     folder = tmp_path_factory.mktemp("reduced") / "case"
     run([str(TOP / "scripts" / "validate"), "sheetflow-case1-reduced", "-np", "2", "-until", "0.0008",
-         "-write", "20", "-dir", str(folder), "-report", str(folder.parent / "report")], TOP, timeout=1800)
+         "-write", "8", "-dir", str(folder), "-report", str(folder.parent / "report")], TOP, timeout=1800)
     return folder
 
 
@@ -122,7 +122,7 @@ def test_reduced_case_is_post_processed_and_reported(reduced):
 
 
 def test_restart_reproduces_the_uninterrupted_run(reduced, tmp_path):
-    """Stopped at the write time 0.002 s and restarted: after 20 more CFD steps the fluid fields and the grains
+    """Stopped at the write time 0.002 s and restarted: after 8 more CFD steps the fluid fields and the grains
     agree with the uninterrupted run within 1e-8 relative (to the bit, here)."""
     case = tmp_path / "restarted"
     shutil.copytree(reduced, case, ignore=shutil.ignore_patterns("postProcessing", "post*", "log.sediFoamRs"))
@@ -130,7 +130,7 @@ def test_restart_reproduces_the_uninterrupted_run(reduced, tmp_path):
         shutil.rmtree(later)
     (case / "lammpsRestart" / "0.004").unlink()
     code, out = run([*mpirun(2), "sediFoamRs", "-parallel"], case)
-    assert "Starting time loop" in out and "Time = 0.0021" in out and "Time = 0.0001\n" not in out
+    assert "Starting time loop" in out and "Time = 0.00225\n" in out and "Time = 0.00025\n" not in out
     a, b = (h5py.File(p) for p in (reduced / "postProcessing" / "snapshots" / "0" / "snapshots.h5",
                                    case / "postProcessing" / "snapshots" / "0.002" / "snapshots.h5"))
     with a, b:
@@ -144,6 +144,38 @@ def test_restart_reproduces_the_uninterrupted_run(reduced, tmp_path):
             assert err < 1e-8, f"{group}/{name}"
         contacts_a = {tuple(sorted(p)) for p in sa["contacts/ids"][:]}
         assert contacts_a == {tuple(sorted(p)) for p in sb["contacts/ids"][:]}
+
+
+@pytest.mark.parametrize("theta, stable", [(0, False), (0.8, True)])
+def test_packed_bed_at_the_reduced_step_needs_the_pressure_of_the_step_end(reduced, tmp_path, theta, stable):
+    """The reduced Case 1 at its CFD step of 2.5e-4 s, from its poured bed at rest under the wave's start: with the
+    grains' pressure force of the step's start (SediFoam's, particlePressureGradTheta 0) the bed's counterflow
+    mode grows until the run diverges (measured: within 20 to 50 steps; the 1-D model's bound is 0.10 tau_d, about
+    6e-5 s), with the case's 0.8 (0.49 tau_d, about 3e-4 s) the bed stays put over 100 steps: its grains' mean
+    vertical velocity (the mode's) below 10 um/s (measured 5e-8 m/s; at theta 0 it grows to m/s), none faster than
+    1 cm/s (the surface's, under the flow), and the Courant number near the flow's (0.22 m/s: 0.12)."""
+    case = tmp_path / "case"
+    shutil.copytree(reduced, case, ignore=shutil.ignore_patterns("postProcessing", "post*", "log.*", "lammpsRestart"))
+    for later in glob.glob(str(case / "processor*" / "0.*")):
+        shutil.rmtree(later)
+    cloud = case / "constant" / "cloudProperties"
+    cloud.write_text(re.sub(r"particlePressureGradTheta +[^;]+;", f"particlePressureGradTheta {theta};",
+                            cloud.read_text()) + "snapshots off;\nlammpsRestart off;\ntrajectoryWriteInterval 100;\n")
+    control = case / "system" / "controlDict"
+    text = re.sub(r"endTime +[^;]+;", "endTime 0.025;", control.read_text())
+    control.write_text(re.sub(r"writeInterval +[^;]+;", "writeInterval 1000;", text))
+    code, out = run([*mpirun(2), "sediFoamRs", "-parallel"], case, check=False)
+    courant = [float(x) for x in re.findall(r"Courant Number mean: \S+ max: (\S+)", out)]
+    print(f"theta {theta}: rc {code}, {len(courant)} steps, largest Courant number {max(courant):.3g}")
+    if stable:
+        assert code == 0 and len(courant) == 100 and max(courant) < 0.3, out[-2000:]
+        table = np.loadtxt(case / "postProcessing" / "particles" / "0" / "particles.dat", ndmin=2)
+        names = (case / "postProcessing" / "particles" / "0" / "particles.dat").read_text().splitlines()[1][2:].split()
+        v = table[:, [names.index(f"v{k}") for k in "xyz"]]
+        print(f"grains' largest speed {np.linalg.norm(v, axis=1).max():.3g} m/s, mean vertical {v[:, 1].mean():.3g}")
+        assert np.linalg.norm(v, axis=1).max() < 1e-2 and abs(v[:, 1].mean()) < 1e-5
+    else:
+        assert code != 0 or max(courant) > 1.5, f"theta 0 stayed stable: Courant number up to {max(courant)}"
 
 
 def test_restart_without_lammps_restart_is_refused(reduced, tmp_path):

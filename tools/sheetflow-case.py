@@ -27,14 +27,18 @@ import drag_reference  # noqa: E402  (water: the cases' RHO_F and NU)
 
 RHO_S, RHO_F, NU, G = 2650.0, 1000.0, 1e-6, 9.81
 KN, FRICTION, RESTITUTION = 20.0, 0.4, 0.01
-# The paper's steps (Table 1), in every case: CFD 1e-4 s, DEM 2e-6 s. The explicit coupling bounds the CFD step
-# by the packed bed's counterflow (counterflow_step_bound): measured on the reduced Case 1's poured bed
-# (2026-12-20, issue 15), 1.2e-4 s ran 300 CFD steps steadily, 1.5e-4 s diverged after about 150 and 2e-4 s
-# (as 2.5e-4 s, DEM 2.5e-6 s) after 20 to 40, in the mode the bound describes: the whole bed's grains moving
-# together one way and its pore fluid the other (eps_f u_f + eps_s u_s = 0 to three digits, uniform across).
-# The grains' pressure force from the pressure of the step's end instead (one pressure for fluid and grains over
-# the step) made it worse, diverging already at 1.2e-4 s after about 60 steps: the lagged coupling stays.
+# The paper's steps (Table 1): CFD 1e-4 s, DEM 2e-6 s, in every case but the reduced Case 1 (CFD 2.5e-4 s). The
+# explicit coupling bounds the CFD step by the packed bed's counterflow (counterflow_step_bound): measured on the
+# reduced Case 1's poured bed (2026-12-20, issue 15), with the grains' pressure force of the step's start (as
+# SediFoam, particlePressureGradTheta 0) 1.2e-4 s ran 300 CFD steps steadily, 1.5e-4 s diverged after about 150
+# and 2e-4 s (as 2.5e-4 s) after 20 to 50, in the mode the bound describes: the bed's grains moving together one
+# way and its pore fluid the other (eps_f u_f + eps_s u_s = 0 to three digits, uniform across), their velocity's
+# sign turning every second step (a period of 4 steps); with the pressure of the step's end (theta 1) it diverged
+# at 2.5e-4 s after 40 steps, the sign turning every step; with theta 0.8 (0.6 and 0.75 alike) 2.5e-4 s ran 1,200
+# steps from t/T = 0.26 on steadily. Those are the 1-D model's modes and ordering.
 DT_CFD, DT_DEM = 1e-4, 2e-6
+# the reduced Case 1's: its CFD step and the share of the step's end in its grains' pressure force
+REDUCED_DT_CFD, REDUCED_THETA = 2.5e-4, 0.8
 U1, U2, PERIOD = 1.06, 0.22, 5.0
 LIFT_COEFFICIENT = 1.6  # Saffman, the paper's C_l
 # The bed's pour: a lower friction than the wave's gives the paper's interior Voronoi fraction (0.62; the pour at
@@ -65,17 +69,24 @@ CASES = {
     "sheetflow-case2": dict(d=0.46e-3, rows=120, per_row=60, layers=15, mesh="case2", end=2 * PERIOD, closure="LES",
                             title="Case 2 (coarse sand), full: 60 sqrt(3) d x 163 d x 60 d, 108,000 grains"),
     "sheetflow-case1-reduced": dict(d=0.27e-3, rows=24, per_row=12, layers=20, mesh="case1-reduced",
-                                    end=PERIOD / 4, closure="RAS",
+                                    end=PERIOD / 4, closure="RAS", dt=REDUCED_DT_CFD, theta=REDUCED_THETA,
                                     title="Case 1 reduced: 12 sqrt(3) d x 278 d x 12 d, 5,760 grains"),
     "sheetflow-case2-reduced": dict(d=0.46e-3, rows=24, per_row=12, layers=15, mesh="case2-reduced",
                                     end=PERIOD / 4, closure="RAS",
                                     title="Case 2 reduced: 12 sqrt(3) d x 163 d x 12 d, 4,320 grains"),
 }
+for _case in CASES.values():
+    _case.setdefault("dt", DT_CFD)
+    _case.setdefault("theta", 0.0)
 FIXED_LAYERS = 3
 HEIGHT = 0.075
 
 
-WRITE_STEPS = 500  # T / 100
+
+
+def write_steps(c):
+    """CFD steps per write: T / 100."""
+    return round(PERIOD / 100 / c["dt"])
 
 
 def contact_time(d):
@@ -93,37 +104,65 @@ def drag_relaxation_time(d, eps_f, slip):
     return RHO_S * drag_reference.vol(d) * slip / drag_reference.syamlal_obrien(d, eps_f, slip)
 
 
-def counterflow_step_bound(d, eps_f, slip):
-    """The largest CFD step (s) at which the explicit coupling keeps a packed bed's counterflow mode stable.
+def counterflow_growth(x, theta, eps_f):
+    """The largest amplification per CFD step of a packed bed's counterflow mode, in a 1-D model of its two phases.
 
-    When the bed's grains move together at u_s, the pore fluid flows back (eps_f u_f = -eps_s u_s) and the pressure
-    that drives it through the bed pushes on the grains: per unit grain mass the drag is -(u_s - u_f) / tau_d and
-    the pressure force -(eps_s / eps_f^2) u_s / tau_d (its gradient balances the fluid's drag, eps_f grad p = drag
-    on the fluid). The grains at t_n see U and p of the last PISO, the fluid's answer to their velocity at t_n-1:
-    u^n+1 = (1 - a) u^n - b u^n-1 with a = dt / tau_d and b = (dt / tau_d) (eps_s / eps_f) (1 + 1 / eps_f), whose
-    roots have |z|^2 = b: stable for b < 1, that is dt < tau_d eps_f^2 / (eps_s (1 + eps_f))."""
-    eps_s = 1 - eps_f
-    return drag_relaxation_time(d, eps_f, slip) * eps_f**2 / (eps_s * (1 + eps_f))
+    When the bed's grains move together at u (and their pore fluid back, eps_f u_f = -eps_s u by the mixture's
+    continuity), the pore pressure pushes on them: its gradient balances the fluid's drag and the fluid's
+    acceleration, so per unit grain mass, with a = eps_s / eps_f and r = rho_f / rho_s, its force is
+    -(a (1 + a) u_k-1 x + r a (u_k-1 - u_k-2)) / dt at time k (the PISO of step k answers the grains of k-1). The
+    grains of step n see the drag of U^n, x (U^n - u^n) / dt with x = dt / tau_d (tau_d = m / K, their drag
+    relaxation time), and the pressure force (1 - theta) P^n + theta P^n+1 (particlePressureGradTheta):
+    u^n+1 = c0 u^n + c1 u^n-1 + c2 u^n-2; this returns the largest root's modulus (stable below 1)."""
+    import numpy as np
+    a = (1 - eps_f) / eps_f
+    c = RHO_F / RHO_S * a
+    c0 = 1 - x + theta * (-x * a * (1 + a) - c)
+    c1 = -x * a + theta * c + (1 - theta) * (-x * a * (1 + a) - c)
+    c2 = (1 - theta) * c
+    return max(abs(np.roots([1, -c0, -c1, -c2])))
+
+
+def counterflow_step_bound(d, eps_f, slip, theta):
+    """The largest CFD step (s) at which the explicit coupling keeps a packed bed's counterflow mode stable in the
+    1-D model of counterflow_growth, for grains of diameter d at the slip `slip` (m/s)."""
+    tau_d = drag_relaxation_time(d, eps_f, slip)
+    x = next(i / 1000 for i in range(1, 3000) if counterflow_growth(i / 1000, theta, eps_f) > 1 + 1e-9)
+    return x * tau_d
 
 
 def steps_text(c):
     """The case README's account of its steps and their checks."""
-    tc, cell = contact_time(c["d"]), math.sqrt(3) * c["d"]
+    tc, cell, dt = contact_time(c["d"]), math.sqrt(3) * c["d"], c["dt"]
     # The poured beds' interior: eps_s 0.612 (the reduced Case 1's averaged profile); slips of a still bed's pores
     # (1e-5 m/s) to 0.1 mm/s.
-    still, moving = (counterflow_step_bound(c["d"], 0.388, slip) for slip in (1e-5, 1e-4))
-    return (f"CFD {DT_CFD:g} s (Courant {1.35 * DT_CFD / cell:.2g} at 1.35 m/s, u1 and the boundary layer's "
+    tau = [drag_relaxation_time(c["d"], 0.388, slip) for slip in (1e-5, 1e-4)]
+    bound = {theta: [counterflow_step_bound(c["d"], 0.388, slip, theta) for slip in (1e-5, 1e-4)]
+             for theta in (0.0, c["theta"])}
+    text = (f"CFD {dt:g} s (Courant {1.35 * dt / cell:.2g} at 1.35 m/s, u1 and the boundary layer's "
             f"overshoot, on the sqrt(3) d cells), DEM {DT_DEM:g} s ({tc / DT_DEM:.0f} steps per contact of two mobile "
-            f"grains, {tc:.2e} s; the paper's criterion is 50), as the paper's Table 1. The explicit coupling bounds "
-            "the CFD step by the packed bed's counterflow (the grains moving together one way, the pore fluid the "
-            "other): dt < tau_d eps_f^2 / (eps_s (1 + eps_f)), with tau_d the grains' drag relaxation time, "
-            f"{still:.2e} to {moving:.2e} s here (eps_f 0.388, slips of 0 to 0.1 mm/s; tools/sheetflow-case.py "
-            "derives it). Measured on the poured beds: the reduced Case 1 (bound 1.0e-4 to 1.25e-4 s) ran 300 "
-            "steps steadily at 1.2e-4 s and diverged after about 150 at 1.5e-4 s, in that mode. The bound is for "
-            "the still bed only: the reduced Case 2 (bound 3.0e-4 to 4.0e-4 s, DEM 5e-6 s) ran 300 steps at 5e-4 s "
-            "steadily and diverged after about 35 at 7.5e-4 s, but at 2.5e-4 s it diverged under the wave's crest, "
-            "at t/T = 0.19 (step 3,767), in the same mode (200 steps before, the bed's grains already moved down "
-            "together at 2 mm/s, the pore fluid up). So the cases keep the paper's step.")
+            f"grains, {tc:.2e} s; the paper's criterion is 50; {round(dt / DT_DEM)} per CFD step). The explicit "
+            "coupling bounds the CFD step by the packed bed's counterflow (the grains moving together one way, the "
+            "pore fluid the other, and the pore pressure that this takes pushing back on the grains a step late): "
+            f"in a 1-D model of the bed's two phases (tools/sheetflow-case.py, counterflow_growth; the grains' drag "
+            f"relaxation time tau_d {tau[0]:.2e} to {tau[1]:.2e} s at eps_f 0.388 and slips of 0 to 0.1 mm/s), "
+            f"below {bound[0.0][0]:.2e} to {bound[0.0][1]:.2e} s with the pressure force of the step's start, as "
+            "SediFoam (particlePressureGradTheta 0). Measured on the reduced Case 1's poured bed, that scheme ran "
+            "300 steps steadily at 1.2e-4 s (the model is pessimistic there) and diverged after about 150 at "
+            "1.5e-4 s and after 20 to 50 at 2e-4 and 2.5e-4 s, in the model's mode (the bed's velocity turning "
+            "sign every second step); with the pressure of the step's end (theta 1) it diverged at 2.5e-4 s after "
+            "40 steps, turning sign every step, as the model has it.")
+    if c["theta"] > 0:
+        text += (f" The case takes particlePressureGradTheta {c['theta']:g} (the grains' pressure force of "
+                 f"(1 - theta) grad(p) of the step's start and theta grad(p) of its end; the fluid's -eps_f grad(p) "
+                 f"is the end's), whose bound in the model is {bound[c['theta']][0]:.2e} to "
+                 f"{bound[c['theta']][1]:.2e} s: at {dt:g} s it ran 1,200 steps from t/T = 0.26 on steadily. Its "
+                 "effect on the transport at this step against half of it is issue 15's check, still to be run.")
+    else:
+        text += (" The reduced Case 2 (DEM 5e-6 s) ran 300 steps at 5e-4 s steadily and diverged after about 35 at "
+                 "7.5e-4 s, but at 2.5e-4 s it diverged under the wave's crest, at t/T = 0.19 (step 3,767), in the "
+                 "same mode. So the case keeps the paper's step.")
+    return text
 
 
 def damping(d):
@@ -246,9 +285,9 @@ startFrom       latestTime;
 startTime       0;
 stopAt          endTime;
 endTime         {c['end']:g};          // t/T = {c['end'] / PERIOD:g}
-deltaT          {DT_CFD:g};
+deltaT          {c['dt']:g};
 writeControl    timeStep;
-writeInterval   {WRITE_STEPS};           // T/100: the fields, a snapshot and a LAMMPS restart
+writeInterval   {write_steps(c)};           // T/100: the fields, a snapshot and a LAMMPS restart
 purgeWrite      0;
 writeFormat     binary;        // full precision: a restart continues the run to round-off
 writeCompression off;
@@ -318,11 +357,13 @@ waveCoeffs
     direction   (1 0 0);
 }}
 """
+    theta_entry = (f"particlePressureGradTheta {c['theta']:g};   // the pressure force's grad(p): (1 - theta) of the "
+                   "step's start, theta of its end (the case's README.md)\n") if c["theta"] > 0 else ""
     files["constant/cloudProperties"] = header("dictionary", "cloudProperties", "constant") + f"""\
 lammpsInput         "in.lammps";
 dragModel           SyamlalOBrien;
 particlePressureGrad on;
-particleBuoyancy    on;
+{theta_entry}particleBuoyancy    on;
 particleLift        on;             // the paper's runs: Saffman lift, C_l = 1.6
 Cl                  {LIFT_COEFFICIENT:g};
 g                   (0 -{G:g} 0);
@@ -344,7 +385,7 @@ internalField   uniform 0;
     files["in.lammps"] = f"""\
 # {c['title']}: the grains for sediFoamRs (written by tools/sheetflow-case.py).
 # Contacts (Table 1): K_n {KN:g} N/m, K_t 2/7 K_n, restitution {RESTITUTION:g} between two mobile grains
-# (gamma_n {gn:.4g} 1/s, gamma_t gamma_n / 2), friction {FRICTION:g}; DEM step {DT_DEM:g} s (M = 50 per CFD step).
+# (gamma_n {gn:.4g} 1/s, gamma_t gamma_n / 2), friction {FRICTION:g}; DEM step {DT_DEM:g} s (M = {round(c['dt'] / DT_DEM)} per CFD step).
 # The bed (bed.data) comes from Allrun.pre. When sediFoamRs restarts from a write time it sets sedi_restarting
 # to 1 and sedi_restart_file to LAMMPS's restart of that time. sedi_held_still 1 holds the bed still (no grain
 # moves, at rest; the wave and the coupling as ever): Eq. 9's flux of a bed that does not move, the still-bed
@@ -489,7 +530,7 @@ cd "$SLURM_SUBMIT_DIR"
 Written by `tools/sheetflow-case.py` (edit that, not these files). d = {d * 1e3:g} mm, density {RHO_S:g}
 kg/m^3; {c['layers']} layers' worth of grains ({grains:,}: {FIXED_LAYERS} fixed hexagonal layers of {per_layer:,}
 and {loose:,} poured onto them); domain {lx * 1e3:.4g} x {HEIGHT * 1e3:g} x {lz * 1e3:.4g} mm, mesh
-`cases/meshes/{c['mesh']}`; the wave u1 = {U1:g} m/s, u2 = {U2:g} m/s, T = {PERIOD:g} s; CFD step {DT_CFD:g} s,
+`cases/meshes/{c['mesh']}`; the wave u1 = {U1:g} m/s, u2 = {U2:g} m/s, T = {PERIOD:g} s; CFD step {c['dt']:g} s,
 DEM step {DT_DEM:g} s; contacts K_n = {KN:g} N/m, K_t = 2/7 K_n, gamma_n = {gn:.4g} 1/s (restitution
 {RESTITUTION:g}), friction {FRICTION:g}; Syamlal-O'Brien drag, lift (C_l = {LIFT_COEFFICIENT:g}), buoyancy and
 pressure gradient; {closure}. End time {c['end']:g} s (t/T = {c['end'] / PERIOD:g};

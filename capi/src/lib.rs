@@ -334,6 +334,22 @@ pub unsafe extern "C" fn sedi_bridge_couple(
     })
 }
 
+/// After the fluid step, the gradient of the pressure it solved for, `grad_p` (3 per cell, n_cells, Pa/m): with
+/// `particlePressureGradTheta` theta above 0 the bridge adds theta times the particles' pressure-gradient force of
+/// it to the step's forces and hands them to `fix fluid/drag`; otherwise it has done so in `sedi_bridge_couple`
+/// and nothing happens. Collective.
+#[no_mangle]
+pub unsafe extern "C" fn sedi_bridge_pressure_force(
+    b: *mut SediBridge,
+    n_cells: i32,
+    grad_p: *const f64,
+) -> SediStatus {
+    guard(|| {
+        let nc = count(n_cells, "n_cells")?;
+        bridge(b)?.pressure_force(slice(grad_p as *const [f64; 3], nc, "grad_p")?)
+    })
+}
+
 /// Hand over this rank's cells as polyhedra, for locating the particles: `n_points` points (3 each, m), `n_faces`
 /// faces, face k's vertices at `face_vertices[face_offsets[k]..face_offsets[k + 1]]` (ordered so that the normal
 /// points out of the owner), its owner cell and its neighbour cell (−1 on a boundary, processor faces included).

@@ -453,6 +453,22 @@ void Foam::sediBridge::couple
 }
 
 
+void Foam::sediBridge::pressureForce(const volScalarField& p)
+{
+    const volVectorField gradP(rhoFluid_*fvc::grad(p));
+    check
+    (
+        sedi_bridge_pressure_force
+        (
+            handle_,
+            int32_t(gradP.size()),
+            reinterpret_cast<const double*>(gradP.primitiveField().cdata())
+        ),
+        "pressure force"
+    );
+}
+
+
 void Foam::sediBridge::cellFields
 (
     const volVectorField& U,

@@ -106,6 +106,11 @@ public:
         volVectorField& fParticle
     );
 
+    //- After the fluid step: the pressure p it solved for, for the particles'
+    //  pressure-gradient force under particlePressureGradTheta > 0 (the bridge
+    //  then hands the step's forces to LAMMPS; nothing to do otherwise)
+    void pressureForce(const volScalarField& p);
+
     //- The particle phase as cell fields, from the fluid velocity U: solid
     //  fraction epss, solid velocity Us, drag coefficient Kd (1/s) and drag
     //  velocity Ud: the fluid gets -Kd (U - Ud). Boundary values follow the

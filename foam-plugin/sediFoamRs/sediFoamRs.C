@@ -148,6 +148,7 @@ int main(int argc, char *argv[])
         if (bridge.valid())
         {
             bridge->addTime(SEDI_TIMER_CFD, cfdSeconds);
+            bridge->pressureForce(p);
             bridge->evolve();
         }
         ++stepsDone;

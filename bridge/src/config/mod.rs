@@ -145,6 +145,18 @@ schema! {
     particle_pressure_grad: bool = "particlePressureGrad", switch, default "on",
         "switch: the pressure-gradient force -V_p grad(p + p_drive) on the particles";
 
+    /// the time in the CFD step of the pressure whose gradient the particles' pressure-gradient force takes, as
+    /// a fraction theta of the step: grad(p^(n+theta)) = (1 − theta) grad(p^n) + theta grad(p^(n+1)), p^n the
+    /// solved pressure at the step's start (what the forces were computed from before the fluid step, as SediFoam:
+    /// theta = 0) and p^(n+1) the one the step solves for, which the fluid's −eps_f grad(p) of the step takes. On a
+    /// packed bed the pore pressure answers the grains' motion as their pore fluid counterflows (its drag and its
+    /// inertia), and the explicit coupling of that answer bounds the CFD step: in a 1-D model of the bed's two
+    /// phases (eps_f 0.39, rho_s / rho_f 2.65) to 0.10 tau_d at theta = 0, 0.23 tau_d at 1 and 0.49 tau_d at 0.8
+    /// (tau_d = m / K, the grains' drag relaxation time; see the sheet-flow cases' READMEs).
+    pressure_gradient_theta: f64 = "particlePressureGradTheta", scalar(|x| (0.0..=1.0).contains(&x), "is not between 0 and 1"),
+        default "0",
+        "theta in [0, 1]: the pressure-gradient force takes (1 - theta) grad(p) of the step's start + theta grad(p) of its end";
+
     /// Saffman lift on the particles (van Rijn's form, as SediFoam). The paper's sheet-flow runs have it on with
     /// C_l = 1.6 (its Eq. for f^lift), and so do the sheet-flow cases.
     particle_lift: bool = "particleLift", switch, default "off",
@@ -460,6 +472,16 @@ mod tests {
         assert_eq!(c.diffusion_bandwidth, Some(1e-3));
         c.set("diffusionSteps", "8").unwrap();
         assert_eq!(c.diffusion_steps, 8);
+    }
+
+    #[test]
+    fn pressure_gradient_theta_is_a_share_of_the_step() {
+        let mut c = CouplingConfig::default();
+        assert_eq!(c.pressure_gradient_theta, 0.0, "SediFoam's: the pressure of the step's start");
+        c.set("particlePressureGradTheta", "0.8").unwrap();
+        assert_eq!(c.pressure_gradient_theta, 0.8);
+        let msg = c.set("particlePressureGradTheta", "1.5").unwrap_err().to_string();
+        assert!(msg.contains("is not between 0 and 1"), "{msg}");
     }
 
     #[test]

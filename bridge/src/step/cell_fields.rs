@@ -33,7 +33,7 @@ impl Bridge {
         if !self.config.prescribed() {
             // Before the first coupling step the solver's eps_s and U_s stay: those of its start time's folder (a
             // restart continues with the particle phase it wrote), or zero at a fresh start.
-            if self.running()?.step > 0 {
+            if self.has_coupled {
                 eps_s.copy_from_slice(&self.eps_s);
                 u_s.copy_from_slice(&self.u_s);
             }

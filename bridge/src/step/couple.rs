@@ -4,6 +4,7 @@
 use super::routing::{lost_grains_error, owned_grains, reply, route, GrainState, LostGrain, Particles, StepAt};
 use super::Bridge;
 use crate::averaging::{deposit, fluid_fraction, Smoother};
+use crate::closures::pressure_gradient_force;
 use crate::closures::{grain_forces, CellFlow, FluidAtCells, GrainForces, Grains, HeldForce};
 use crate::error::{BridgeError, Result};
 use crate::geom::{sphere_volume, SimulationBox, Vector3};
@@ -27,6 +28,15 @@ impl CellFlow<'_> {
 
 /// Deposit the extensive per-grain `amounts` into their cells, turn them into densities and smooth them together,
 /// with the cell fields `alongside` sampled through the same kernels.
+/// A coupling step's particles and forces, until they are sent to LAMMPS (after the fluid step, with
+/// `particlePressureGradTheta` above 0).
+pub(super) struct PendingForces {
+    time: f64,
+    particles: Particles,
+    forces: GrainForces,
+    eps_f: Vec<f64>,
+}
+
 fn average(
     smoother: &mut Smoother,
     mesh: &MeshGraph,
@@ -72,14 +82,72 @@ impl Bridge {
                 force_density.len()
             )));
         }
+        if self.pending.is_some() {
+            return Err(BridgeError::usage("couple: the last step's pressure force was not given (pressure_force)"));
+        }
         let at = StepAt { step: self.running()?.step, time };
         let particles = self.route(at)?;
         let (forces, eps_f) = self.couple_routed(at, &particles, flow, force_density)?;
+        self.has_coupled = true;
+        let pending = PendingForces { time, particles, forces, eps_f };
+        if self.pressure_force_at_end() {
+            self.pending = Some(pending);
+            return Ok(());
+        }
+        self.send_forces(pending)
+    }
 
-        let clock = Stopwatch::start(self.comm.as_ref(), SediTimer::Routing);
-        reply(self.comm.as_ref(), &particles, &forces.held, self.running()?.table());
+    /// Whether the particles' pressure-gradient force waits for the pressure the fluid step solves for
+    /// (`particlePressureGradTheta` above 0), given by [`Bridge::pressure_force`] after the fluid step.
+    fn pressure_force_at_end(&self) -> bool {
+        self.config.particle_pressure_grad && self.config.pressure_gradient_theta > 0.0
+    }
+
+    /// With `particlePressureGradTheta` theta above 0, after the fluid step: add to the forces of the step's
+    /// particles theta times the pressure-gradient force of the solved pressure `grad_p` (Pa/m, per local cell;
+    /// the start's 1 − theta and the drive's are in already), sampled through the step's kernels as at the start,
+    /// and send the forces to LAMMPS. Nothing to do otherwise.
+    pub fn pressure_force(&mut self, grad_p: &[[f64; 3]]) -> Result<()> {
+        let Some(mut pending) = self.pending.take() else {
+            return Ok(());
+        };
+        let mesh = self.mesh.as_ref().ok_or_else(|| BridgeError::usage("the mesh was not handed to the bridge"))?;
+        if grad_p.len() != mesh.n_cells() {
+            return Err(BridgeError::usage(format!(
+                "pressure_force: {} cells but {} pressure gradients",
+                mesh.n_cells(),
+                grad_p.len()
+            )));
+        }
+        let theta = self.config.pressure_gradient_theta;
+        let comm = self.comm.as_ref();
+        let clock = Stopwatch::start(comm, SediTimer::Averaging);
+        let p = &pending.particles;
+        let cells: Vec<i32> = p.cell.iter().map(|&c| c as i32).collect();
+        let volume: Vec<f64> = p.d.iter().map(|d| sphere_volume(*d)).collect();
+        let mut seen: Vec<Vec<f64>> = (0..3).map(|k| grad_p.iter().map(|g| g[k]).collect()).collect();
+        let smoother = self.smoother.as_mut().expect("built at the step's coupling");
+        // the same deposits as at the coupling, so the same region and kernel: the complement of the fluid's
+        // −eps_f grad(p) again
+        average(smoother, mesh, comm, &cells, &[volume], &mut seen)?;
+        for (i, held) in pending.forces.held.iter_mut().enumerate() {
+            let c = p.cell[i] as usize;
+            let f = theta * pressure_gradient_force(p.d[i], Vector3::new(seen[0][c], seen[1][c], seen[2][c]));
+            for k in 0..3 {
+                held.force[k] += f[k];
+            }
+        }
         clock.stop(&mut self.timers);
-        self.write_trajectory(time, &particles, &forces, &eps_f)?;
+        self.send_forces(pending)
+    }
+
+    /// Send each particle's held force to the LAMMPS rank that owns it, write the particle table, and count the
+    /// coupling step.
+    fn send_forces(&mut self, step: PendingForces) -> Result<()> {
+        let clock = Stopwatch::start(self.comm.as_ref(), SediTimer::Routing);
+        reply(self.comm.as_ref(), &step.particles, &step.forces.held, self.running()?.table());
+        clock.stop(&mut self.timers);
+        self.write_trajectory(step.time, &step.particles, &step.forces, &step.eps_f)?;
         self.running_mut()?.step += 1;
         Ok(())
     }
@@ -176,7 +244,10 @@ impl Bridge {
         // particles' pressure force is exactly the complement of the fluid's −eps_f grad p: the mixture carries
         // the whole gradient (a fluidised bed's pressure drop is its weight).
         let particle_volume: Vec<f64> = p.d.iter().map(|d| sphere_volume(*d)).collect();
-        let mut grad_p: Vec<Vec<f64>> = if config.particle_pressure_grad {
+        // the start's share of the solved pressure's gradient (all of it at theta = 0), the end's after the step
+        let start_share = 1.0 - config.pressure_gradient_theta;
+        let pressure_now = config.particle_pressure_grad && start_share > 0.0;
+        let mut grad_p: Vec<Vec<f64>> = if pressure_now {
             (0..3).map(|k| flow.grad_p.iter().map(|g| g[k]).collect()).collect()
         } else {
             Vec::new()
@@ -195,8 +266,10 @@ impl Bridge {
             100.0 * config.diffusion_tolerance * largest,
             &mut eps_f_cells,
         )?;
-        let grad_p_seen: Vec<[f64; 3]> = if config.particle_pressure_grad {
-            (0..n_cells).map(|c| [grad_p[0][c], grad_p[1][c], grad_p[2][c]]).collect()
+        let grad_p_seen: Vec<[f64; 3]> = if pressure_now {
+            (0..n_cells).map(|c| std::array::from_fn(|k| start_share * grad_p[k][c])).collect()
+        } else if config.particle_pressure_grad {
+            vec![[0.0; 3]; n_cells] // the drive's part now, the solved pressure's after the fluid step
         } else {
             Vec::new()
         };

@@ -64,6 +64,11 @@ pub struct Bridge {
     last_cell: TagMap<u32>,
     /// the grains LAMMPS owned at the last coupling step, over all ranks: fewer now, and it lost some
     grains_coupled: Option<u64>,
+    /// whether this start has coupled the particles yet (before, the solver's particle phase stays that of its
+    /// start time's folder)
+    has_coupled: bool,
+    /// the step's forces waiting for the pressure the fluid step solves for (`particlePressureGradTheta` above 0)
+    pending: Option<couple::PendingForces>,
     /// built at the first coupling step (its default bandwidth depends on the particles)
     smoother: Option<Smoother>,
     /// the bridge's state read back with a restart: the averaging's, for the smoother when it is built, and the
@@ -116,6 +121,8 @@ impl Bridge {
             rank_boxes: None,
             last_cell: TagMap::default(),
             grains_coupled: None,
+            has_coupled: false,
+            pending: None,
             smoother: None,
             resumed: RestartState::default(),
             eps_s: Vec::new(),
@@ -298,6 +305,11 @@ impl Bridge {
 
     /// Advance LAMMPS by the M sub-steps of one CFD step, with the forces of the last `couple` held.
     pub fn evolve(&mut self) -> Result<()> {
+        if self.pending.is_some() {
+            return Err(BridgeError::usage(
+                "evolve: the step's forces wait for the pressure the fluid step solved (pressure_force first)",
+            ));
+        }
         let run = self.running_mut()?;
         if run.table().generation() != run.step {
             return Err(BridgeError::usage("evolve: couple the particles to the fluid first, once per CFD step"));
