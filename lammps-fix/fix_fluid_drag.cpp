@@ -20,7 +20,9 @@
    C_vm rho_f V_p DU_f/Dt: the fix rescales the total force. Either way the fix must come after every other fix
    that adds or sets forces (fix gravity, wall/gran, freeze...), which init() checks; leave grains held by fix
    freeze out of its group (the bridge still gives their drag's reaction to the fluid). The fix's own change of the force is a
-   per-atom array (N, three columns, f_ID[1..3] in dumps); the held records migrate with the atoms.
+   per-atom array (N, three columns, f_ID[1..3] in dumps), and its sum over the group a global vector (N, three
+   extensive components, f_ID[1..3] in thermo and fix ave/time, as fix addforce's); the held records migrate with
+   the atoms.
 
    The style exists only in a LAMMPS instance opened by sedibridge: the bridge registers it through
    sedi_lammps_register_fix() below.
@@ -72,7 +74,7 @@ static constexpr int HELD = sizeof(SediHeldForce) / sizeof(double);
 
 FixFluidDrag::FixFluidDrag(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), bridge(nullptr), api(nullptr), generation(0), rhof(0.0), cvm(0.5), substep(0), held(nullptr),
-    fluid_force(nullptr)
+    fluid_force(nullptr), total{0.0, 0.0, 0.0}, total_done(0)
 {
   if (!atom->sphere_flag)
     error->all(FLERR, "Fix fluid/drag requires atom style sphere (the closures need each grain's diameter)");
@@ -114,6 +116,10 @@ FixFluidDrag::FixFluidDrag(LAMMPS *lmp, int narg, char **arg) :
   peratom_flag = 1;
   size_peratom_cols = 3;
   peratom_freq = 1;
+  vector_flag = 1;
+  size_vector = 3;
+  global_freq = 1;
+  extvector = 1;
 
   FixFluidDrag::grow_arrays(atom->nmax);
   atom->add_callback(Atom::GROW);
@@ -291,6 +297,7 @@ void FixFluidDrag::post_force(int /*vflag*/)
 
 void FixFluidDrag::add_fluid_force(bool replace_previous)
 {
+  total_done = 0;
   double **f = atom->f;
   const int *mask = atom->mask;
   for (int i = 0; i < atom->nlocal; i++)
@@ -300,6 +307,23 @@ void FixFluidDrag::add_fluid_force(bool replace_previous)
       apply(i, before, f[i]);
       for (int d = 0; d < 3; d++) fluid_force[i][d] = f[i][d] - before[d];
     }
+}
+
+/* ----------------------------------------------------------------------
+   the fluid force on the group (N), component n, summed once per sub-step
+------------------------------------------------------------------------- */
+
+double FixFluidDrag::compute_vector(int n)
+{
+  if (!total_done) {
+    double mine[3] = {0.0, 0.0, 0.0};
+    for (int i = 0; i < atom->nlocal; i++)
+      if (atom->mask[i] & groupbit)
+        for (int d = 0; d < 3; d++) mine[d] += fluid_force[i][d];
+    MPI_Allreduce(mine, total, 3, MPI_DOUBLE, MPI_SUM, world);
+    total_done = 1;
+  }
+  return total[n];
 }
 
 /* ---------------------------------------------------------------------- */

@@ -31,6 +31,7 @@ class FixFluidDrag : public Fix {
   int pack_exchange(int, double *) override;
   int unpack_exchange(int, double *) override;
   double memory_usage() override;
+  double compute_vector(int) override;
 
   // Before a run without set-up ('run N pre no'): put this CFD step's forces into the atoms' forces now, since
   // the run's first half-step uses the forces left by the last step
@@ -45,6 +46,8 @@ class FixFluidDrag : public Fix {
   int substep;                     // 1: update the drag at every sub-step from the held gradient
   double **held;                   // per-atom record of this CFD step (SediHeldForce), migrating with the atom
   double **fluid_force;            // per-atom change of the force made by this fix at the last sub-step (N)
+  double total[3];                 // the group's fluid_force summed over all ranks, once the vector is asked for
+  int total_done;                  // whether total holds the sums of this sub-step
 
   void fetch_forces();
   bool fetch_new_forces();
