@@ -127,3 +127,28 @@ def test_a_rank_without_cells_reaches_every_collective(case, tmp_path, scheme):
         assert abs(last[0] - 0.002) < 1e-12
         finals.append(last[2])
     assert np.allclose(finals[0], finals[1], rtol=0, atol=1e-12), finals
+
+
+def test_purge_write_keeps_the_latest_lammps_restarts_and_the_run_continues(case):
+    """purgeWrite 2 over 5 write times (every 10 CFD steps to 0.005 s): OpenFOAM keeps the time folders of the 2
+    latest, and so does the bridge with LAMMPS's restarts and their states; the run then continues from the latest
+    (0.005 s) to 0.008 s, and the purge goes on as OpenFOAM's, over the continued run's own write times: the LAMMPS
+    restarts are always those of the time folders."""
+    control = case / "system" / "controlDict"
+    for key, value in [("purgeWrite", "2"), ("writeInterval", "10"), ("endTime", "0.005")]:
+        set_entry(control, key, value)
+
+    def kept():
+        times = sorted(p.name for p in case.iterdir() if p.name[0].isdigit() and p.name != "0")
+        restarts = sorted(p.name for p in (case / "lammpsRestart").iterdir())
+        assert restarts == sorted([*times, *(f"{t}.sedibridge" for t in times)]), (times, restarts)
+        return times
+
+    run(["sediFoamRs"], case)
+    assert kept() == ["0.004", "0.005"]
+    set_entry(control, "endTime", "0.008")
+    set_entry(control, "startFrom", "latestTime")
+    code, out = run(["sediFoamRs"], case)
+    assert "Time = 0.0051\n" in out and "Time = 0.0001\n" not in out
+    # (OpenFOAM purges only what this run wrote: the folders of the run before stay)
+    assert kept() == ["0.004", "0.005", "0.007", "0.008"]

@@ -448,7 +448,8 @@ pub unsafe extern "C" fn sedi_bridge_heap(b: *mut SediBridge, bytes: *mut f64) -
 
 /// At a write time (collective): LAMMPS's restart and the snapshot (see `Bridge::write`), at simulated time
 /// `time` whose folder the solver names `time_name`, with the fluid velocity `u` (3 n_cells, m/s) and kinematic
-/// pressure `p` (n_cells, m^2/s^2) of this rank's cells.
+/// pressure `p` (n_cells, m^2/s^2) of this rank's cells; `purge_write` is the controlDict's `purgeWrite` (0: keep
+/// every LAMMPS restart; N: only those of the N latest write times of this run, as OpenFOAM keeps its time folders).
 #[no_mangle]
 pub unsafe extern "C" fn sedi_bridge_write(
     b: *mut SediBridge,
@@ -457,13 +458,15 @@ pub unsafe extern "C" fn sedi_bridge_write(
     n_cells: i32,
     u: *const f64,
     p: *const f64,
+    purge_write: i32,
 ) -> SediStatus {
     guard(|| {
         let name = text(time_name, "time_name")?;
         let n = count(n_cells, "n_cells")?;
         let u = slice(u as *const [f64; 3], n, "u")?;
         let p = slice(p, n, "p")?;
-        bridge(b)?.write(time, name, u, p)
+        let purge = count(purge_write, "purge_write")?;
+        bridge(b)?.write(time, name, u, p, purge)
     })
 }
 

@@ -521,7 +521,11 @@ void Foam::sediBridge::write
             U.time().timeName().c_str(),
             U.size(),
             reinterpret_cast<const double*>(U.primitiveField().cdata()),
-            p.primitiveField().cdata()
+            p.primitiveField().cdata(),
+            int32_t
+            (
+                U.time().controlDict().getOrDefault<label>("purgeWrite", 0)
+            )
         ),
         "write"
     );

@@ -64,6 +64,8 @@ pub struct Bridge {
     last_cell: TagMap<u32>,
     /// the grains LAMMPS owned at the last coupling step, over all ranks: fewer now, and it lost some
     grains_coupled: Option<u64>,
+    /// the write times of this run whose LAMMPS restarts are on disk, oldest first (for `purgeWrite`; rank 0)
+    restarts_written: std::collections::VecDeque<String>,
     /// whether this start has coupled the particles yet (before, the solver's particle phase stays that of its
     /// start time's folder)
     has_coupled: bool,
@@ -121,6 +123,7 @@ impl Bridge {
             rank_boxes: None,
             last_cell: TagMap::default(),
             grains_coupled: None,
+            restarts_written: Default::default(),
             has_coupled: false,
             pending: None,
             smoother: None,

@@ -62,7 +62,7 @@ impl Bridge {
     ///
     /// The environment variable `SEDIBRIDGE_ABORT_BEFORE_RESTART`, set to a time's folder name, aborts every rank
     /// between the two writes of that time: a fault hook for the tests.
-    pub fn write(&mut self, time: f64, time_name: &str, u: &[[f64; 3]], p: &[f64]) -> Result<()> {
+    pub fn write(&mut self, time: f64, time_name: &str, u: &[[f64; 3]], p: &[f64], purge_write: usize) -> Result<()> {
         let comm = Rc::clone(&self.comm);
         let _writing = traffic::enter(comm.as_ref(), Part::Writing);
         if self.config.snapshots {
@@ -88,6 +88,14 @@ impl Bridge {
                     cfd_steps: self.cfd_steps_done()?,
                 };
                 state.write(&restart_state_file(&dir.join(time_name)))?;
+                // purgeWrite N: the restarts of this run's N latest write times stay, as OpenFOAM's time folders
+                self.restarts_written.push_back(time_name.to_string());
+                while purge_write > 0 && self.restarts_written.len() > purge_write {
+                    let old = dir.join(self.restarts_written.pop_front().expect("longer than purge_write"));
+                    for file in [restart_state_file(&old), old] {
+                        std::fs::remove_file(&file).map_err(BridgeError::io(format!("remove {}", file.display())))?;
+                    }
+                }
             }
         }
         Ok(())
