@@ -16,10 +16,11 @@ CARGO_OUT  := $(or $(CARGO_TARGET_DIR),target)/release
 BRIDGE_LIB := $(BUILD)/lib/libsedibridge.so
 FIX_LIB    := $(BUILD)/lib/libsedi_lammps_fix.so
 SOLVER     := $(BUILD)/bin/sediFoamRs
+FOAM_LIB   := $(BUILD)/lib/libsediFoamRs.so
 HEADER     := $(BUILD)/include/sedibridge.h
 
 .PHONY: all bridge clean
-all: $(SOLVER) $(FIX_LIB) $(BUILD)/bin/sedi-lammps $(BUILD)/bin/sedi-post
+all: $(SOLVER) $(FOAM_LIB) $(FIX_LIB) $(BUILD)/bin/sedi-lammps $(BUILD)/bin/sedi-post
 
 # cargo decides itself whether anything is out of date; copy only what changed, into a new file renamed over the
 # old one, so that a run using the old library or binary keeps it (copying over it in place crashes that run).
@@ -55,16 +56,26 @@ FOAM_LDLIBS := -Wl,--no-as-needed -lfiniteVolume -lfvOptions -lmeshTools -lsampl
   -lincompressibleTurbulenceModels -lincompressibleTransportModels -lOpenFOAM -lPstream -ldl -lm
 
 SOLVER_DIR := foam-plugin/sediFoamRs
-SOLVER_SRC := $(wildcard $(SOLVER_DIR)/*.C $(SOLVER_DIR)/fluidDrives/*.C $(SOLVER_DIR)/boundaryConditions/*.C)
+# The boundary conditions and the drives go into libsediFoamRs.so, which the solver links and a case names in its
+# controlDict (libs ("libsediFoamRs.so");) so that OpenFOAM's utilities (decomposePar, reconstructPar, foamToVTK,
+# paraFoam) construct them too; the rest is the solver.
+LIB_SRC    := $(wildcard $(SOLVER_DIR)/fluidDrives/*.C $(SOLVER_DIR)/boundaryConditions/*.C)
+LIB_OBJ    := $(patsubst $(SOLVER_DIR)/%.C,$(BUILD)/obj/sediFoamRs/%.o,$(LIB_SRC))
+SOLVER_SRC := $(wildcard $(SOLVER_DIR)/*.C)
 SOLVER_OBJ := $(patsubst $(SOLVER_DIR)/%.C,$(BUILD)/obj/sediFoamRs/%.o,$(SOLVER_SRC))
 
 $(BUILD)/obj/sediFoamRs/%.o: $(SOLVER_DIR)/%.C $(wildcard $(SOLVER_DIR)/*.H $(SOLVER_DIR)/*/*.H) $(HEADER) $(FOAM_INC)/.done
 	@mkdir -p $(dir $@)
 	$(CXX) $(FOAM_CXXFLAGS) -I$(SOLVER_DIR) -I$(SOLVER_DIR)/fluidDrives -I$(SOLVER_DIR)/boundaryConditions -c $< -o $@
 
-$(SOLVER): $(SOLVER_OBJ) $(BRIDGE_LIB)
+$(FOAM_LIB): $(LIB_OBJ)
 	@mkdir -p $(dir $@)
-	$(CXX) -pthread $(SOLVER_OBJ) -o $@ -L$(BUILD)/lib -lsedibridge $(FOAM_LDLIBS) -Wl,-rpath,'$$ORIGIN/../lib'
+	$(CXX) -pthread -shared $(LIB_OBJ) -o $@.new $(FOAM_LDLIBS) && mv -f $@.new $@
+
+$(SOLVER): $(SOLVER_OBJ) $(BRIDGE_LIB) $(FOAM_LIB)
+	@mkdir -p $(dir $@)
+	$(CXX) -pthread $(SOLVER_OBJ) -o $@ -L$(BUILD)/lib -lsediFoamRs -lsedibridge $(FOAM_LDLIBS) \
+	  -Wl,-rpath,'$$ORIGIN/../lib'
 
 clean:
 	rm -rf $(BUILD)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from channel import write, write_numerics
-from conftest import drag_reference, run
+from conftest import drag_reference, mpirun, run
 
 RHO, NU = 1000.0, 1e-6
 EPS_S, D, U_IN, HEIGHT, NY = 0.4, 1e-3, 0.01, 0.1, 50
@@ -36,6 +36,7 @@ boundary
     write(case / "system" / "controlDict", "dictionary", "controlDict", """
 application sediFoamRs; startFrom startTime; startTime 0; stopAt endTime; endTime 0.5; deltaT 1e-3;
 writeControl timeStep; writeInterval 500; writePrecision 14; runTimeModifiable false;
+libs ("libsediFoamRs.so");  // superficialVelocityInlet, for OpenFOAM's utilities
 """)
     write_numerics(case, tolerance=1e-14, n_correctors=3, reference_cell=False)
     write(case / "constant" / "transportProperties", "dictionary", "transportProperties",
@@ -97,3 +98,24 @@ def test_pressure_drop_of_a_fixed_porous_column(tmp_path, drag):
     slope = -np.polyfit(y, p, 1)[0]
     print(f"{drag}: -dp/dy = {slope:.7g} Pa/m, expected {expected:.7g} Pa/m, relative {slope / expected - 1:.2e}")
     assert abs(slope / expected - 1) < 1e-3
+
+
+def test_column_on_two_ranks_through_openfoams_utilities(tmp_path):
+    """The column split in two along y, through decomposePar, the solver on 2 ranks, reconstructPar and foamToVTK,
+    gives the serial run's pressure to 1e-9 relative. Its inlet (superficialVelocityInlet) is in libsediFoamRs.so,
+    which its controlDict names, so the utilities construct the condition itself (without the library, Debian's
+    v1912 utilities fall back to a generic patch field, which keeps the entries but cannot evaluate them)."""
+    serial, split = tmp_path / "serial", tmp_path / "split"
+    for case in (serial, split):
+        column_case(case, "SyamlalOBrien")
+        run(["blockMesh"], case)
+    write(split / "system" / "decomposeParDict", "dictionary", "decomposeParDict",
+          "numberOfSubdomains 2; method simple; coeffs { n (1 2 1); }\n")
+    run(["sediFoamRs"], serial)
+    run(["decomposePar"], split)
+    run([*mpirun(2), "sediFoamRs", "-parallel"], split)
+    run(["reconstructPar", "-latestTime"], split)
+    run(["foamToVTK", "-latestTime"], split)
+    assert any((split / "VTK").iterdir())
+    a, b = cell_values(serial / "0.5" / "p"), cell_values(split / "0.5" / "p")
+    assert np.abs(b - a).max() <= 1e-9 * np.abs(a).max(), np.abs(b - a).max() / np.abs(a).max()
