@@ -170,6 +170,26 @@ void FixFluidDrag::init()
   // the fluid's reaction would still count one): name the first such atom and the fix that moves it.
   for (int i = 0; i < modify->nfix; i++) {
     const Fix *mover = modify->fix[i];
+    // fix freeze zeroes the forces of its atoms before this fix adds the fluid's: they would move
+    if (strcmp(mover->style, "freeze") == 0) {
+      bigint held = 0;
+      tagint first = MAXTAGINT, first_all = MAXTAGINT;
+      for (int j = 0; j < atom->nlocal; j++)
+        if ((atom->mask[j] & mover->groupbit) && (atom->mask[j] & groupbit)) {
+          held++;
+          first = std::min(first, atom->tag[j]);
+        }
+      bigint total = 0;
+      MPI_Allreduce(&held, &total, 1, MPI_LMP_BIGINT, MPI_SUM, world);
+      MPI_Allreduce(&first, &first_all, 1, MPI_LMP_TAGINT, MPI_MIN, world);
+      if (total > 0)
+        error->all(FLERR,
+                   "Fix fluid/drag: fix {} (style freeze) holds {} atoms inside fix fluid/drag's group {} (atom {} "
+                   "first): the fluid force, added after freeze, would move them. Leave them out of fix "
+                   "fluid/drag's group (the bridge still gives their drag's reaction to the fluid)",
+                   mover->id, total, group->names[igroup], first_all);
+      continue;
+    }
     if (!mover->time_integrate) continue;
     tagint first = MAXTAGINT;
     bigint count = 0;

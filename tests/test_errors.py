@@ -251,3 +251,66 @@ def test_grain_lost_through_a_wall_is_named(case, np_):
                      r"x = \[0\.0011\d*, [0-9.e-]+, 0\.0011\d*\] m, v = \[[^]]+\] m/s: at that velocity it left "
                      r"through the lower y boundary of LAMMPS's box \(0 m\) within the CFD step\)", out), out[-2000:]
     assert "ERROR: Lost atoms" not in out
+
+
+def test_frozen_grains_inside_the_fluid_forces_group(case):
+    """fix freeze zeroes its atoms' forces before fix fluid/drag adds the fluid's: a frozen grain in the fix's
+    group would move (it rose 3.9 um in 2 ms at 3 mm/s before this check)."""
+    script = case / "in.lammps"
+    text = script.read_text().replace("fix             weight all gravity",
+                                      "group           one id 1\nfix             hold one freeze\nfix             weight all gravity")
+    script.write_text(text)
+    out = solve(case)
+    assert "Fix fluid/drag: fix hold (style freeze) holds 1 atoms inside fix fluid/drag's group all (atom 1 first)" \
+        in out, out[-2000:]
+
+
+def test_prescribed_bed_beside_a_lammps_script(case):
+    """A prescribed bed runs without LAMMPS: the script the case names would be ignored, and its grains with it."""
+    cloud = case / "constant" / "cloudProperties"
+    cloud.write_text(cloud.read_text() + "\nprescribedSolidFraction 0.3;\nprescribedDiameter 1e-4;\n")
+    out = solve(case)
+    assert ("entry 'prescribedSolidFraction': makes the run a prescribed bed without LAMMPS, but lammpsInput names a "
+            "LAMMPS script too") in out, out[-2000:]
+
+
+def test_prescribed_bed_denser_than_the_cap(case):
+    cloud = case / "constant" / "cloudProperties"
+    text = "\n".join(line for line in cloud.read_text().splitlines() if not line.startswith("lammpsInput"))
+    cloud.write_text(text + "\nprescribedSolidFraction 0.9;\nprescribedDiameter 1e-4;\n")
+    out = solve(case)
+    assert "entry 'prescribedSolidFraction': 0.9 is above maxPossibleAlpha 0.64" in out, out[-2000:]
+
+
+def test_end_time_before_the_start(case):
+    set_entry(case / "system" / "controlDict", "endTime", "-0.001")
+    out = solve(case)
+    assert "system/controlDict: endTime -0.001 is before the start time 0: there is nothing to run" in out
+    assert not (case / "log.lammps").exists(), "LAMMPS must not have been started"
+
+
+def test_adjusted_step_below_one_dem_step(case):
+    """maxDeltaT 5e-6 s under LAMMPS's timestep of 1e-5 s: every CFD step would have been one DEM step, twice
+    what maxDeltaT allows, without a word."""
+    control = case / "system" / "controlDict"
+    for key, value in [("adjustTimeStep", "yes"), ("maxCo", "0.5"), ("maxDeltaT", "5e-6")]:
+        set_entry(control, key, value)
+    out = solve(case)
+    assert ("entry 'adjustTimeStep': the fluid asks for a CFD step of 5e-6 s (maxCo, maxDeltaT) at t = 0 s, below "
+            "one DEM step of 1e-5 s") in out, out[-2000:]
+
+
+def test_settings_in_effect_and_contacts_are_said(case):
+    """A keyword given twice holds its last value, as OpenFOAM reads dictionaries: the log says what holds. A pair
+    style that is not granular gives snapshots without contacts: the log says so."""
+    cloud = case / "constant" / "cloudProperties"
+    cloud.write_text(cloud.read_text() + "\ndragModel SchillerNaumann;\n")
+    script = case / "in.lammps"
+    text = re.sub(r"^pair_style .*$", "pair_style      lj/cut 1e-4", script.read_text(), flags=re.M)
+    script.write_text(re.sub(r"^pair_coeff .*$", "pair_coeff      * * 0 1e-5", text, flags=re.M))
+    set_entry(case / "system" / "controlDict", "endTime", "0.0002")
+    code, out = run(["sediFoamRs"], case, check=False)
+    assert code == 0, out[-2000:]
+    said = next(line for line in out.splitlines() if line.startswith("sedibridge: constant/cloudProperties: "))
+    assert "dragModel SchillerNaumann" in said and "dragModel Stokes" not in said, said
+    assert "sedibridge: the pair style (lj/cut) is not granular: the snapshots carry no contacts" in out

@@ -152,3 +152,22 @@ def test_purge_write_keeps_the_latest_lammps_restarts_and_the_run_continues(case
     assert "Time = 0.0051\n" in out and "Time = 0.0001\n" not in out
     # (OpenFOAM purges only what this run wrote: the folders of the run before stay)
     assert kept() == ["0.004", "0.005", "0.007", "0.008"]
+
+
+def test_a_run_started_again_at_the_same_time_keeps_the_earlier_outputs(case):
+    """Run to 0.002 s, then again from 0 to 0.001 s in the same folder: the first run's snapshot file (2 write times)
+    and tables are kept beside the second's (renamed <file>.1), which readers of the run's outputs skip."""
+    control = case / "system" / "controlDict"
+    set_entry(control, "endTime", "0.002")
+    set_entry(control, "writeInterval", "10")
+    run(["sediFoamRs"], case)
+    first = snapshots(case / "postProcessing" / "snapshots" / "0" / "snapshots.h5")
+    set_entry(control, "endTime", "0.001")
+    code, out = run(["sediFoamRs"], case)
+    folder = case / "postProcessing" / "snapshots" / "0"
+    times = lambda path: [round(s[0], 9) for s in snapshots(path)]  # noqa: E731
+    assert times(folder / "snapshots.h5.1") == [round(s[0], 9) for s in first] == [0.001, 0.002]
+    assert times(folder / "snapshots.h5") == [0.001]
+    for table in ["particles/0/particles.dat", "timing/0/timing.dat", "traffic/0/traffic.dat"]:
+        assert (case / "postProcessing" / f"{table}.1").is_file(), table
+    assert "of an earlier run is kept as" in out

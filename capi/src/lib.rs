@@ -162,7 +162,7 @@ pub unsafe extern "C" fn sedi_bridge_set_entry(
 ) -> SediStatus {
     guard(|| {
         let (k, v) = (text(keyword, "keyword")?, text(value, "value")?);
-        bridge(b)?.config_mut()?.set(k, v)
+        bridge(b)?.set_entry(k, v)
     })
 }
 

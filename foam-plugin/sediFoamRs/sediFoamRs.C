@@ -73,6 +73,15 @@ int main(int argc, char *argv[])
 
     turbulence->validate();
 
+    // (endTime at the start time is a run of no steps: a finished run started again)
+    if (runTime.endTime().value() < runTime.startTime().value())
+    {
+        FatalErrorInFunction
+            << "system/controlDict: endTime " << runTime.endTime().value()
+            << " is before the start time " << runTime.startTime().value()
+            << ": there is nothing to run" << exit(FatalError);
+    }
+
     // The bridge is destroyed before args, so LAMMPS closes before MPI ends.
     autoPtr<sediBridge> bridge;
     if (particles)

@@ -51,6 +51,7 @@ pub fn create_table(
     let dir = case_dir.join("postProcessing").join(folder).join(start_time);
     std::fs::create_dir_all(&dir).map_err(BridgeError::io(format!("create {}", dir.display())))?;
     let path = dir.join(file);
+    super::keep_earlier(&path)?;
     let created = File::create(&path).map_err(BridgeError::io(format!("create {}", path.display())))?;
     let mut out = BufWriter::new(created);
     writeln!(out, "{header}").map_err(BridgeError::io(format!("write {}", path.display())))?;

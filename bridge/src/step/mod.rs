@@ -49,6 +49,8 @@ fn control_dict_error(entry: &'static str) -> impl Fn(String) -> BridgeError {
 pub struct Bridge {
     case_dir: PathBuf,
     config: CouplingConfig,
+    /// the coupling dictionary's entries as the case gave them (keyword, text), in order
+    entries_given: Vec<(String, String)>,
     fluid: Option<FluidProperties>,
     mesh: Option<MeshGraph>,
     /// this rank's cells as polyhedra, for finding each particle's cell, and each local particle's last cell
@@ -114,6 +116,7 @@ impl Bridge {
         Ok(Bridge {
             case_dir: case_dir.to_path_buf(),
             config: CouplingConfig::default(),
+            entries_given: Vec::new(),
             fluid: None,
             mesh: None,
             locator: None,
@@ -142,6 +145,19 @@ impl Bridge {
             fix_api,
             _universe: universe,
         })
+    }
+
+    /// Set one entry of the coupling dictionary (its keyword and text), remembering that the case gave it.
+    pub fn set_entry(&mut self, keyword: &str, value: &str) -> Result<()> {
+        self.config_mut()?.set(keyword, value)?;
+        self.entries_given.retain(|(k, _)| k != keyword);
+        self.entries_given.push((keyword.to_string(), value.trim().to_string()));
+        Ok(())
+    }
+
+    /// The entries the case gave, as they are in effect (a keyword given twice: the last), one line.
+    pub fn entries_given(&self) -> String {
+        self.entries_given.iter().map(|(k, v)| format!("{k} {v}")).collect::<Vec<_>>().join("; ")
     }
 
     pub fn config_mut(&mut self) -> Result<&mut CouplingConfig> {
@@ -222,6 +238,10 @@ impl Bridge {
         };
         // The averaging's settings are checked now, before LAMMPS starts (its bandwidth may wait for the
         // particles' diameters).
+        if self.comm.rank() == 0 {
+            // what the case's dictionary set, as it holds (a keyword given twice: the last), for the log
+            println!("sedibridge: {CLOUD_PROPERTIES}: {}", self.entries_given());
+        }
         let domain = self.mesh_domain();
         if let Some(b) = self.config.diffusion_bandwidth {
             run::check_bandwidth(b, &domain)?;
@@ -233,6 +253,28 @@ impl Bridge {
             self.traffic = Some(TrafficWriter::create(&self.case_dir, start_time)?);
         }
         if self.config.prescribed() {
+            let entry_error = |entry: &str, message: String| BridgeError::Dictionary {
+                file: CLOUD_PROPERTIES.into(),
+                entry: entry.into(),
+                message,
+            };
+            if self.entries_given.iter().any(|(k, _)| k == "lammpsInput") {
+                return Err(entry_error(
+                    "prescribedSolidFraction",
+                    "makes the run a prescribed bed without LAMMPS, but lammpsInput names a LAMMPS script too, \
+                     which would be ignored: remove one of the two"
+                        .into(),
+                ));
+            }
+            if self.config.prescribed_solid_fraction > self.config.max_possible_alpha {
+                return Err(entry_error(
+                    "prescribedSolidFraction",
+                    format!(
+                        "{} is above maxPossibleAlpha {}, the largest solid fraction the coupling allows",
+                        self.config.prescribed_solid_fraction, self.config.max_possible_alpha
+                    ),
+                ));
+            }
             if self.config.prescribed_diameter <= 0.0 {
                 return Err(BridgeError::Dictionary {
                     file: CLOUD_PROPERTIES.into(),
@@ -299,6 +341,13 @@ impl Bridge {
             return Err(BridgeError::usage(format!("adjusted_time_step: {dt_wanted} s is not a positive step")));
         }
         let dt_dem = run.dem_time_step;
+        if dt_wanted < dt_dem * (1.0 - 1e-9) {
+            // one DEM step a CFD step is the least the coupling can take: it would exceed what the fluid asks
+            return Err(control_dict_error("adjustTimeStep")(format!(
+                "the fluid asks for a CFD step of {dt_wanted:e} s (maxCo, maxDeltaT) at t = {time} s, below one DEM \
+                 step of {dt_dem:e} s (LAMMPS 'timestep'): give LAMMPS a smaller timestep, or raise maxDeltaT"
+            )));
+        }
         let to_write = write
             .map(|(start, interval)| dem_steps_to_write(time, start, interval, dt_dem))
             .transpose()

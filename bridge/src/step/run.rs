@@ -189,7 +189,14 @@ impl CoupledRun {
         }
         if s.config.snapshots {
             let pair_style = run.fix_library.as_ref().and_then(|f| f.pair_style(lammps));
-            run.probe = Some(SnapshotProbe::define(lammps, pair_style.as_deref())?);
+            let probe = SnapshotProbe::define(lammps, pair_style.as_deref())?;
+            if !probe.has_contacts() && s.config.contact_write_interval > 0 && s.rank == 0 {
+                println!(
+                    "sedibridge: the pair style ({}) is not granular: the snapshots carry no contacts",
+                    pair_style.as_deref().unwrap_or("none")
+                );
+            }
+            run.probe = Some(probe);
             if s.rank == 0 {
                 let path = s.case_dir.join("postProcessing").join("snapshots").join(s.start_time).join("snapshots.h5");
                 let info = RunInfo { sim_box: lammps.simulation_box()?, gravity: s.config.g };

@@ -29,6 +29,9 @@ impl SnapshotWriter {
             std::fs::create_dir_all(dir).map_err(BridgeError::io(format!("create {}", dir.display())))?;
         }
         let _lock = SnapshotLock::exclusive(path)?;
+        if crate::io::keep_earlier(path)?.is_some() {
+            crate::io::keep_earlier(&path.with_extension("xmf"))?;
+        }
         let file = hdf5::File::create(path).map_err(h5err(path, "create"))?;
         let attr = |name: &str, v: &[f64]| -> Result<()> {
             file.new_attr::<f64>().shape(v.len()).create(name).and_then(|a| a.write(v)).map_err(h5err(path, name))
