@@ -167,7 +167,11 @@ void FixFluidDrag::init()
   }
 
   // A grain that a fix moves but that is outside this fix's group would feel no fluid force (particles.dat and
-  // the fluid's reaction would still count one): name the first such atom and the fix that moves it.
+  // the fluid's reaction would still count one): name the first such atom and the fix that moves it. Atoms that
+  // fix freeze holds do not move (their forces are zeroed), whichever fix integrates them.
+  int frozen = 0;
+  for (int i = 0; i < modify->nfix; i++)
+    if (strcmp(modify->fix[i]->style, "freeze") == 0) frozen |= modify->fix[i]->groupbit;
   for (int i = 0; i < modify->nfix; i++) {
     const Fix *mover = modify->fix[i];
     // fix freeze zeroes the forces of its atoms before this fix adds the fluid's: they would move
@@ -194,7 +198,7 @@ void FixFluidDrag::init()
     tagint first = MAXTAGINT;
     bigint count = 0;
     for (int j = 0; j < atom->nlocal; j++)
-      if ((atom->mask[j] & mover->groupbit) && !(atom->mask[j] & groupbit)) {
+      if ((atom->mask[j] & mover->groupbit) && !(atom->mask[j] & groupbit) && !(atom->mask[j] & frozen)) {
         count++;
         first = std::min(first, atom->tag[j]);
       }

@@ -112,6 +112,7 @@ fix             floor all wall/gran hooke/history 20 5.7143 9.0e4 4.5e4 0.4 1 yp
 fix             pour all viscous 5e-7
 run             50000
 unfix           pour
+reset_timestep  0               # the coupled run starts at the fluid's time 0
 fix             fluid all fluid/drag
 thermo          50000
 """)

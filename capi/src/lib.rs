@@ -18,7 +18,7 @@ use sedibridge::host::{FixApi, FixOptions, ForceTable};
 use sedibridge::io::heap::Counting;
 use sedibridge::io::timing::SediTimer;
 use sedibridge::mesh::{Face, MeshGraph, PolyMesh, ProcessorFace, ProcessorPatch};
-use sedibridge::step::Bridge;
+use sedibridge::step::{Bridge, MeshDirection};
 use std::cell::RefCell;
 use std::ffi::{c_char, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -185,13 +185,19 @@ pub unsafe extern "C" fn sedi_bridge_set_drive_acceleration(b: *mut SediBridge, 
     })
 }
 
-/// The directions (x, y, z) in which the fluid mesh is periodic (cyclic patches), 1 or 0 each, the same on every
-/// rank: checked against LAMMPS's periodic box at the start.
+/// What the fluid mesh is in each direction (x, y, z), the same on every rank: 0 bounded, 1 periodic (cyclic
+/// patches), 2 empty (a 2-D mesh); checked against LAMMPS's box at the start.
 #[no_mangle]
 pub unsafe extern "C" fn sedi_bridge_set_periodic(b: *mut SediBridge, periodic: *const i32) -> SediStatus {
     guard(|| {
         let p = slice(periodic, 3, "periodic")?;
-        bridge(b)?.set_periodic([p[0] != 0, p[1] != 0, p[2] != 0]);
+        let kind = |v: i32| match v {
+            0 => Ok(MeshDirection::Bounded),
+            1 => Ok(MeshDirection::Periodic),
+            2 => Ok(MeshDirection::Empty),
+            other => Err(BridgeError::usage(format!("periodic: {other} is not 0, 1 or 2"))),
+        };
+        bridge(b)?.set_periodic([kind(p[0])?, kind(p[1])?, kind(p[2])?]);
         Ok(())
     })
 }

@@ -13,6 +13,7 @@
 #include "cyclicFvPatch.H"
 #include "processorFvPatch.H"
 #include "processorCyclicPolyPatch.H"
+#include "emptyPolyPatch.H"
 
 #include <charconv>
 #include <vector>
@@ -178,11 +179,18 @@ void Foam::sediBridge::setMesh()
     // The directions in which cyclic patches make the mesh periodic, over all
     // ranks (a cyclic split between ranks is a processorCyclic patch on each):
     // the bridge checks them against LAMMPS's periodic box
+    // (2 for an empty direction: the mesh is 2-D there, and LAMMPS's box may be
+    // anything)
     const polyBoundaryMesh& patches = mesh_.boundaryMesh();
     List<vector> cyclicNormals(patches.size(), Zero);
+    List<vector> emptyNormals(patches.size(), Zero);
     forAll(patches, patchi)
     {
         const polyPatch& pp = patches[patchi];
+        if (isA<emptyPolyPatch>(pp) && pp.size())
+        {
+            emptyNormals[patchi] = cmptMag(pp.faceAreas()[0]/mag(pp.faceAreas()[0]));
+        }
         label cyclici = -1;
         if (isA<processorCyclicPolyPatch>(pp))
         {
@@ -198,6 +206,17 @@ void Foam::sediBridge::setMesh()
         }
     }
     int32_t periodic[3] = {0, 0, 0};
+    forAll(emptyNormals, patchi)
+    {
+        const vector n = returnReduce(emptyNormals[patchi], maxOp<vector>());
+        for (direction d = 0; d < 3; ++d)
+        {
+            if (n[d] > 1 - 1e-6)
+            {
+                periodic[d] = 2;
+            }
+        }
+    }
     forAll(cyclicNormals, patchi)
     {
         // (the same global patches, in the same order, on every rank)

@@ -35,6 +35,7 @@ use crate::parallel::{gather_to_root, Comm, Counted, MpiComm, RankBoxes, SerialC
 use crate::tag_map::TagMap;
 use mpi::environment::Universe;
 use mpi::topology::{Communicator, SimpleCommunicator};
+pub use run::MeshDirection;
 use run::{CoupledRun, MeshDomain, Start};
 use std::path::{Path, PathBuf};
 use std::rc::Rc;
@@ -59,8 +60,8 @@ pub struct Bridge {
     cell_shapes: Option<CellShapes>,
     /// the bounding box of this rank's cells, and every rank's (gathered at the first coupling step)
     mesh_bounds: Bounds,
-    /// the directions in which the mesh is periodic (its cyclic patches), as the solver found them
-    mesh_periodic: [bool; 3],
+    /// what the mesh is along each axis (bounded, periodic, empty), as the solver found it
+    mesh_periodic: [MeshDirection; 3],
     rank_boxes: Option<RankBoxes>,
     /// the cell of each particle this rank coupled at the last step, the start of the next step's search
     last_cell: TagMap<u32>,
@@ -122,7 +123,7 @@ impl Bridge {
             locator: None,
             cell_shapes: None,
             mesh_bounds: bounds_of(&[]),
-            mesh_periodic: [false; 3],
+            mesh_periodic: [MeshDirection::Bounded; 3],
             rank_boxes: None,
             last_cell: TagMap::default(),
             grains_coupled: None,
@@ -200,8 +201,8 @@ impl Bridge {
         Ok(())
     }
 
-    /// The directions (x, y, z) in which the mesh is periodic: its cyclic patches, over all ranks.
-    pub fn set_periodic(&mut self, periodic: [bool; 3]) {
+    /// What the mesh is along each axis (x, y, z): its cyclic and empty patches, over all ranks.
+    pub fn set_periodic(&mut self, periodic: [MeshDirection; 3]) {
         self.mesh_periodic = periodic;
     }
 

@@ -210,12 +210,22 @@ impl CoupledRun {
     }
 }
 
-/// What the fluid mesh spans, over all ranks: its bounding box (m) and the directions in which its cyclic patches
-/// make it periodic.
+/// What the fluid mesh is along one axis.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MeshDirection {
+    /// between boundaries
+    Bounded,
+    /// periodic: cyclic patches
+    Periodic,
+    /// not solved: empty patches (a 2-D mesh), so LAMMPS's box may be anything there
+    Empty,
+}
+
+/// What the fluid mesh spans, over all ranks: its bounding box (m) and what it is along each axis.
 #[derive(Clone, Copy, Debug)]
 pub struct MeshDomain {
     pub bounds: Bounds,
-    pub periodic: [bool; 3],
+    pub periodic: [MeshDirection; 3],
 }
 
 const AXES: [&str; 3] = ["x", "y", "z"];
@@ -277,7 +287,10 @@ pub(super) fn check_box(b: &SimulationBox, fixed: [bool; 3], mesh: &MeshDomain) 
             "LAMMPS's box spans {} to {} m along {axis}, the fluid mesh {} to {} m",
             b.lo[d], b.hi[d], lo[d], hi[d]
         );
-        match (b.periodic[d], mesh.periodic[d]) {
+        if mesh.periodic[d] == MeshDirection::Empty {
+            continue;
+        }
+        match (b.periodic[d], mesh.periodic[d] == MeshDirection::Periodic) {
             (true, false) => {
                 return Err(format!(
                     "makes the box periodic along {axis} ('boundary' p), but the fluid mesh has no cyclic patches \
@@ -310,8 +323,9 @@ fn step_mismatch(start_time: &str, restart: Option<&Path>, dt_dem: f64, expected
     let Some(file) = restart else {
         return format!(
             "LAMMPS is at step {step} before the coupled run starts at time {start_time} (DEM step {expected}): the \
-             script runs LAMMPS itself ('run' or 'minimize'). Leave the runs to the solver, which runs LAMMPS \
-             deltaT / timestep steps every CFD step"
+             script runs LAMMPS itself ('run' or 'minimize'). Leave the coupled run to the solver, which runs \
+             LAMMPS deltaT / timestep steps every CFD step; a bed the script prepares with runs of its own (before \
+             fix fluid/drag) must end with 'reset_timestep {expected}', so that LAMMPS's time is the fluid's"
         );
     };
     let head = format!(
@@ -409,7 +423,9 @@ mod tests {
     /// The reduced sheet-flow case's box (cyclic in x and z, walls in y) against LAMMPS boxes.
     #[test]
     fn lammps_box_must_match_the_periodic_mesh_and_cover_it_elsewhere() {
-        let mesh = MeshDomain { bounds: [[0.0, 0.0, 0.0], [5.6e-3, 75e-3, 3.24e-3]], periodic: [true, false, true] };
+        use MeshDirection::{Bounded, Empty, Periodic};
+        let mesh =
+            MeshDomain { bounds: [[0.0, 0.0, 0.0], [5.6e-3, 75e-3, 3.24e-3]], periodic: [Periodic, Bounded, Periodic] };
         let lammps =
             |hi_y: f64, periodic: [bool; 3]| SimulationBox { lo: [0.0; 3], hi: [5.6e-3, hi_y, 3.24e-3], periodic };
         let fixed = [false, true, false];
@@ -427,6 +443,10 @@ mod tests {
         let mut short = lammps(75e-3, [true, false, true]);
         short.hi[2] = 3.0e-3;
         assert!(check_box(&short, fixed, &mesh).unwrap_err().contains("along z"));
+        // a 2-D mesh (empty in z): the box may be periodic there, or not, of any span
+        let flat = MeshDomain { periodic: [Periodic, Bounded, Empty], ..mesh };
+        assert_eq!(check_box(&short, fixed, &flat), Ok(()));
+        assert_eq!(check_box(&lammps(75e-3, [true, false, false]), fixed, &flat), Ok(()));
     }
 
     #[test]
@@ -450,7 +470,7 @@ mod tests {
 
     #[test]
     fn bandwidth_wider_than_the_mesh_is_refused() {
-        let mesh = MeshDomain { bounds: [[0.0; 3], [4e-3, 8e-3, 4e-3]], periodic: [false; 3] };
+        let mesh = MeshDomain { bounds: [[0.0; 3], [4e-3, 8e-3, 4e-3]], periodic: [MeshDirection::Bounded; 3] };
         assert!(check_bandwidth(1.08e-3, &mesh).is_ok());
         let e = check_bandwidth(0.2, &mesh).unwrap_err().to_string();
         assert!(e.contains("diffusionBandWidth") && e.contains("at most 0.008 m across"), "{e}");
