@@ -47,6 +47,7 @@
 #include <algorithm>
 #include <cstring>
 #include <map>
+#include <utility>
 #include <vector>
 
 using namespace LAMMPS_NS;
@@ -176,42 +177,41 @@ void FixFluidDrag::init()
     const Fix *mover = modify->fix[i];
     // fix freeze zeroes the forces of its atoms before this fix adds the fluid's: they would move
     if (strcmp(mover->style, "freeze") == 0) {
-      bigint held = 0;
-      tagint first = MAXTAGINT, first_all = MAXTAGINT;
-      for (int j = 0; j < atom->nlocal; j++)
-        if ((atom->mask[j] & mover->groupbit) && (atom->mask[j] & groupbit)) {
-          held++;
-          first = std::min(first, atom->tag[j]);
-        }
-      bigint total = 0;
-      MPI_Allreduce(&held, &total, 1, MPI_LMP_BIGINT, MPI_SUM, world);
-      MPI_Allreduce(&first, &first_all, 1, MPI_LMP_TAGINT, MPI_MIN, world);
-      if (total > 0)
+      const auto held = atoms_where([&](int m) { return (m & mover->groupbit) && (m & groupbit); });
+      if (held.first > 0)
         error->all(FLERR,
                    "Fix fluid/drag: fix {} (style freeze) holds {} atoms inside fix fluid/drag's group {} (atom {} "
                    "first): the fluid force, added after freeze, would move them. Leave them out of fix "
                    "fluid/drag's group (the bridge still gives their drag's reaction to the fluid)",
-                   mover->id, total, group->names[igroup], first_all);
-      continue;
+                   mover->id, held.first, group->names[igroup], held.second);
+    } else if (mover->time_integrate) {
+      const auto moved =
+          atoms_where([&](int m) { return (m & mover->groupbit) && !(m & groupbit) && !(m & frozen); });
+      if (moved.first > 0)
+        error->all(FLERR,
+                   "Fix fluid/drag: fix {} (style {}) moves {} atoms outside fix fluid/drag's group {} (atom {} "
+                   "first): they would feel no fluid force. Give fix fluid/drag the group that fix {} moves",
+                   mover->id, mover->style, moved.first, group->names[igroup], moved.second, mover->id);
     }
-    if (!mover->time_integrate) continue;
-    tagint first = MAXTAGINT;
-    bigint count = 0;
-    for (int j = 0; j < atom->nlocal; j++)
-      if ((atom->mask[j] & mover->groupbit) && !(atom->mask[j] & groupbit) && !(atom->mask[j] & frozen)) {
-        count++;
-        first = std::min(first, atom->tag[j]);
-      }
-    bigint total = 0;
-    tagint first_all = MAXTAGINT;
-    MPI_Allreduce(&count, &total, 1, MPI_LMP_BIGINT, MPI_SUM, world);
-    MPI_Allreduce(&first, &first_all, 1, MPI_LMP_TAGINT, MPI_MIN, world);
-    if (total > 0)
-      error->all(FLERR,
-                 "Fix fluid/drag: fix {} (style {}) moves {} atoms outside fix fluid/drag's group {} (atom {} "
-                 "first): they would feel no fluid force. Give fix fluid/drag the group that fix {} moves",
-                 mover->id, mover->style, total, group->names[igroup], first_all, mover->id);
   }
+}
+
+/* ----------------------------------------------------------------------
+   over all ranks, the atoms whose group mask satisfies `where`: their number and the smallest tag
+------------------------------------------------------------------------- */
+
+template <typename Where> std::pair<bigint, tagint> FixFluidDrag::atoms_where(Where where)
+{
+  bigint count = 0, total = 0;
+  tagint first = MAXTAGINT, first_all = MAXTAGINT;
+  for (int j = 0; j < atom->nlocal; j++)
+    if (where(atom->mask[j])) {
+      count++;
+      first = std::min(first, atom->tag[j]);
+    }
+  MPI_Allreduce(&count, &total, 1, MPI_LMP_BIGINT, MPI_SUM, world);
+  MPI_Allreduce(&first, &first_all, 1, MPI_LMP_TAGINT, MPI_MIN, world);
+  return {total, first_all};
 }
 
 /* ---------------------------------------------------------------------- */

@@ -13,6 +13,8 @@ FixStyle(fluid/drag,FixFluidDrag);
 #define LMP_FIX_FLUID_DRAG_H
 
 #include "fix.h"
+
+#include <utility>
 #include "sedibridge.h"
 
 namespace LAMMPS_NS {
@@ -54,6 +56,7 @@ class FixFluidDrag : public Fix {
   void apply(int i, const double *before, double *after);
   void add_fluid_force(bool replace_previous);
   void check(int status, const char *what);
+  template <typename Where> std::pair<bigint, tagint> atoms_where(Where where);
 };
 
 }    // namespace LAMMPS_NS
