@@ -75,10 +75,13 @@ def test_a_run_stopped_between_the_snapshot_and_the_restart_keeps_the_snapshot(c
     restart: the snapshot file opens and holds t = 0.02, lammpsRestart/ has 0.01 and not 0.02. Restarted from 0.01
     (the latest write with a LAMMPS restart), the run goes on to the end: its snapshots from 0.02 on equal the
     uninterrupted run's to the bit (both write binary fields), with the same step numbers (100 CFD steps of 1e-4 s
-    per 0.01 s)."""
+    per 0.01 s). The grains have added mass (`rhof 1000 cvm 0.5`), whose force takes the fluid's acceleration
+    DU_f/Dt from the velocity of the step before: the solver keeps it across the restart (0.01/ULast)."""
     whole = copy_case("settling", tmp_path / "whole")
     for folder in (whole, case):  # full precision: the restart continues the run to the bit
         set_entry(folder / "system" / "controlDict", "writeFormat", "binary")
+        script = folder / "in.lammps"
+        script.write_text(script.read_text().replace("fluid all fluid/drag", "fluid all fluid/drag rhof 1000 cvm 0.5"))
     run(["sediFoamRs"], whole)
     reference = snapshots(whole / "postProcessing" / "snapshots" / "0" / "snapshots.h5")
     assert [s[1] for s in reference] == [round(s[0] / 1e-4) for s in reference], [s[:2] for s in reference]
@@ -92,6 +95,7 @@ def test_a_run_stopped_between_the_snapshot_and_the_restart_keeps_the_snapshot(c
     restarts = case / "lammpsRestart"
     assert (restarts / "0.01").exists() and (restarts / "0.01.sedibridge").exists()
     assert not (restarts / "0.02").exists()
+    assert (case / "0.01" / "ULast").exists()
     set_entry(case / "system" / "controlDict", "startTime", "0.01")
     run(["sediFoamRs"], case)
     continued = snapshots(case / "postProcessing" / "snapshots" / "0.01" / "snapshots.h5")

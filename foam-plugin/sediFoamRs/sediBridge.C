@@ -304,7 +304,19 @@ Foam::sediBridge::sediBridge
 :
     mesh_(mesh),
     handle_(nullptr),
-    rhoFluid_(rhoFluid)
+    rhoFluid_(rhoFluid),
+    ULast_
+    (
+        IOobject
+        (
+            "ULast",
+            mesh.time().timeName(),
+            mesh,
+            IOobject::READ_IF_PRESENT,
+            IOobject::AUTO_WRITE
+        ),
+        mesh.lookupObject<volVectorField>("U")
+    )
 {
     const fileName caseDir(mesh.time().globalPath());
     check(sedi_bridge_create(caseDir.c_str(), &handle_), "create");
@@ -441,16 +453,12 @@ void Foam::sediBridge::couple
     );
     const volTensorField gradU(fvc::grad(U));
     const volVectorField gradP(rhoFluid_*fvc::grad(p));
-    if (!ULast_.valid())
-    {
-        ULast_.reset(new volVectorField("ULast", U));
-    }
     const vectorField DUDt
     (
-        (U.primitiveField() - ULast_().primitiveField())/mesh_.time().deltaT0Value()
+        (U.primitiveField() - ULast_.primitiveField())/mesh_.time().deltaT0Value()
       + (U.primitiveField() & gradU.primitiveField())
     );
-    ULast_() = U;
+    ULast_ = U;
 
     vectorField& f = fParticle.primitiveFieldRef();
     check

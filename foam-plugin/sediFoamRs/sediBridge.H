@@ -37,8 +37,10 @@ class sediBridge
     const scalar rhoFluid_;
 
     //- The fluid velocity at the last coupling step, for the fluid's
-    //  acceleration DU/Dt (added mass)
-    autoPtr<volVectorField> ULast_;
+    //  acceleration DU/Dt (added mass). Written at the write times and read
+    //  back from the start time's folder, so that a restart continues the
+    //  acceleration; without it (a new run) the first step's is U & grad(U)
+    volVectorField ULast_;
 
     //- Turn a failed status into a FatalError with the bridge's message
     void check(SediStatus status, const char* what);
