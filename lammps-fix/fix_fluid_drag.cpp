@@ -400,6 +400,29 @@ extern "C" int sedi_lammps_refresh_forces(void *handle)
 }
 
 /* ----------------------------------------------------------------------
+   called by sedibridge around the 'run N' of a CFD step: on = 0 sends LAMMPS's output (the run's thermo,
+   "Loop time", warnings) nowhere, as '-screen none -log none' would, and on = 1 gives it back its screen and log
+   file. LAMMPS writes to screen and logfile only where they are not null, which is what those options rely on.
+------------------------------------------------------------------------- */
+
+extern "C" void sedi_lammps_output(void *handle, int on)
+{
+  static std::map<LAMMPS *, std::pair<FILE *, FILE *>> silenced;
+  auto lmp = static_cast<LAMMPS *>(handle);
+  if (!lmp) return;
+  auto kept = silenced.find(lmp);
+  if (on && kept != silenced.end()) {
+    lmp->screen = kept->second.first;
+    lmp->logfile = kept->second.second;
+    silenced.erase(kept);
+  } else if (!on && kept == silenced.end()) {
+    silenced[lmp] = {lmp->screen, lmp->logfile};
+    lmp->screen = nullptr;
+    lmp->logfile = nullptr;
+  }
+}
+
+/* ----------------------------------------------------------------------
    called by sedibridge: the pair style's name, or null without one (LAMMPS's library interface does not say,
    and computes such as contact/atom end the process when there is none)
 ------------------------------------------------------------------------- */

@@ -15,6 +15,7 @@ def test_thermo_and_dump_give_the_fluid_force_of_the_particle_table(tmp_path):
     computed at that step's coupling (particles.dat's Fx, Fy, Fz at t = (k - 1) dt): the held force, to 1e-12."""
     case = copy_case("settling", tmp_path / "settling")
     set_entry(case / "system" / "controlDict", "endTime", "0.002")
+    set_entry(case / "constant" / "cloudProperties", "lammpsOutput", "everyStep")  # thermo at every CFD step
     script = case / "in.lammps"
     text = script.read_text()
     old = "thermo_style    custom step time atoms ke"

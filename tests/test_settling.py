@@ -189,6 +189,33 @@ def test_timing_breakdown_is_written_at_write_times(settling_serial):
     assert "Timing (wall s, slowest rank): cfd" in log
 
 
+def runs_shown(log):
+    """LAMMPS's output of the CFD steps' runs in a log: the last thermo step of each run shown, one per "Loop time"."""
+    last, shown = None, []
+    for line in log.splitlines():
+        words = line.split()
+        if words[:1] == ["Step"]:
+            last = None
+        elif words and words[0].isdigit() and len(words) > 1:
+            last = int(words[0])
+        elif line.startswith("Loop time of"):
+            shown.append(last)
+    return shown
+
+
+def test_lammps_shows_the_first_step_and_the_write_times(settling_serial, tmp_path):
+    """`lammpsOutput writeTimes` (the default): of the 300 CFD steps' LAMMPS runs (10 DEM steps each), the log and
+    log.lammps show the first step's (its thermo ends at DEM step 10) and those that end on the write times, every
+    100 CFD steps (thermo at DEM steps 1000, 2000, 3000); `everyStep` shows all of them (50 of a 50-step run)."""
+    for log in ((settling_serial / "log.sediFoamRs").read_text(), (settling_serial / "log.lammps").read_text()):
+        assert runs_shown(log) == [10, 1000, 2000, 3000], runs_shown(log)
+    case = copy_case("settling", tmp_path / "settling")
+    set_entry(case / "constant" / "cloudProperties", "lammpsOutput", "everyStep")
+    set_entry(case / "system" / "controlDict", "endTime", "0.005")
+    _, out = run(["sediFoamRs"], case)
+    assert runs_shown(out) == [10 * (n + 1) for n in range(50)], runs_shown(out)
+
+
 def lammps_step(case):
     """LAMMPS's last thermo step in log.lammps."""
     return int(re.findall(r"^\s+(\d+)\s", (case / "log.lammps").read_text(), flags=re.M)[-1])

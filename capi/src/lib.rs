@@ -476,10 +476,11 @@ pub unsafe extern "C" fn sedi_bridge_write(
     })
 }
 
-/// Run LAMMPS over the sub-steps of one CFD step.
+/// Run LAMMPS over the sub-steps of one CFD step; `write_time` is true when the step ends on a write time or the run
+/// (LAMMPS's output of the run is then shown, under `lammpsOutput writeTimes`).
 #[no_mangle]
-pub unsafe extern "C" fn sedi_bridge_evolve(b: *mut SediBridge) -> SediStatus {
-    guard(|| bridge(b)?.evolve())
+pub unsafe extern "C" fn sedi_bridge_evolve(b: *mut SediBridge, write_time: bool) -> SediStatus {
+    guard(|| bridge(b)?.evolve(write_time))
 }
 
 /// Close LAMMPS, free the bridge, and finalise MPI if the bridge initialised it.
@@ -577,7 +578,7 @@ mod tests {
 
     #[test]
     fn null_handles_are_usage_errors() {
-        assert_eq!(unsafe { sedi_bridge_evolve(std::ptr::null_mut()) }, SediStatus::UsageError);
+        assert_eq!(unsafe { sedi_bridge_evolve(std::ptr::null_mut(), false) }, SediStatus::UsageError);
         let mut g = 0u64;
         assert_eq!(unsafe { (FIX_API.generation)(std::ptr::null(), &mut g) }, SediStatus::UsageError as i32);
     }

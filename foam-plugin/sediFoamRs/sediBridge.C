@@ -527,9 +527,9 @@ void Foam::sediBridge::cellFields
 }
 
 
-void Foam::sediBridge::evolve()
+void Foam::sediBridge::evolve(const bool shown)
 {
-    check(sedi_bridge_evolve(handle_), "evolve");
+    check(sedi_bridge_evolve(handle_, shown), "evolve");
 }
 
 

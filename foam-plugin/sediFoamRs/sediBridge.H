@@ -126,8 +126,10 @@ public:
         volVectorField& Ud
     );
 
-    //- Run LAMMPS over the sub-steps of one CFD step
-    void evolve();
+    //- Run LAMMPS over the sub-steps of one CFD step; with shown (the write
+    //  times and the last step) its output of the run is shown under
+    //  cloudProperties lammpsOutput writeTimes
+    void evolve(bool shown);
 
     //- At a write time: LAMMPS's restart (lammpsRestart/<time>) and a snapshot
     //  (grains, contacts, fluid fields) in postProcessing/snapshots

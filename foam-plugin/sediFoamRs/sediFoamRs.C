@@ -113,6 +113,11 @@ int main(int argc, char *argv[])
 
         Info<< "Time = " << runTime.timeName() << nl << endl;
 
+        // The run's last step, whether or not it is a write time: progress
+        // and LAMMPS's output are shown at both
+        const bool lastStep =
+            runTime.value() > runTime.endTime().value() - 0.5*runTime.deltaTValue();
+
         // Particles and fluid at the start of the step
         if (bridge.valid())
         {
@@ -158,7 +163,7 @@ int main(int argc, char *argv[])
         {
             bridge->addTime(SEDI_TIMER_CFD, cfdSeconds);
             bridge->pressureForce(p);
-            bridge->evolve();
+            bridge->evolve(runTime.writeTime() || lastStep);
         }
         ++stepsDone;
 
@@ -170,8 +175,6 @@ int main(int argc, char *argv[])
 
         runTime.printExecutionTime(Info);
 
-        const bool lastStep =
-            runTime.value() > runTime.endTime().value() - 0.5*runTime.deltaTValue();
         if (runTime.writeTime() || lastStep)
         {
             #include "reportProgress.H"

@@ -177,9 +177,17 @@ schema! {
     g: [f64; 3] = "g", vector, default "(0 -9.81 0)",
         "gravitational acceleration in m/s^2, a vector";
 
-    /// write the particle table every this many CFD steps (0: never).
-    trajectory_write_interval: u64 = "trajectoryWriteInterval", count, default "1",
+    /// write the particle table every this many CFD steps (0: never). Never by default: it holds every grain at
+    /// every step it is written (a 2,000-grain bed over 10^4 CFD steps at 1 writes 2e7 rows), and the snapshots
+    /// hold the grains at the write times.
+    trajectory_write_interval: u64 = "trajectoryWriteInterval", count, default "0",
         "write postProcessing/particles every this many CFD steps, 0 for never";
+
+    /// what LAMMPS prints of the runs of the CFD steps (their thermo, "Loop time", warnings): `writeTimes`, those
+    /// of the first CFD step of a run, of the steps that end on a write time and of its last step, or `everyStep`.
+    lammps_output: LammpsOutput = "lammpsOutput", lammps_output, default "writeTimes",
+        "LAMMPS's output of the CFD steps' runs: writeTimes (the first step's, the write times' and the last's) or \
+         everyStep";
 
     /// write the HDF5 snapshot file (`postProcessing/snapshots/<startTime>/snapshots.h5`) at the solver's write
     /// times.
@@ -302,7 +310,7 @@ impl CouplingConfig {
 
 /// The parsers of the schema's entries: each reads an entry's text (its tokens, separated by blanks).
 mod parse {
-    use super::{DiffusionScheme, DragModel, Interpolation};
+    use super::{DiffusionScheme, DragModel, Interpolation, LammpsOutput};
 
     type Parsed<T> = std::result::Result<T, String>;
 
@@ -379,6 +387,15 @@ mod parse {
         word(v)?.parse()
     }
 
+    /// Which steps' LAMMPS output is shown.
+    pub fn lammps_output(v: &str) -> Parsed<LammpsOutput> {
+        let name_of = |o| match o {
+            LammpsOutput::WriteTimes => "writeTimes",
+            LammpsOutput::EveryStep => "everyStep",
+        };
+        crate::error::by_name(&word(v)?, &[LammpsOutput::WriteTimes, LammpsOutput::EveryStep], name_of, "LAMMPS output")
+    }
+
     /// How the fluid velocity reaches the particles.
     pub fn interpolation(v: &str) -> Parsed<Interpolation> {
         let name_of = |i| match i {
@@ -386,6 +403,23 @@ mod parse {
             Interpolation::CellLinear => "cellLinear",
         };
         crate::error::by_name(&word(v)?, &[Interpolation::Cell, Interpolation::CellLinear], name_of, "interpolation")
+    }
+}
+
+/// Which CFD steps' LAMMPS runs show their output (keyword `lammpsOutput`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LammpsOutput {
+    /// the first CFD step of a run, the steps that end on a write time and its last
+    WriteTimes,
+    /// every CFD step (4 lines or more each)
+    EveryStep,
+}
+
+impl LammpsOutput {
+    /// Whether the LAMMPS run of a CFD step shows its output: `first` the run's first step, `write_time` a step that
+    /// ends on a write time or the run.
+    pub fn shows(self, first: bool, write_time: bool) -> bool {
+        self == LammpsOutput::EveryStep || first || write_time
     }
 }
 

@@ -148,10 +148,12 @@ pub struct FixLibrary {
     pair_style: unsafe extern "C" fn(*mut libc::c_void) -> *const libc::c_char,
     gravity: Gravity,
     fixed_boundaries: FixedBoundaries,
+    output: Output,
 }
 
 type Gravity = unsafe extern "C" fn(*mut libc::c_void, i32, *mut f64, *mut *const libc::c_char) -> i32;
 type FixedBoundaries = unsafe extern "C" fn(*mut libc::c_void, *mut i32);
+type Output = unsafe extern "C" fn(*mut libc::c_void, i32);
 
 impl FixLibrary {
     /// Before a `run N pre no`: have every `fix fluid/drag` put the new forces into the atoms' forces, which the
@@ -161,6 +163,18 @@ impl FixLibrary {
             return Err(BridgeError::Lammps("the fix library could not refresh the fluid forces".into()));
         }
         Ok(())
+    }
+
+    /// Run `f` with LAMMPS's output (its screen and log file: thermo, "Loop time", warnings) on or, with `shown`
+    /// false, sent nowhere; it is back on afterwards whatever `f` returns.
+    pub fn with_output<T>(&self, lammps: &super::Lammps, shown: bool, f: impl FnOnce() -> T) -> T {
+        if shown {
+            return f();
+        }
+        unsafe { (self.output)(lammps.raw(), 0) };
+        let out = f();
+        unsafe { (self.output)(lammps.raw(), 1) };
+        out
     }
 
     /// The name of the pair style of `lammps`, if the script defines one.
@@ -216,8 +230,14 @@ pub fn register_fix_styles(lammps: &super::Lammps, ctx: *mut ForceTable, api: *c
         let gravity: libloading::Symbol<Gravity> = lib.get(b"sedi_lammps_gravity\0").map_err(symbol_error)?;
         let fixed: libloading::Symbol<FixedBoundaries> =
             lib.get(b"sedi_lammps_fixed_boundaries\0").map_err(symbol_error)?;
-        let library =
-            FixLibrary { refresh: *refresh, pair_style: *pair_style, gravity: *gravity, fixed_boundaries: *fixed };
+        let output: libloading::Symbol<Output> = lib.get(b"sedi_lammps_output\0").map_err(symbol_error)?;
+        let library = FixLibrary {
+            refresh: *refresh,
+            pair_style: *pair_style,
+            gravity: *gravity,
+            fixed_boundaries: *fixed,
+            output: *output,
+        };
         (register(lammps.raw(), ctx, api), library)
     };
     std::mem::forget(lib);

@@ -356,25 +356,26 @@ impl Bridge {
         Ok(adjusted_substeps(dt_wanted, dt_dem, to_write) as f64 * dt_dem)
     }
 
-    /// Advance LAMMPS by the M sub-steps of one CFD step, with the forces of the last `couple` held.
-    pub fn evolve(&mut self) -> Result<()> {
+    /// Advance LAMMPS by the M sub-steps of one CFD step, with the forces of the last `couple` held. `write_time`:
+    /// the step ends on a write time or the run, where LAMMPS's output of the run is shown (`lammpsOutput`).
+    pub fn evolve(&mut self, write_time: bool) -> Result<()> {
         if self.pending.is_some() {
             return Err(BridgeError::usage(
                 "evolve: the step's forces wait for the pressure the fluid step solved (pressure_force first)",
             ));
         }
+        let lammps_output = self.config.lammps_output;
         let run = self.running_mut()?;
         if run.table().generation() != run.step {
             return Err(BridgeError::usage("evolve: couple the particles to the fluid first, once per CFD step"));
         }
         let pre = if run.needs_setup { "yes" } else { "no" };
         run.needs_setup = false;
-        if let Some(lammps) = run.lammps.as_ref() {
+        let shown = lammps_output.shows(run.step == 1, write_time);
+        if let (Some(lammps), Some(fix)) = (run.lammps.as_ref(), run.fix_library.as_ref()) {
             let (clock, fetched) = (Instant::now(), run.table().lookup_seconds());
-            if let Some(fix) = run.fix_library.as_ref() {
-                fix.refresh_forces(lammps)?;
-            }
-            lammps.command(&format!("run {} pre {pre} post no", run.substeps))?;
+            fix.refresh_forces(lammps)?;
+            fix.with_output(lammps, shown, || lammps.command(&format!("run {} pre {pre} post no", run.substeps)))?;
             let exchange = run.table().lookup_seconds() - fetched;
             self.timers.add(SediTimer::FixExchange, exchange);
             self.timers.add(SediTimer::Dem, clock.elapsed().as_secs_f64() - exchange);
