@@ -121,6 +121,25 @@ def test_reduced_case_is_post_processed_and_reported(reduced):
     assert "coordination number, peak of the PDF | 5 at t/T = 0 |" in report
 
 
+def test_openfoams_utilities_read_the_two_rank_run(reduced, tmp_path):
+    """reconstructPar and foamToVTK on the reduced Case 1's 2-rank run (its fluid drive and fields need nothing
+    of sediFoamRs's): the reconstructed solid fraction at t = 0.004 holds the values of the snapshot there (the
+    bridge's own gather of the two ranks' cells), to the 17 digits written."""
+    case = tmp_path / "case"
+    shutil.copytree(reduced, case, ignore=shutil.ignore_patterns("lammpsRestart", "post*"))
+    control = case / "system" / "controlDict"
+    control.write_text(re.sub(r"writeFormat\s+binary;", "writeFormat ascii; writePrecision 17;", control.read_text()))
+    run(["reconstructPar", "-latestTime"], case)
+    run(["foamToVTK", "-latestTime"], case)
+    assert any((case / "VTK").iterdir())
+    body = (case / "0.004" / "epss").read_text().split("internalField")[1].split(";")[0]
+    reconstructed = np.sort(np.array(body.split("(", 1)[1].rsplit(")", 1)[0].split(), dtype=float))
+    with h5py.File(reduced / "postProcessing" / "snapshots" / "0" / "snapshots.h5") as f:
+        snapshot = np.sort(f["snapshots/000001/fluid/eps_s"][:])
+    assert len(reconstructed) == len(snapshot) == 12 * 180 * 6
+    assert np.abs(reconstructed - snapshot).max() <= 1e-15, np.abs(reconstructed - snapshot).max()
+
+
 def test_restart_reproduces_the_uninterrupted_run(reduced, tmp_path):
     """Stopped at the write time 0.002 s and restarted: after 8 more CFD steps the fluid fields and the grains
     agree with the uninterrupted run within 1e-8 relative (to the bit, here)."""
@@ -199,3 +218,7 @@ def test_full_case_starts_and_runs_ten_steps_on_two_ranks(name, grains, tmp_path
     # the hexagonal bed packs at pi / (3 sqrt 2) = 0.74 throughout: the cap takes at most 1 - 0.64 / 0.74 of it
     times = check_run(case, grains, max_deficit=1 - 0.64 / (np.pi / (3 * np.sqrt(2))))
     assert len(times) == 1 and abs(times[0] - 0.001) < 1e-12
+    # OpenFOAM's utilities read the 2-rank run (Allrun decomposed it)
+    run(["reconstructPar", "-latestTime"], case)
+    run(["foamToVTK", "-latestTime", "-no-lagrangian"], case)
+    assert (case / "0.001" / "epss").exists() and any((case / "VTK").iterdir())

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from channel import write, write_numerics
-from conftest import particle_table, run
+from conftest import mpirun, particle_table, run
 
 D, RHO_P, RHO_F, NU, G = 2e-4, 2650.0, 1000.0, 1e-6, 9.81
 MU = RHO_F * NU
@@ -53,6 +53,7 @@ boundary
     write(case / "system" / "controlDict", "dictionary", "controlDict", f"""
 application sediFoamRs; startFrom startTime; startTime 0; stopAt endTime; endTime {END!r}; deltaT 1e-4;
 writeControl timeStep; writeInterval 100; writePrecision 14; runTimeModifiable false;
+libs ("libsediFoamRs.so");  // superficialVelocityInlet, for decomposePar and reconstructPar
 functions
 {{
     inletPressure
@@ -117,13 +118,24 @@ fix             fluid all fluid/drag
 thermo          50000
 """)
     run(["blockMesh"], case)
-    run(["sediFoamRs"], case)
 
 
-@pytest.fixture(scope="module")
-def bed(tmp_path_factory):
+@pytest.fixture(scope="module", params=[1, 2], ids=["serial", "2 ranks"])
+def bed(tmp_path_factory, request):
+    """The bed run serially, or on 2 ranks split along y through the bed (decomposePar, the solver with -parallel,
+    reconstructPar, foamToVTK on the last time): the tests hold the 2-rank run to the serial run's bounds."""
     case = tmp_path_factory.mktemp("fluidised") / "bed"
     bed_case(case)
+    if request.param == 1:
+        run(["sediFoamRs"], case)
+    else:
+        write(case / "system" / "decomposeParDict", "dictionary", "decomposeParDict",
+              "numberOfSubdomains 2; method simple; coeffs { n (1 2 1); }\n")
+        run(["decomposePar"], case)
+        run([*mpirun(2), "sediFoamRs", "-parallel"], case)
+        run(["reconstructPar"], case)
+        run(["foamToVTK", "-latestTime"], case)
+        assert any((case / "VTK").iterdir())
     rows = np.loadtxt(case / "postProcessing" / "inletPressure" / "0" / "surfaceFieldValue.dat")
     t, p = rows[:, 0], rows[:, 1] * RHO_F
     u = np.interp(t, *zip(*INLET))

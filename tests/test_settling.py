@@ -67,6 +67,28 @@ def test_two_ranks_follow_the_serial_paths(settling_serial, settling_parallel):
     assert np.any((serial["y"][first] > 4e-3) & (serial["y"][last] < 4e-3))
 
 
+def test_openfoams_utilities_read_the_two_rank_run(settling_serial, settling_parallel):
+    """reconstructPar and foamToVTK on the 2-rank run: the reconstructed solid fraction (with the grains' volume
+    in it) and fluid velocity at t = 0.03 are the serial run's, to 1e-6 of their largest values."""
+    case, _ = settling_parallel
+    run(["reconstructPar"], case)
+    run(["foamToVTK", "-latestTime"], case)
+    assert any((case / "VTK").iterdir())
+    for name in ("epss", "U"):
+        a, b = (cell_values(folder / "0.03" / name) for folder in (settling_serial, case))
+        assert a.shape == b.shape and np.abs(b - a).max() <= 1e-6 * np.abs(a).max(), (name, np.abs(b - a).max())
+
+
+def cell_values(path):
+    """The internal field of an ascii OpenFOAM field file, as an array (one row per cell)."""
+    body = path.read_text().split("internalField")[1].split(";")[0]
+    if "nonuniform" not in body:
+        return np.array([float(body.split()[-1])])
+    values = body.split("(", 1)[1].rsplit(")", 1)[0].replace("(", " ").replace(")", " ").split()
+    count = int(body.split("List<")[1].split(">")[1].split()[0])
+    return np.array(values, dtype=float).reshape(count, -1)
+
+
 def test_other_decomposition_follows_the_serial_paths(settling_serial, tmp_path):
     """The other way round: OpenFOAM split along y (the grains cross its border at y = 4 mm as they settle, so
     they move from one fluid rank to the other) and LAMMPS along x: the trajectories agree with the serial run

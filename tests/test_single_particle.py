@@ -1,5 +1,7 @@
 """SediFoam's single-particle benchmark (its test "xiaocase3"), run for real: a sphere (d = 83 um, 2000 kg/m^3)
 at rest in a 0.05 m/s water stream, Syamlal-O'Brien drag, no gravity, CFD step 2e-5 s, 100 DEM steps of 2e-7 s."""
+import shutil
+
 import numpy as np
 import pytest
 
@@ -37,6 +39,25 @@ def test_against_the_equation_of_motion_with_the_solvers_own_fluid(sphere):
     print(f"largest difference from the equation of motion: {worst:.2e} of the stream speed")
     assert worst < 1e-9
     assert 0.99 < t["epsf"].min() < 1.0, "the sphere's own volume, averaged, lowers eps_f a little"
+
+
+def test_openfoams_utilities_read_the_run(sphere, tmp_path):
+    """decomposePar, reconstructPar and foamToVTK on the run's last time: the fields split in two and put together
+    again are the run's (its ascii files, to the digit)."""
+    case, _ = sphere
+    copy = tmp_path / "copy"
+    shutil.copytree(case, copy)
+    (copy / "system" / "decomposeParDict").write_text(
+        "FoamFile { version 2.0; format ascii; class dictionary; object decomposeParDict; }\n"
+        "numberOfSubdomains 2; method simple; coeffs { n (2 1 1); }\n")
+    run(["decomposePar", "-latestTime"], copy)
+    shutil.move(copy / "0.006", tmp_path / "written")
+    run(["reconstructPar", "-latestTime"], copy)
+    run(["foamToVTK", "-latestTime"], copy)
+    assert any((copy / "VTK").iterdir())
+    for name in ("U", "p", "epss", "ULast"):
+        written = (tmp_path / "written" / name).read_text().split("internalField")[1].split("boundaryField")[0]
+        assert (copy / "0.006" / name).read_text().split("internalField")[1].split("boundaryField")[0] == written, name
 
 
 def test_against_sediFoams_reference_curve(sphere):
