@@ -22,7 +22,8 @@
    freeze out of its group (the bridge still gives their drag's reaction to the fluid). The fix's own change of the force is a
    per-atom array (N, three columns, f_ID[1..3] in dumps), and its sum over the group a global vector (N, three
    extensive components, f_ID[1..3] in thermo and fix ave/time, as fix addforce's); the held records migrate with
-   the atoms.
+   the atoms. Atoms created during the run (fix pour, fix deposit) feel no fluid force until the next CFD step
+   couples them.
 
    The style exists only in a LAMMPS instance opened by sedibridge: the bridge registers it through
    sedi_lammps_register_fix() below.
@@ -75,7 +76,7 @@ static constexpr int HELD = sizeof(SediHeldForce) / sizeof(double);
 
 FixFluidDrag::FixFluidDrag(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), bridge(nullptr), api(nullptr), generation(0), rhof(0.0), cvm(0.5), substep(0), held(nullptr),
-    fluid_force(nullptr), total{0.0, 0.0, 0.0}, total_done(0)
+    fluid_force(nullptr), created(nullptr), total{0.0, 0.0, 0.0}, total_done(0)
 {
   if (!atom->sphere_flag)
     error->all(FLERR, "Fix fluid/drag requires atom style sphere (the closures need each grain's diameter)");
@@ -121,12 +122,14 @@ FixFluidDrag::FixFluidDrag(LAMMPS *lmp, int narg, char **arg) :
   size_vector = 3;
   global_freq = 1;
   extvector = 1;
+  create_attribute = 1;    // set_arrays() for the atoms that fix pour, fix deposit, ... create during a run
 
   FixFluidDrag::grow_arrays(atom->nmax);
   atom->add_callback(Atom::GROW);
   for (int i = 0; i < atom->nlocal; i++) {
     for (int k = 0; k < HELD; k++) held[i][k] = 0.0;
     for (int d = 0; d < 3; d++) fluid_force[i][d] = 0.0;
+    created[i] = 0.0;
   }
 }
 
@@ -137,6 +140,7 @@ FixFluidDrag::~FixFluidDrag()
   atom->delete_callback(id, Atom::GROW);
   memory->destroy(held);
   memory->destroy(fluid_force);
+  memory->destroy(created);
   if (bridge) api->detach(bridge);
 }
 
@@ -229,7 +233,10 @@ void FixFluidDrag::check(int status, const char *what)
 }
 
 /* ----------------------------------------------------------------------
-   take the records of this CFD step for the local atoms of the group
+   take the records of this CFD step for the local atoms of the group. An
+   atom created since the last coupling (by fix pour, say) has none yet: it
+   feels no fluid force until the next coupling step takes it in; any other
+   atom without a record is an error that names it
 ------------------------------------------------------------------------- */
 
 void FixFluidDrag::fetch_forces()
@@ -246,10 +253,19 @@ void FixFluidDrag::fetch_forces()
       tags.push_back(tag[i]);
     }
   std::vector<SediHeldForce> records(tags.size());
-  check(api->forces(bridge, (int32_t) tags.size(), tags.data(), records.data()), "forces");
+  std::vector<int32_t> known(tags.size());
+  check(api->forces(bridge, (int32_t) tags.size(), tags.data(), records.data(), known.data()), "forces");
   for (int i = 0; i < nlocal; i++)
     for (int k = 0; k < HELD; k++) held[i][k] = 0.0;
-  for (size_t k = 0; k < index.size(); k++) memcpy(held[index[k]], &records[k], sizeof(SediHeldForce));
+  for (size_t k = 0; k < index.size(); k++) {
+    const int i = index[k];
+    if (known[k]) {
+      memcpy(held[i], &records[k], sizeof(SediHeldForce));
+      created[i] = 0.0;
+    } else if (created[i] == 0.0)
+      error->one(FLERR, "Fix fluid/drag: LAMMPS owns atom {} but the bridge did not couple it in this CFD step",
+                 tag[i]);
+  }
 }
 
 /* ----------------------------------------------------------------------
@@ -356,6 +372,7 @@ void FixFluidDrag::grow_arrays(int nmax)
 {
   memory->grow(held, nmax, HELD, "fluid/drag:held");
   memory->grow(fluid_force, nmax, 3, "fluid/drag:fluid_force");
+  memory->grow(created, nmax, "fluid/drag:created");
   array_atom = fluid_force;
 }
 
@@ -363,25 +380,39 @@ void FixFluidDrag::copy_arrays(int i, int j, int /*delflag*/)
 {
   for (int k = 0; k < HELD; k++) held[j][k] = held[i][k];
   for (int d = 0; d < 3; d++) fluid_force[j][d] = fluid_force[i][d];
+  created[j] = created[i];
+}
+
+/* ----------------------------------------------------------------------
+   an atom created during the run: no fluid force until its first coupling
+------------------------------------------------------------------------- */
+
+void FixFluidDrag::set_arrays(int i)
+{
+  for (int k = 0; k < HELD; k++) held[i][k] = 0.0;
+  for (int d = 0; d < 3; d++) fluid_force[i][d] = 0.0;
+  created[i] = 1.0;
 }
 
 int FixFluidDrag::pack_exchange(int i, double *buf)
 {
   for (int k = 0; k < HELD; k++) buf[k] = held[i][k];
   for (int d = 0; d < 3; d++) buf[HELD + d] = fluid_force[i][d];
-  return HELD + 3;
+  buf[HELD + 3] = created[i];
+  return HELD + 4;
 }
 
 int FixFluidDrag::unpack_exchange(int nlocal, double *buf)
 {
   for (int k = 0; k < HELD; k++) held[nlocal][k] = buf[k];
   for (int d = 0; d < 3; d++) fluid_force[nlocal][d] = buf[HELD + d];
-  return HELD + 3;
+  created[nlocal] = buf[HELD + 3];
+  return HELD + 4;
 }
 
 double FixFluidDrag::memory_usage()
 {
-  return (HELD + 3.0) * atom->nmax * sizeof(double);
+  return (HELD + 4.0) * atom->nmax * sizeof(double);
 }
 
 /* ----------------------------------------------------------------------

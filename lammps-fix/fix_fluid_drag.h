@@ -30,6 +30,7 @@ class FixFluidDrag : public Fix {
 
   void grow_arrays(int) override;
   void copy_arrays(int, int, int) override;
+  void set_arrays(int) override;
   int pack_exchange(int, double *) override;
   int unpack_exchange(int, double *) override;
   double memory_usage() override;
@@ -48,6 +49,8 @@ class FixFluidDrag : public Fix {
   int substep;                     // 1: update the drag at every sub-step from the held gradient
   double **held;                   // per-atom record of this CFD step (SediHeldForce), migrating with the atom
   double **fluid_force;            // per-atom change of the force made by this fix at the last sub-step (N)
+  double *created;                 // per-atom: 1 for an atom LAMMPS created during the run (fix pour, deposit)
+                                   // until the bridge first couples it, 0 otherwise; migrates with the atom
   double total[3];                 // the group's fluid_force summed over all ranks, once the vector is asked for
   int total_done;                  // whether total holds the sums of this sub-step
 

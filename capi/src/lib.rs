@@ -18,7 +18,7 @@ use sedibridge::host::{FixApi, FixOptions, ForceTable};
 use sedibridge::io::heap::Counting;
 use sedibridge::io::timing::SediTimer;
 use sedibridge::mesh::{Face, MeshGraph, PolyMesh, ProcessorFace, ProcessorPatch};
-use sedibridge::step::{Bridge, MeshDirection};
+use sedibridge::step::{BoundaryPatch, Bridge, MeshDirection};
 use std::cell::RefCell;
 use std::ffi::{c_char, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -258,6 +258,28 @@ pub unsafe extern "C" fn sedi_bridge_set_mesh(
         }
         let mesh = MeshGraph::new(volumes, centres, faces, patches)?;
         bridge(b)?.set_mesh(mesh);
+        Ok(())
+    })
+}
+
+/// Hand over one of this rank's boundary patches (not cyclic, processor or empty; for `outletPatches`): its name and
+/// the local cell of each of its `n_faces` faces.
+#[no_mangle]
+pub unsafe extern "C" fn sedi_bridge_add_patch(
+    b: *mut SediBridge,
+    name: *const c_char,
+    n_faces: i32,
+    cells: *const i32,
+) -> SediStatus {
+    guard(|| {
+        let name = text(name, "name")?.to_string();
+        let n = count(n_faces, "n_faces")?;
+        let cells = slice(cells, n, "cells")?
+            .iter()
+            .enumerate()
+            .map(|(k, &c)| index(c, &format!("the cell of face {k} of patch {name}")))
+            .collect::<Result<Vec<u32>>>()?;
+        bridge(b)?.add_boundary_patch(BoundaryPatch { name, cells });
         Ok(())
     })
 }
@@ -523,13 +545,21 @@ unsafe extern "C" fn fix_generation(ctx: *const ForceTable, out: *mut u64) -> i3
     })
 }
 
-/// What the fix holds for the atoms `tags` (n of them) over this CFD step, written to `held` (n records).
-unsafe extern "C" fn fix_forces(ctx: *const ForceTable, n: i32, tags: *const i32, held: *mut HeldForce) -> i32 {
+/// What the fix holds for the atoms `tags` (n of them) over this CFD step, written to `held` (n records); with
+/// `known` (n entries, or null) the tags the bridge did not couple get a zero record and 0 there.
+unsafe extern "C" fn fix_forces(
+    ctx: *const ForceTable,
+    n: i32,
+    tags: *const i32,
+    held: *mut HeldForce,
+    known: *mut i32,
+) -> i32 {
     guard_status(|| {
         let n = count(n, "n")?;
         let tags = slice(tags, n, "tags")?;
         let out = slice_mut(held, n, "held")?;
-        table(ctx)?.lookup(tags, out)
+        let known = if known.is_null() { None } else { Some(slice_mut(known, n, "known")?) };
+        table(ctx)?.lookup(tags, out, known)
     })
 }
 

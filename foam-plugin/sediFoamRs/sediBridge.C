@@ -141,6 +141,19 @@ void Foam::sediBridge::setMesh()
                 }
             }
         }
+        else if (!isA<emptyPolyPatch>(patch.patch()))
+        {
+            // walls, inlets, outlets: by name, for cloudProperties outletPatches
+            const std::vector<int32_t> cells(faceCells.begin(), faceCells.end());
+            check
+            (
+                sedi_bridge_add_patch
+                (
+                    handle_, patch.name().c_str(), int32_t(cells.size()), cells.data()
+                ),
+                "patches"
+            );
+        }
     }
 
     // The cells as polyhedra, for locating the particles: every face, with

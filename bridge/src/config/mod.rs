@@ -183,6 +183,12 @@ schema! {
     trajectory_write_interval: u64 = "trajectoryWriteInterval", count, default "0",
         "write postProcessing/particles every this many CFD steps, 0 for never";
 
+    /// the boundary patches through which grains leave the fluid: a grain outside the mesh that was in a cell on
+    /// one of them at the last step is removed from LAMMPS, counted and written to
+    /// `postProcessing/outflow/<startTime>/outflow.dat`; elsewhere a grain outside the mesh stops the run.
+    outlet_patches: Vec<String> = "outletPatches", words, default "()",
+        "the patches (names, a list) through which grains leave and are removed, () for none";
+
     /// what LAMMPS prints of the runs of the CFD steps (their thermo, "Loop time", warnings): `writeTimes`, those
     /// of the first CFD step of a run, of the steps that end on a write time and of its last step, or `everyStep`.
     lammps_output: LammpsOutput = "lammpsOutput", lammps_output, default "writeTimes",
@@ -366,6 +372,16 @@ mod parse {
         Ok(out)
     }
 
+    /// A list of names in OpenFOAM's form `(a b ...)`.
+    pub fn words(v: &str) -> Parsed<Vec<String>> {
+        let inner = v
+            .trim()
+            .strip_prefix('(')
+            .and_then(|s| s.strip_suffix(')'))
+            .ok_or_else(|| format!("'{v}' is not a list of names (a b ...)"))?;
+        inner.split_whitespace().map(word).collect()
+    }
+
     /// A vector in OpenFOAM's form `(x y z)`.
     pub fn vector(v: &str) -> Parsed<[f64; 3]> {
         components(v, "a vector (x y z)")
@@ -461,6 +477,11 @@ mod tests {
         c.set("particleBuoyancy", "off").unwrap();
         c.set("lammpsInput", "\"bed.in\"").unwrap();
         c.set("trajectoryWriteInterval", "10").unwrap();
+        c.set("outletPatches", "( outlet \"top\" )").unwrap();
+        c.set("lammpsOutput", "everyStep").unwrap();
+        assert_eq!(c.outlet_patches, ["outlet", "top"]);
+        assert_eq!(c.lammps_output, LammpsOutput::EveryStep);
+        assert!(CouplingConfig::default().outlet_patches.is_empty());
         assert_eq!(c.g, [0.0, 0.0, -9.8]);
         assert!(!c.particle_buoyancy);
         assert_eq!(c.lammps_input, PathBuf::from("bed.in"));

@@ -56,15 +56,17 @@ impl ForceTable {
         self.lookup_seconds.get()
     }
 
-    /// Write the records of `tags` into `out` (SEDI_HELD_DOUBLES per tag).
-    pub fn lookup(&self, tags: &[i32], out: &mut [HeldForce]) -> Result<()> {
+    /// Write the records of `tags` into `out`. Without `known`, a tag the bridge did not couple at this step is an
+    /// error that names it; with it, its record is zero and its `known` entry 0 (1 for the others): the fix takes
+    /// that for atoms LAMMPS created since the coupling (fix pour, fix deposit), which the next one couples.
+    pub fn lookup(&self, tags: &[i32], out: &mut [HeldForce], known: Option<&mut [i32]>) -> Result<()> {
         let start = std::time::Instant::now();
-        let result = self.lookup_into(tags, out);
+        let result = self.lookup_into(tags, out, known);
         self.lookup_seconds.set(self.lookup_seconds.get() + start.elapsed().as_secs_f64());
         result
     }
 
-    fn lookup_into(&self, tags: &[i32], out: &mut [HeldForce]) -> Result<()> {
+    fn lookup_into(&self, tags: &[i32], out: &mut [HeldForce], mut known: Option<&mut [i32]>) -> Result<()> {
         if self.generation.get() == 0 {
             return Err(BridgeError::usage(
                 "fix fluid/drag asked for forces before the first coupling step (a 'run' in the LAMMPS input script \
@@ -72,11 +74,20 @@ impl ForceTable {
             ));
         }
         let map = self.forces.borrow();
-        for (tag, o) in tags.iter().zip(out.iter_mut()) {
-            *o = *map.get(tag).ok_or_else(|| BridgeError::Particle {
-                tag: i64::from(*tag),
-                message: "LAMMPS owns this atom but the bridge did not couple it in this CFD step".into(),
-            })?;
+        for (k, (tag, o)) in tags.iter().zip(out.iter_mut()).enumerate() {
+            let record = map.get(tag);
+            match known.as_deref_mut() {
+                Some(known) => {
+                    known[k] = i32::from(record.is_some());
+                    *o = record.copied().unwrap_or_default();
+                }
+                None => {
+                    *o = *record.ok_or_else(|| BridgeError::Particle {
+                        tag: i64::from(*tag),
+                        message: "LAMMPS owns this atom but the bridge did not couple it in this CFD step".into(),
+                    })?
+                }
+            }
         }
         Ok(())
     }
@@ -109,8 +120,16 @@ pub struct FixApi {
     pub detach: unsafe extern "C" fn(table: *const ForceTable) -> i32,
     /// the generation of the published forces, which changes once per CFD step
     pub generation: unsafe extern "C" fn(table: *const ForceTable, out: *mut u64) -> i32,
-    /// the held forces of the atoms `tags` (n of them), into `held` (n records)
-    pub forces: unsafe extern "C" fn(table: *const ForceTable, n: i32, tags: *const i32, held: *mut HeldForce) -> i32,
+    /// the held forces of the atoms `tags` (n of them), into `held` (n records); with `known` (n entries, or null),
+    /// a tag the bridge did not couple at this step gets a zero record and 0 there (1 for the others), without
+    /// it such a tag is an error
+    pub forces: unsafe extern "C" fn(
+        table: *const ForceTable,
+        n: i32,
+        tags: *const i32,
+        held: *mut HeldForce,
+        known: *mut i32,
+    ) -> i32,
     /// the fix's options: the carrier density `rhof` (kg/m^3, 0 without it) and `cvm` of the added mass, which
     /// the bridge checks against the fluid's density, and `substep` (1: yes, 0: no, the drag held), by which
     /// it checks the held drag's stability
@@ -257,9 +276,14 @@ mod tests {
         let held = |f: [f64; 3]| HeldForce { force: f, ..Default::default() };
         t.publish([(7, held([1.0, 2.0, 3.0])), (3, held([4.0, 5.0, 6.0]))]);
         let mut out = [HeldForce::default(); 2];
-        t.lookup(&[3, 7], &mut out).unwrap();
+        t.lookup(&[3, 7], &mut out, None).unwrap();
         assert_eq!(out, [held([4.0, 5.0, 6.0]), held([1.0, 2.0, 3.0])]);
-        let msg = t.lookup(&[9], &mut out[..1]).unwrap_err().to_string();
+        let msg = t.lookup(&[9], &mut out[..1], None).unwrap_err().to_string();
         assert!(msg.starts_with("particle 9:"), "{msg}");
+        // asked with `known`, the uncoupled tag (an atom LAMMPS created since) gets a zero record and a 0
+        let mut known = [-1; 2];
+        t.lookup(&[9, 7], &mut out, Some(&mut known)).unwrap();
+        assert_eq!(known, [0, 1]);
+        assert_eq!(out, [HeldForce::default(), held([1.0, 2.0, 3.0])]);
     }
 }

@@ -1,17 +1,17 @@
 //! The coupling step itself: route the grains, average the particle phase onto the mesh, compute the grains'
 //! forces, send them back to LAMMPS, and average their reaction for the fluid.
 
-use super::routing::{lost_grains_error, owned_grains, reply, route, GrainState, LostGrain, Particles, StepAt};
+use super::routing::{owned_grains, reply, route, Census, GrainState, Particles, StepAt};
 use super::Bridge;
 use crate::averaging::{deposit, fluid_fraction, Smoother};
 use crate::closures::pressure_gradient_force;
 use crate::closures::{grain_forces, CellFlow, FluidAtCells, GrainForces, Grains, HeldForce};
 use crate::error::{BridgeError, Result};
-use crate::geom::{sphere_volume, SimulationBox, Vector3};
+use crate::geom::{sphere_volume, Vector3};
 use crate::host::{FixOptions, LocalAtoms};
 use crate::io::timing::{SediTimer, Stopwatch};
 use crate::mesh::MeshGraph;
-use crate::parallel::{all_gather, Comm, RankBoxes};
+use crate::parallel::{Comm, RankBoxes};
 
 impl CellFlow<'_> {
     fn check(&self, n_cells: usize) -> Result<()> {
@@ -153,7 +153,8 @@ impl Bridge {
     }
 
     /// Route LAMMPS's atoms to the ranks whose cells hold them (see [`route`]), each searched from its cell at
-    /// the last step when this rank had it.
+    /// the last step when this rank had it, and account for the grains that came and went since (see
+    /// [`super::turnover`]).
     fn route(&mut self, at: StepAt) -> Result<Particles> {
         let clock = Stopwatch::start(self.comm.as_ref(), SediTimer::Routing);
         let (local, sim_box, natoms) = match self.running()?.lammps.as_ref() {
@@ -170,40 +171,21 @@ impl Bridge {
         let last_cell = &self.last_cell;
         let locate = |g: &GrainState| locator.locate(g.x, last_cell.get(&(g.tag as i32)).copied());
         let boxes = self.rank_boxes.as_ref().expect("gathered above");
-        let (particles, grains) = route(self.comm.as_ref(), boxes, &owned, natoms, at, locate, &mut self.timers)?;
-        if let (Some(before), Some(sim_box)) = (self.grains_coupled.filter(|&b| grains < b), sim_box.as_ref()) {
-            return Err(self.lost_grains(at, before, grains, &owned, sim_box));
-        }
+        let ledger = &self.ledger;
+        let at_outlet = |tag: i64| ledger.at_outlet(tag).is_some();
+        let census = Census { lammps_atoms: natoms, last_max_tag: ledger.last_max_tag, at_outlet: &at_outlet };
+        let routed = route(self.comm.as_ref(), boxes, &owned, at, locate, &census, &mut self.timers)?;
+        let comm = std::rc::Rc::clone(&self.comm);
+        let clock = Stopwatch::start(comm.as_ref(), SediTimer::Routing);
+        let grains =
+            self.account_turnover(at, &owned, routed.owned, routed.created, &routed.leaving, sim_box.as_ref())?;
+        clock.stop(&mut self.timers);
+        let particles = routed.particles;
+        self.ledger.routed(&particles, routed.max_tag);
         self.grains_coupled = Some(grains);
         self.most_grains = self.most_grains.max(particles.len());
         self.last_cell = particles.tag.iter().copied().zip(particles.cell.iter().copied()).collect();
         Ok(particles)
-    }
-
-    /// The error naming the grains LAMMPS lost since the last coupling step (collective): those whose records
-    /// this rank published then and that no rank's LAMMPS owns now.
-    fn lost_grains(
-        &self,
-        at: StepAt,
-        before: u64,
-        now: u64,
-        owned: &[GrainState],
-        sim_box: &SimulationBox,
-    ) -> BridgeError {
-        let comm = self.comm.as_ref();
-        let tags: Vec<i64> = owned.iter().map(|g| g.tag).collect();
-        let present: std::collections::HashSet<i64> = all_gather(comm, &tags).into_iter().flatten().collect();
-        let records = self.run.as_ref().map(|r| r.table().records()).unwrap_or_default();
-        let gone: Vec<LostGrain> = records
-            .iter()
-            .filter(|(tag, _)| !present.contains(&i64::from(*tag)))
-            .map(|(tag, h)| LostGrain { tag: i64::from(*tag), x: h.position, v: h.velocity })
-            .collect();
-        let mut lost: Vec<LostGrain> = all_gather(comm, &gone).concat();
-        lost.sort_by_key(|g| g.tag);
-        // the CFD step just taken, over which the grains moved
-        let dt_cfd = self.run.as_ref().map_or(0.0, |r| r.substeps as f64 * r.dem_time_step);
-        lost_grains_error(at, before, now, &lost, sim_box, dt_cfd)
     }
 
     /// Average this rank's routed particles onto its cells and compute their forces (see `couple`); with them, the

@@ -15,9 +15,11 @@ mod cell_fields;
 mod couple;
 pub mod routing;
 mod run;
+mod turnover;
 mod writing;
 
 pub use run::{adjusted_substeps, dem_steps_to_write, substeps, LAMMPS_RESTART_DIR};
+pub use turnover::BoundaryPatch;
 
 use crate::averaging::Smoother;
 use crate::closures::FluidProperties;
@@ -65,8 +67,11 @@ pub struct Bridge {
     rank_boxes: Option<RankBoxes>,
     /// the cell of each particle this rank coupled at the last step, the start of the next step's search
     last_cell: TagMap<u32>,
-    /// the grains LAMMPS owned at the last coupling step, over all ranks: fewer now, and it lost some
+    /// the grains LAMMPS owned after the last coupling step (and the removal of those that left), over all ranks
     grains_coupled: Option<u64>,
+    /// this rank's boundary patches (for `outletPatches`), and the account of the grains that came and went
+    boundary_patches: Vec<BoundaryPatch>,
+    ledger: turnover::GrainLedger,
     /// the write times of this run whose LAMMPS restarts are on disk, oldest first (for `purgeWrite`; rank 0)
     restarts_written: std::collections::VecDeque<String>,
     /// whether this start has coupled the particles yet (before, the solver's particle phase stays that of its
@@ -127,6 +132,8 @@ impl Bridge {
             rank_boxes: None,
             last_cell: TagMap::default(),
             grains_coupled: None,
+            boundary_patches: Vec::new(),
+            ledger: Default::default(),
             restarts_written: Default::default(),
             has_coupled: false,
             pending: None,
@@ -199,6 +206,13 @@ impl Bridge {
         self.rank_boxes = None;
         self.last_cell.clear();
         Ok(())
+    }
+
+    /// Hand the bridge one of this rank's boundary patches (not cyclic, processor or empty): its name and the local
+    /// cell of each of its faces.
+    pub fn add_boundary_patch(&mut self, patch: BoundaryPatch) {
+        self.boundary_patches.retain(|p| p.name != patch.name);
+        self.boundary_patches.push(patch);
     }
 
     /// What the mesh is along each axis (x, y, z): its cyclic and empty patches, over all ranks.
@@ -294,6 +308,13 @@ impl Bridge {
             return Ok(());
         }
         run::lammps_input(&self.case_dir, &self.config)?;
+        let table = (self.comm.rank() == 0).then_some((self.case_dir.as_path(), start_time));
+        self.ledger = turnover::GrainLedger::new(
+            &self.config.outlet_patches,
+            &self.boundary_patches,
+            self.mesh()?.n_cells(),
+            table,
+        )?;
         let restart = run::lammps_restart_file(&self.case_dir, start_time)?;
         if let Some(file) = &restart {
             self.resumed = RestartState::read(&restart_state_file(file))?;

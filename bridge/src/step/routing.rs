@@ -7,9 +7,11 @@
 //!    more on a border);
 //! 2. those ranks look for its cell and answer with the cell, or −1;
 //! 3. the owner picks the lowest rank that found it and tells every candidate whether it was chosen;
-//! 4. the chosen rank keeps the grain. A grain that no rank's cells hold is an error that names it (the same on
-//!    every rank, after the collectives, so that none waits for another), and the global counts are checked at every step: no
-//!    grain is lost or coupled twice.
+//! 4. the chosen rank keeps the grain. A grain that no rank's cells hold has left the fluid mesh: through an
+//!    outlet patch if a rank had it in a cell on one at the last step (it is then removed, see
+//!    [`Census`]), and otherwise it is an error that names it (the same on every rank, after the collectives,
+//!    so that none waits for another). The global counts are checked at every step: no grain is lost or coupled
+//!    twice.
 
 use crate::closures::HeldForce;
 use crate::error::{BridgeError, Result};
@@ -129,19 +131,45 @@ pub fn owned_grains(local: &LocalAtoms, sim_box: Option<&SimulationBox>) -> Resu
         .collect()
 }
 
+/// What the routing checks its counts against: LAMMPS's, and what it knows of the grains' comings and goings since
+/// the last step.
+pub struct Census<'a> {
+    /// LAMMPS's global atom count (none for a prescribed bed, whose counts are not checked)
+    pub lammps_atoms: Option<u64>,
+    /// the largest tag of the grains coupled at the last step: LAMMPS created those above it since (fix pour and
+    /// fix deposit number new atoms on); `i64::MAX` at a run's first step
+    pub last_max_tag: i64,
+    /// whether this rank had the grain of a tag in a cell on an outlet patch at the last step
+    pub at_outlet: &'a dyn Fn(i64) -> bool,
+}
+
+/// What a routing found (see [`route`]).
+pub struct Routed {
+    /// this rank's particles, sorted by tag
+    pub particles: Particles,
+    /// the grains LAMMPS owns, over all ranks
+    pub owned: u64,
+    /// the grains that left the fluid mesh through an outlet since the last step, over all ranks (the same list on
+    /// every rank, by tag): not coupled, for LAMMPS to remove
+    pub leaving: Vec<GrainState>,
+    /// the grains LAMMPS created since the last step (tags above `Census::last_max_tag`), and the largest tag now,
+    /// over all ranks
+    pub created: u64,
+    pub max_tag: i64,
+}
+
 /// Route this rank's `owned` grains to the ranks whose cells hold them (collective; see the module). `locate`
-/// finds a received grain's local cell. With `lammps_atoms` (LAMMPS's global count), the counts are checked: every
-/// atom owned once and coupled once. Returns this rank's particles, sorted by tag, and the grains LAMMPS owns
-/// over all ranks.
+/// finds a received grain's local cell. With the census's LAMMPS count, the counts are checked: every atom owned
+/// once, and coupled once or leaving through an outlet.
 pub fn route(
     comm: &dyn Comm,
     boxes: &RankBoxes,
     owned: &[GrainState],
-    lammps_atoms: Option<u64>,
     at: StepAt,
     locate: impl Fn(&GrainState) -> Option<u32>,
+    census: &Census,
     timers: &mut Timers,
-) -> Result<(Particles, u64)> {
+) -> Result<Routed> {
     let clock = Stopwatch::start(comm, SediTimer::Routing);
     let outside = |g: &GrainState| BridgeError::Particle {
         tag: g.tag,
@@ -152,13 +180,13 @@ pub fn route(
     let mut send: Vec<Vec<GrainState>> = vec![Vec::new(); comm.size()];
     let mut routes: Vec<(u32, u32, u32)> = Vec::with_capacity(owned.len());
     let mut candidates = Vec::new();
-    // The first of this rank's grains that no rank holds: reported after the collectives, so that no rank waits
-    // for one that has stopped.
-    let mut lost: Option<&GrainState> = None;
+    // This rank's grains that no rank holds: dealt with after the collectives, so that no rank waits for one that
+    // has stopped.
+    let mut outside_mesh: Vec<GrainState> = Vec::new();
     for (i, g) in owned.iter().enumerate() {
         boxes.candidates(g.x, &mut candidates);
         if candidates.is_empty() {
-            lost = lost.or(Some(g));
+            outside_mesh.push(*g);
         }
         for &r in &candidates {
             routes.push((i as u32, r as u32, send[r].len() as u32));
@@ -181,7 +209,7 @@ pub fn route(
     for grain in routes.chunk_by(|a, b| a.0 == b.0) {
         match grain.iter().find(|&&(_, r, slot)| answers[r as usize][slot as usize] >= 0) {
             Some(&(_, r, slot)) => accept[r as usize][slot as usize] = 1,
-            None => lost = lost.or(Some(&owned[grain[0].0 as usize])),
+            None => outside_mesh.push(owned[grain[0].0 as usize]),
         }
     }
     let accepted = all_to_all(comm, &accept);
@@ -195,19 +223,28 @@ pub fn route(
             }
         }
     }
-    let mut totals = [owned.len() as u64, particles.len() as u64, u64::from(lost.is_some())];
+    let created = owned.iter().filter(|g| g.tag > census.last_max_tag).count();
+    let mut totals = [owned.len() as u64, particles.len() as u64, outside_mesh.len() as u64, created as u64];
     comm.sum_counts(&mut totals);
+    let max_tag = comm.max(owned.iter().map(|g| g.tag).max().unwrap_or(0) as f64) as i64;
+    let mut leaving = Vec::new();
     if totals[2] > 0 {
-        // Every rank names the same grain: the first lost one of the lowest rank that has one.
-        let first: Vec<GrainState> = lost.into_iter().copied().collect();
-        let everyone = all_gather(comm, &first);
-        return Err(outside(everyone.iter().flatten().next().expect("a rank lost a grain")));
+        // Every rank sees every grain outside the mesh; those that a rank had at an outlet left through it, and
+        // every rank names the same other one: the first of the lowest rank that has one.
+        let everyone: Vec<GrainState> = all_gather(comm, &outside_mesh).concat();
+        let mut through_outlet: Vec<u64> = everyone.iter().map(|g| u64::from((census.at_outlet)(g.tag))).collect();
+        comm.sum_counts(&mut through_outlet);
+        if let Some(k) = through_outlet.iter().position(|&n| n == 0) {
+            return Err(outside(&everyone[k]));
+        }
+        leaving = everyone;
+        leaving.sort_by_key(|g| g.tag);
     }
-    if let Some(total) = lammps_atoms {
-        check_count(at.step, total, totals[0], totals[1])?;
+    if let Some(total) = census.lammps_atoms {
+        check_count(at.step, total, totals[0], totals[1] + leaving.len() as u64)?;
     }
     clock.stop(timers);
-    Ok((particles.sorted_by_tag(), totals[0]))
+    Ok(Routed { particles: particles.sorted_by_tag(), owned: totals[0], leaving, created: totals[3], max_tag })
 }
 
 /// One grain that LAMMPS lost, as the bridge last coupled it.
@@ -263,12 +300,13 @@ pub fn lost_grains_error(
     ))
 }
 
-/// The check the routing makes at every step: as many particles coupled on the fluid ranks as LAMMPS holds.
-fn check_count(step: u64, lammps_total: u64, lammps_owned: u64, coupled: u64) -> Result<()> {
-    if lammps_total != lammps_owned || lammps_owned != coupled {
+/// The check the routing makes at every step: as many particles coupled on the fluid ranks (or leaving through an
+/// outlet) as LAMMPS holds.
+fn check_count(step: u64, lammps_total: u64, lammps_owned: u64, accounted: u64) -> Result<()> {
+    if lammps_total != lammps_owned || lammps_owned != accounted {
         return Err(BridgeError::Numerical(format!(
             "CFD step {step}: particle count mismatch: LAMMPS has {lammps_total} atoms, its ranks own {lammps_owned}, \
-             and the fluid ranks coupled {coupled} (a particle was lost or counted twice)"
+             and the fluid ranks coupled {accounted} or saw them leave (a particle was lost or counted twice)"
         )));
     }
     Ok(())

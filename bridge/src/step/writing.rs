@@ -122,7 +122,7 @@ impl Bridge {
         let table = run.table();
         let fluid_force = |tag: i32| {
             let mut held = [HeldForce::default()];
-            table.lookup(&[tag], &mut held).map_or([0.0; 3], |_| held[0].force)
+            table.lookup(&[tag], &mut held, None).map_or([0.0; 3], |_| held[0].force)
         };
         let grains = probe.gather(lammps, self.comm.as_ref(), fluid_force, with_contacts)?;
         let (step, first) = (self.cfd_steps_done()?, run.snapshots_written == 0);
