@@ -48,6 +48,7 @@
 #include <algorithm>
 #include <cstring>
 #include <map>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -157,18 +158,31 @@ void FixFluidDrag::init()
 {
   if (update->whichflag == 2)
     error->all(FLERR, "Fix fluid/drag cannot be used with minimization: the fluid forces belong to a dynamic run");
+  const std::string found = problems();
+  if (!found.empty()) error->all(FLERR, found);
+}
+
+/* ----------------------------------------------------------------------
+   what is wrong with the fixes around this one, all of it (collective; empty if nothing): the bridge asks at
+   the start, before LAMMPS runs, and init() at every run
+------------------------------------------------------------------------- */
+
+std::string FixFluidDrag::problems()
+{
+  std::vector<std::string> found;
   // Between CFD steps the fix swaps the fluid force in atom->f (refresh(), for 'run N pre no'), and with added
   // mass it rescales the total force: both need every other force already in atom->f, so no fix that adds or
-  // sets forces may come after it.
+  // sets forces may come after it. (Modify's fmask is set only at init: ask each fix.)
   bool after = false;
   for (int i = 0; i < modify->nfix; i++) {
-    if (modify->fix[i] == this) {
+    Fix *other = modify->fix[i];
+    if (other == this) {
       after = true;
-    } else if (after && (modify->fmask[i] & POST_FORCE))
-      error->all(FLERR,
-                 "Fix fluid/drag must be defined after every fix that adds or sets forces; fix {} (style {}) comes "
-                 "after it (leave grains held by fix freeze out of fix fluid/drag's group)",
-                 modify->fix[i]->id, modify->fix[i]->style);
+    } else if (after && (other->setmask() & POST_FORCE))
+      found.push_back(fmt::format("Fix fluid/drag must be defined after every fix that adds or sets forces; fix {} "
+                                  "(style {}) comes after it (leave grains held by fix freeze out of fix "
+                                  "fluid/drag's group)",
+                                  other->id, other->style));
   }
 
   // A grain that a fix moves but that is outside this fix's group would feel no fluid force (particles.dat and
@@ -183,21 +197,25 @@ void FixFluidDrag::init()
     if (strcmp(mover->style, "freeze") == 0) {
       const auto held = atoms_where([&](int m) { return (m & mover->groupbit) && (m & groupbit); });
       if (held.first > 0)
-        error->all(FLERR,
-                   "Fix fluid/drag: fix {} (style freeze) holds {} atoms inside fix fluid/drag's group {} (atom {} "
-                   "first): the fluid force, added after freeze, would move them. Leave them out of fix "
-                   "fluid/drag's group (the bridge still gives their drag's reaction to the fluid)",
-                   mover->id, held.first, group->names[igroup], held.second);
+        found.push_back(fmt::format("Fix fluid/drag: fix {} (style freeze) holds {} atoms inside fix fluid/drag's group {} (atom {} "
+                                    "first): the fluid force, added after freeze, would move them. Leave them out "
+                                    "of fix fluid/drag's group (the bridge still gives their drag's reaction to the "
+                                    "fluid)",
+                                    mover->id, held.first, group->names[igroup], held.second));
     } else if (mover->time_integrate) {
       const auto moved =
           atoms_where([&](int m) { return (m & mover->groupbit) && !(m & groupbit) && !(m & frozen); });
       if (moved.first > 0)
-        error->all(FLERR,
-                   "Fix fluid/drag: fix {} (style {}) moves {} atoms outside fix fluid/drag's group {} (atom {} "
-                   "first): they would feel no fluid force. Give fix fluid/drag the group that fix {} moves",
-                   mover->id, mover->style, moved.first, group->names[igroup], moved.second, mover->id);
+        found.push_back(fmt::format("Fix fluid/drag: fix {} (style {}) moves {} atoms outside fix fluid/drag's group {} (atom {} "
+                                    "first): they would feel no fluid force. Give fix fluid/drag the group that "
+                                    "fix {} moves",
+                                    mover->id, mover->style, moved.first, group->names[igroup], moved.second,
+                                    mover->id));
     }
   }
+  std::string all;
+  for (const auto &p : found) all += (all.empty() ? "" : "\n") + p;
+  return all;
 }
 
 /* ----------------------------------------------------------------------
@@ -451,6 +469,25 @@ extern "C" void sedi_lammps_output(void *handle, int on)
     lmp->screen = nullptr;
     lmp->logfile = nullptr;
   }
+}
+
+/* ----------------------------------------------------------------------
+   called by sedibridge after the input script, before LAMMPS runs (collective): what every fix fluid/drag of
+   the instance finds wrong with the fixes around it (FixFluidDrag::problems), or an empty string
+------------------------------------------------------------------------- */
+
+extern "C" const char *sedi_lammps_fix_problems(void *handle)
+{
+  static std::string found;
+  found.clear();
+  auto lmp = static_cast<LAMMPS *>(handle);
+  if (!lmp || !lmp->modify) return found.c_str();
+  for (int i = 0; i < lmp->modify->nfix; i++)
+    if (strcmp(lmp->modify->fix[i]->style, "fluid/drag") == 0) {
+      const std::string mine = static_cast<FixFluidDrag *>(lmp->modify->fix[i])->problems();
+      if (!mine.empty()) found += (found.empty() ? "" : "\n") + mine;
+    }
+  return found.c_str();
 }
 
 /* ----------------------------------------------------------------------

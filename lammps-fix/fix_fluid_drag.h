@@ -14,6 +14,7 @@ FixStyle(fluid/drag,FixFluidDrag);
 
 #include "fix.h"
 
+#include <string>
 #include <utility>
 #include "sedibridge.h"
 
@@ -39,6 +40,10 @@ class FixFluidDrag : public Fix {
   // Before a run without set-up ('run N pre no'): put this CFD step's forces into the atoms' forces now, since
   // the run's first half-step uses the forces left by the last step
   void refresh();
+
+  // What is wrong with the fixes around this one (their order, the groups they move or hold), all of it in one
+  // message, or empty (collective)
+  std::string problems();
 
  private:
   const SediForceTable *bridge;    // the coupled run's force table

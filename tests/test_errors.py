@@ -147,6 +147,36 @@ def test_fix_fluid_drag_must_come_after_the_forces(case):
         "comes after it" in solve(case)
 
 
+def test_every_wrong_entry_and_script_check_is_reported_at_once(case):
+    """A SediFoam user's port fails once with all it must change, not once per run: two wrong cloudProperties
+    entries in one message (each with its entry named), and once they are right, the script's four disagreements
+    with the case (rhof against rhob, a fix after fix fluid/drag, gravity against g, a timestep that does not
+    divide deltaT) in one message, before the first CFD step."""
+    cloud = case / "constant" / "cloudProperties"
+    set_entry(cloud, "dragModle", "Stokes")
+    set_entry(cloud, "maxPossibleAlpha", "1.5")
+    out = solve(case)
+    assert "2 entries are wrong:" in out and "entry 'dragModle': unknown keyword" in out, out[-2000:]
+    assert "entry 'maxPossibleAlpha': 1.5 is not in (0, 1)" in out, out[-2000:]
+    assert not (case / "log.lammps").exists(), "LAMMPS must not have been started"
+
+    text = cloud.read_text()
+    cloud.write_text("\n".join(line for line in text.splitlines() if not line.startswith(("dragModle", "maxPossible"))))
+    script = case / "in.lammps"
+    text = script.read_text().replace("fix             fluid all fluid/drag", "fix fluid all fluid/drag rhof 1025")
+    text = re.sub(r"^timestep\s+\S+", "timestep 3e-5", text, flags=re.M)
+    text = re.sub(r"^(fix\s+\S+\s+all\s+gravity\s+)\S+", r"\g<1>9.7", text, flags=re.M)
+    script.write_text(text + "\nfix late all addforce 0 0 0\n")
+    out = solve(case)
+    assert "in.lammps': 4 problems:" in out, out[-3000:]
+    for part in ("fix fluid/drag gives 'rhof 1025' but the fluid's density is 1000 kg/m^3",
+                 "Fix fluid/drag must be defined after every fix that adds or sets forces; fix late (style addforce)",
+                 "is not an integer multiple of the DEM time step 0.00003 s",
+                 "gravity pulls with (0 -9.7 0) m/s^2, but constant/cloudProperties gives g (0 -9.81 0)"):
+        assert part in out, (part, out[-3000:])
+    assert "\nTime = " not in out
+
+
 def test_fix_fluid_drag_needs_spheres(case):
     script = case / "in.lammps"
     text = script.read_text().replace("atom_style      sphere", "atom_style      atomic")

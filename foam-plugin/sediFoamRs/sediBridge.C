@@ -278,13 +278,20 @@ void Foam::sediBridge::setMesh()
 
 void Foam::sediBridge::check(SediStatus status, const char* what)
 {
-    if (status == SEDI_STATUS_OK)
+    if (status != SEDI_STATUS_OK)
     {
-        return;
+        fail(sedi_last_error(), status == SEDI_STATUS_INPUT_ERROR, what);
     }
-    const std::string message(sedi_last_error());
-    const bool inputError = (status == SEDI_STATUS_INPUT_ERROR);
+}
 
+
+void Foam::sediBridge::fail
+(
+    const std::string& message,
+    const bool inputError,
+    const char* what
+)
+{
     // In a serial run, close LAMMPS and MPI cleanly before stopping; in a
     // parallel run the error may be on some ranks only, and FatalError
     // aborts them all.
@@ -335,15 +342,31 @@ Foam::sediBridge::sediBridge
     check(sedi_bridge_create(caseDir.c_str(), &handle_), "create");
 
     // Every entry goes to the bridge, which knows the schema and rejects
-    // unknown keywords.
+    // unknown keywords; every entry it rejects is reported, at once.
+    std::string rejected;
+    label nRejected = 0;
     for (const entry& e : cloudDict)
     {
         const std::string value(entryText(e));
-        check
-        (
-            sedi_bridge_set_entry(handle_, e.keyword().c_str(), value.c_str()),
-            "constant/cloudProperties"
-        );
+        const SediStatus status =
+            sedi_bridge_set_entry(handle_, e.keyword().c_str(), value.c_str());
+        if (status == SEDI_STATUS_INPUT_ERROR)
+        {
+            rejected += std::string(rejected.empty() ? "" : "\n") + sedi_last_error();
+            ++nRejected;
+        }
+        else
+        {
+            check(status, "constant/cloudProperties");
+        }
+    }
+    if (nRejected > 1)
+    {
+        fail(std::to_string(nRejected) + " entries are wrong:\n" + rejected, true, "");
+    }
+    else if (nRejected == 1)
+    {
+        fail(rejected, true, "");
     }
 
     check(sedi_bridge_set_fluid(handle_, rhoFluid, nu), "fluid properties");

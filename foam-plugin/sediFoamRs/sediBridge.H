@@ -45,6 +45,10 @@ class sediBridge
     //- Turn a failed status into a FatalError with the bridge's message
     void check(SediStatus status, const char* what);
 
+    //- Stop with a FatalError: an input error's message (which names its
+    //  file and entry), or another's with the bridge call `what`
+    void fail(const std::string& message, bool inputError, const char* what);
+
     void destroy();
 
     //- Hand the bridge the mesh: as a graph (for the averaging) and as

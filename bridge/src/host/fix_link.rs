@@ -168,11 +168,13 @@ pub struct FixLibrary {
     gravity: Gravity,
     fixed_boundaries: FixedBoundaries,
     output: Output,
+    problems: Problems,
 }
 
 type Gravity = unsafe extern "C" fn(*mut libc::c_void, i32, *mut f64, *mut *const libc::c_char) -> i32;
 type FixedBoundaries = unsafe extern "C" fn(*mut libc::c_void, *mut i32);
 type Output = unsafe extern "C" fn(*mut libc::c_void, i32);
+type Problems = unsafe extern "C" fn(*mut libc::c_void) -> *const libc::c_char;
 
 impl FixLibrary {
     /// Before a `run N pre no`: have every `fix fluid/drag` put the new forces into the atoms' forces, which the
@@ -194,6 +196,18 @@ impl FixLibrary {
         let out = f();
         unsafe { (self.output)(lammps.raw(), 1) };
         out
+    }
+
+    /// What every `fix fluid/drag` finds wrong with the fixes around it (their order, the groups they move or hold),
+    /// one line each, before LAMMPS runs (collective); none if nothing.
+    pub fn fix_problems(&self, lammps: &super::Lammps) -> Option<String> {
+        let text = unsafe { (self.problems)(lammps.raw()) };
+        let text = if text.is_null() {
+            String::new()
+        } else {
+            unsafe { std::ffi::CStr::from_ptr(text) }.to_string_lossy().into_owned()
+        };
+        (!text.is_empty()).then_some(text)
     }
 
     /// The name of the pair style of `lammps`, if the script defines one.
@@ -250,12 +264,14 @@ pub fn register_fix_styles(lammps: &super::Lammps, ctx: *mut ForceTable, api: *c
         let fixed: libloading::Symbol<FixedBoundaries> =
             lib.get(b"sedi_lammps_fixed_boundaries\0").map_err(symbol_error)?;
         let output: libloading::Symbol<Output> = lib.get(b"sedi_lammps_output\0").map_err(symbol_error)?;
+        let problems: libloading::Symbol<Problems> = lib.get(b"sedi_lammps_fix_problems\0").map_err(symbol_error)?;
         let library = FixLibrary {
             refresh: *refresh,
             pair_style: *pair_style,
             gravity: *gravity,
             fixed_boundaries: *fixed,
             output: *output,
+            problems: *problems,
         };
         (register(lammps.raw(), ctx, api), library)
     };

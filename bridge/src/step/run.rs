@@ -158,34 +158,49 @@ impl CoupledRun {
         // coupling step from their last records (`Bridge::route`).
         lammps.command("thermo_modify lost warn")?;
 
-        let script_error = |message: String| BridgeError::LammpsInput { path: input.clone(), message };
+        // Every check of the script against the case, all reported at once (but those without which the others
+        // cannot be made).
+        let mut problems: Vec<String> = Vec::new();
         let units = lammps.units()?;
         if units != "si" {
-            return Err(script_error(format!("uses 'units {units}'; the coupling works in SI: use 'units si'")));
+            problems.push(format!("uses 'units {units}'; the coupling works in SI: use 'units si'"));
         }
         if run.table().fix_instances() == 0 {
-            return Err(script_error(
-                "defines no 'fix ID group fluid/drag': the particles would feel no fluid force".into(),
-            ));
+            problems.push("defines no 'fix ID group fluid/drag': the particles would feel no fluid force".into());
         }
         let rho_f = s.rho_f;
         if let Some(rho) = run.table().fix_options().carrier_density.filter(|r| (r - rho_f).abs() > 1e-9 * rho_f) {
-            return Err(script_error(format!(
+            problems.push(format!(
                 "fix fluid/drag gives 'rhof {rho}' but the fluid's density is {rho_f} kg/m^3 \
                  (constant/transportProperties rhob)"
-            )));
+            ));
         }
         let library = run.fix_library.as_ref().expect("registered above");
-        check_gravity(&library.gravities(lammps), s.config.g).map_err(script_error)?;
-        check_box(&lammps.simulation_box()?, library.fixed_boundaries(lammps), &s.domain).map_err(script_error)?;
+        problems.extend(library.fix_problems(lammps));
+        problems.extend(check_gravity(&library.gravities(lammps), s.config.g).err());
+        problems.extend(check_box(&lammps.simulation_box()?, library.fixed_boundaries(lammps), &s.domain).err());
         run.dem_time_step = lammps.timestep()?;
-        run.substeps = substeps(s.dt_cfd, run.dem_time_step).map_err(script_error)?;
+        match substeps(s.dt_cfd, run.dem_time_step) {
+            Ok(m) => run.substeps = m,
+            Err(e) => problems.push(e),
+        }
         // LAMMPS keeps its step count in the restart; a script that read its data file instead starts at 0. From
         // the time and the DEM step: the CFD step may have changed on the way (adjustTimeStep).
         let expected = (s.start_time.parse::<f64>().unwrap_or(0.0) / run.dem_time_step).round() as u64;
         let step = lammps.step()?;
         if step != expected {
-            return Err(script_error(step_mismatch(s.start_time, s.restart, run.dem_time_step, expected, step)));
+            problems.push(step_mismatch(s.start_time, s.restart, run.dem_time_step, expected, step));
+        }
+        if !problems.is_empty() {
+            let message = match problems.as_slice() {
+                [one] => one.clone(),
+                many => format!(
+                    "{} problems:\n{}",
+                    many.len(),
+                    many.iter().enumerate().map(|(k, p)| format!("  {}. {p}", k + 1)).collect::<Vec<_>>().join("\n")
+                ),
+            };
+            return Err(BridgeError::LammpsInput { path: input.clone(), message });
         }
         if s.config.snapshots {
             let pair_style = run.fix_library.as_ref().and_then(|f| f.pair_style(lammps));
