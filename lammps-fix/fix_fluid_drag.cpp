@@ -77,7 +77,7 @@ static constexpr int HELD = sizeof(SediHeldForce) / sizeof(double);
 
 FixFluidDrag::FixFluidDrag(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), bridge(nullptr), api(nullptr), generation(0), rhof(0.0), cvm(0.5), substep(0), held(nullptr),
-    fluid_force(nullptr), created(nullptr), total{0.0, 0.0, 0.0}, total_done(0)
+    fluid_force(nullptr), created(nullptr), created_here(0), total{0.0, 0.0, 0.0}, total_done(0)
 {
   if (!atom->sphere_flag)
     error->all(FLERR, "Fix fluid/drag requires atom style sphere (the closures need each grain's diameter)");
@@ -124,6 +124,7 @@ FixFluidDrag::FixFluidDrag(LAMMPS *lmp, int narg, char **arg) :
   global_freq = 1;
   extvector = 1;
   create_attribute = 1;    // set_arrays() for the atoms that fix pour, fix deposit, ... create during a run
+  maxexchange = HELD + 4;  // what pack_exchange() packs per atom
 
   FixFluidDrag::grow_arrays(atom->nmax);
   atom->add_callback(Atom::GROW);
@@ -359,7 +360,7 @@ void FixFluidDrag::add_fluid_force(bool replace_previous)
   double **f = atom->f;
   const int *mask = atom->mask;
   for (int i = 0; i < atom->nlocal; i++)
-    if (mask[i] & groupbit) {
+    if ((mask[i] & groupbit) && created[i] == 0.0) {    // a created atom: no fluid force until coupled
       double before[3];
       for (int d = 0; d < 3; d++) before[d] = f[i][d] - (replace_previous ? fluid_force[i][d] : 0.0);
       apply(i, before, f[i]);
@@ -410,6 +411,19 @@ void FixFluidDrag::set_arrays(int i)
   for (int k = 0; k < HELD; k++) held[i][k] = 0.0;
   for (int d = 0; d < 3; d++) fluid_force[i][d] = 0.0;
   created[i] = 1.0;
+  created_here++;
+}
+
+/* ----------------------------------------------------------------------
+   the atoms LAMMPS created since the last call, over all ranks (collective)
+------------------------------------------------------------------------- */
+
+bigint FixFluidDrag::take_created()
+{
+  bigint total = 0;
+  MPI_Allreduce(&created_here, &total, 1, MPI_LMP_BIGINT, MPI_SUM, world);
+  created_here = 0;
+  return total;
 }
 
 int FixFluidDrag::pack_exchange(int i, double *buf)
@@ -469,6 +483,22 @@ extern "C" void sedi_lammps_output(void *handle, int on)
     lmp->screen = nullptr;
     lmp->logfile = nullptr;
   }
+}
+
+/* ----------------------------------------------------------------------
+   called by sedibridge at every coupling step (collective): the atoms LAMMPS created since the last call (fix
+   pour, fix deposit, create_atoms: every atom that LAMMPS gives the fixes' set_arrays), over all ranks, as the
+   first fix fluid/drag counted them; 0 without one
+------------------------------------------------------------------------- */
+
+extern "C" long long sedi_lammps_take_created(void *handle)
+{
+  auto lmp = static_cast<LAMMPS *>(handle);
+  if (!lmp || !lmp->modify) return 0;
+  for (int i = 0; i < lmp->modify->nfix; i++)
+    if (strcmp(lmp->modify->fix[i]->style, "fluid/drag") == 0)
+      return static_cast<FixFluidDrag *>(lmp->modify->fix[i])->take_created();
+  return 0;
 }
 
 /* ----------------------------------------------------------------------

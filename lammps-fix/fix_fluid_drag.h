@@ -45,6 +45,9 @@ class FixFluidDrag : public Fix {
   // message, or empty (collective)
   std::string problems();
 
+  // The atoms LAMMPS created (set_arrays) since the last call, over all ranks (collective)
+  bigint take_created();
+
  private:
   const SediForceTable *bridge;    // the coupled run's force table
   const SediFixApi *api;           // the bridge's calls on it
@@ -56,6 +59,7 @@ class FixFluidDrag : public Fix {
   double **fluid_force;            // per-atom change of the force made by this fix at the last sub-step (N)
   double *created;                 // per-atom: 1 for an atom LAMMPS created during the run (fix pour, deposit)
                                    // until the bridge first couples it, 0 otherwise; migrates with the atom
+  bigint created_here;             // atoms created on this rank since the last take_created()
   double total[3];                 // the group's fluid_force summed over all ranks, once the vector is asked for
   int total_done;                  // whether total holds the sums of this sub-step
 

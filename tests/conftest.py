@@ -52,6 +52,16 @@ def set_entry(path, key, value):
     path.write_text(new if n else text + f"\n{key} {value};\n")
 
 
+def cell_values(path, components=1):
+    """The internal field of an ascii OpenFOAM field file: one value per cell, or `components` per cell as rows."""
+    body = path.read_text().split("internalField")[1].split(";")[0]
+    if "nonuniform" not in body:
+        raise AssertionError(f"{path}: uniform")
+    inner = body.split("(", 1)[1].rsplit(")", 1)[0]
+    values = np.array(inner.replace("(", " ").replace(")", " ").split(), dtype=float)
+    return values.reshape(-1, components) if components > 1 else values
+
+
 def particle_table(case):
     """The particle table a run wrote, as a dict of column name -> array."""
     path = case / "postProcessing" / "particles" / "0" / "particles.dat"

@@ -12,7 +12,7 @@ import h5py
 import numpy as np
 import pytest
 
-from conftest import TOP, mpirun, run
+from conftest import TOP, cell_values, mpirun, run
 
 RHO_S, RHO_F, G = 2650.0, 1000.0, 9.81
 
@@ -132,8 +132,7 @@ def test_openfoams_utilities_read_the_two_rank_run(reduced, tmp_path):
     run(["reconstructPar", "-latestTime"], case)
     run(["foamToVTK", "-latestTime"], case)
     assert any((case / "VTK").iterdir())
-    body = (case / "0.004" / "epss").read_text().split("internalField")[1].split(";")[0]
-    reconstructed = np.sort(np.array(body.split("(", 1)[1].rsplit(")", 1)[0].split(), dtype=float))
+    reconstructed = np.sort(cell_values(case / "0.004" / "epss"))
     with h5py.File(reduced / "postProcessing" / "snapshots" / "0" / "snapshots.h5") as f:
         snapshot = np.sort(f["snapshots/000001/fluid/eps_s"][:])
     assert len(reconstructed) == len(snapshot) == 12 * 180 * 6

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from channel import write, write_numerics
-from conftest import drag_reference, mpirun, run
+from conftest import cell_values, drag_reference, mpirun, run
 
 RHO, NU = 1000.0, 1e-6
 EPS_S, D, U_IN, HEIGHT, NY = 0.4, 1e-3, 0.01, 0.1, 50
@@ -63,15 +63,6 @@ boundaryField
     inlet { type fixedFluxPressure; } outlet { type fixedValue; value uniform 0; }
 }
 """)
-
-
-def cell_values(path, components=1):
-    body = path.read_text().split("internalField")[1].split(";")[0]
-    if "nonuniform" not in body:
-        raise AssertionError(f"{path}: uniform")
-    inner = body.split("(", 1)[1].rsplit(")", 1)[0]
-    values = np.array(inner.replace("(", " ").replace(")", " ").split(), dtype=float)
-    return values.reshape(-1, components) if components > 1 else values
 
 
 @pytest.mark.parametrize("drag", ["SyamlalOBrien", "DiFelice", "Gidaspow"])

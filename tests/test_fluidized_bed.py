@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from channel import write, write_numerics
-from conftest import mpirun, particle_table, run
+from conftest import cell_values, mpirun, particle_table, run
 
 D, RHO_P, RHO_F, NU, G = 2e-4, 2650.0, 1000.0, 1e-6, 9.81
 MU = RHO_F * NU
@@ -148,13 +148,6 @@ def test_bed_is_a_stack_of_all_grains(bed):
     assert np.all(np.unique(table["time"], return_counts=True)[1] == N_GRAINS)
 
 
-def cell_field(path, shape):
-    """A scalar cell field of the case as an array (z, y, x), blockMesh's cell order."""
-    body = path.read_text().split("internalField")[1].split(";")[0]
-    values = np.array(body.split("(", 1)[1].rsplit(")", 1)[0].split(), dtype=float)
-    return values.reshape(shape[2], shape[1], shape[0])
-
-
 def test_packed_bed_follows_ergun(bed):
     """At the end of each hold, the pressure drop is Ergun's, summed over the cells with the fluid fraction the
     coupled solver has there (the averaged eps_f), within 10%. Against the bed's own voidage, from the grains'
@@ -175,7 +168,7 @@ def test_packed_bed_follows_ergun(bed):
     for t0, t1 in HOLDS:
         level = np.interp(t1, *zip(*INLET))
         assert level < 0.6 * u_mf, "the holds are in the packed regime"
-        eps_f = cell_field(case / f"{t1:g}" / "epsf", CELLS)
+        eps_f = cell_values(case / f"{t1:g}" / "epsf")
         model = ergun(level, eps_f[eps_f < 0.999], h).sum() / (CELLS[0] * CELLS[2])
         measured = dp[(t > t0) & (t <= t1 + 1e-9)]
         ratio, bed_ratio = measured / model, measured / ergun(level, eps, height)

@@ -128,10 +128,23 @@ def test_the_report_lists_what_changed_and_what_is_left(converted):
     assert report.strip() == (case / "CONVERSION.md").read_text().strip()
     for change in ("0/Ub is 0/U", "0/Ua removed", "0/alpha removed", "constant/polyMesh/blockMeshDict moved",
                    "dragModel GidaspowErgunWenYu is sediFoamRs's Gidaspow", "diffusionScheme Euler",
-                   "UfSmooth dropped", "'run 100000' commented out", "application sediFoamRs",
+                   "UfSmooth off dropped", "'run 100000' commented out", "application sediFoamRs",
                    "0/p: kinematic", "constant/g's value (0 -9.81 0) is cloudProperties' g"):
         assert change in report, change
     assert "the grains' density rhoa 2650 and diameter da 0.0002 are the LAMMPS script's" in report
+
+
+def test_added_mass_sub_cycles_and_smoothing_off_are_carried_or_listed(tmp_path):
+    """The converter's other branches, without a run: particleAddedMass on and subCycles 5 become the fix's
+    `rhof 1000 cvm 0.5 substep yes`; alphaSmooth off (sediFoamRs always smooths) is listed as left to the user."""
+    sedifoam_case(tmp_path / "sedifoam")
+    cloud = tmp_path / "sedifoam" / "constant" / "cloudProperties"
+    cloud.write_text(cloud.read_text().replace("particleAddedMass off", "particleAddedMass on")
+                     .replace("subCycles 1", "subCycles 5").replace("alphaSmooth on", "alphaSmooth off"))
+    _, report = run(["/usr/bin/python3", str(TOP / "tools" / "sedifoam-convert.py"), "sedifoam", "converted"], tmp_path)
+    assert "fix 4 all fluid/drag rhof 1000 cvm 0.5 substep yes" in (tmp_path / "converted" / "in.lammps").read_text()
+    left = report.split("## Left for you")[1]
+    assert "alphaSmooth off dropped" in left and "(not as the SediFoam case had it)" in left, left
 
 
 def test_the_converted_case_runs_with_a_short_log_and_carries_the_bed(converted):

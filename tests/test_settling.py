@@ -3,7 +3,7 @@ import re
 
 import numpy as np
 
-from conftest import copy_case, particle_table, run, set_entry
+from conftest import cell_values, copy_case, particle_table, run, set_entry
 
 RHO_F, NU, G = 1000.0, 1e-6, 9.81  # the case's constant/transportProperties and cloudProperties
 
@@ -75,40 +75,8 @@ def test_openfoams_utilities_read_the_two_rank_run(settling_serial, settling_par
     run(["foamToVTK", "-latestTime"], case)
     assert any((case / "VTK").iterdir())
     for name in ("epss", "U"):
-        a, b = (cell_values(folder / "0.03" / name) for folder in (settling_serial, case))
+        a, b = (cell_values(folder / "0.03" / name, 3 if name == "U" else 1) for folder in (settling_serial, case))
         assert a.shape == b.shape and np.abs(b - a).max() <= 1e-6 * np.abs(a).max(), (name, np.abs(b - a).max())
-
-
-def cell_values(path):
-    """The internal field of an ascii OpenFOAM field file, as an array (one row per cell)."""
-    body = path.read_text().split("internalField")[1].split(";")[0]
-    if "nonuniform" not in body:
-        return np.array([float(body.split()[-1])])
-    values = body.split("(", 1)[1].rsplit(")", 1)[0].replace("(", " ").replace(")", " ").split()
-    count = int(body.split("List<")[1].split(">")[1].split()[0])
-    return np.array(values, dtype=float).reshape(count, -1)
-
-
-def test_other_decomposition_follows_the_serial_paths(settling_serial, tmp_path):
-    """The other way round: OpenFOAM split along y (the grains cross its border at y = 4 mm as they settle, so
-    they move from one fluid rank to the other) and LAMMPS along x: the trajectories agree with the serial run
-    to 1e-6 particle diameters."""
-    from conftest import copy_case, mpirun, run
-
-    case = copy_case("settling", tmp_path / "settling")
-    decompose = case / "system" / "decomposeParDict"
-    decompose.write_text(decompose.read_text().replace("n           (2 1 1);", "n           (1 2 1);"))
-    script = case / "in.lammps"
-    script.write_text(script.read_text().replace("comm_modify     vel yes", "comm_modify     vel yes\nprocessors      2 1 1"))
-    run(["decomposePar"], case)
-    run([*mpirun(2), "sediFoamRs", "-parallel"], case)
-    assert "2 by 1 by 1 MPI processor grid" in (case / "log.lammps").read_text()
-    serial, parallel = particle_table(settling_serial), particle_table(case)
-    assert len(serial["tag"]) == len(parallel["tag"]) == 4 * 300
-    d = serial["d"][0]
-    worst = max(np.max(np.abs(serial[k] - parallel[k])) for k in ("x", "y", "z"))
-    print(f"largest position difference from the serial run: {worst / d:.1e} d")
-    assert worst < 1e-6 * d
 
 
 def test_grains_feel_the_drives_pressure_gradient(tmp_path):

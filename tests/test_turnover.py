@@ -98,6 +98,9 @@ fix             feed all pour {POURED} 1 4767 region feed diam one {D_COARSE!r} 
 fix             fluid all fluid/drag
 thermo_style    custom step atoms
 thermo          100000
+# the fix's force on the poured grains (tags above the bed's and the fines') at the end of every CFD step
+dump            poured all custom 100 dump.poured id f_fluid[1] f_fluid[2] f_fluid[3]
+dump_modify     poured thresh id > {2 * PER_LAYER} format float %.17g
 """)
     run(["blockMesh"], case)
 
@@ -131,7 +134,6 @@ def test_the_count_follows_what_came_and_went_at_every_step(column):
         gone = set(left[np.isclose(left[:, 0], times[k], rtol=0, atol=1e-9), 1].astype(int))
         new = tags[k] - tags[k - 1]
         assert tags[k - 1] - tags[k] == gone, (times[k], tags[k - 1] - tags[k], gone)
-        assert all(t > max(tags[k - 1]) for t in new), (times[k], new)
         created += len(new)
     assert created == POURED, created
     reported_created = sum(int(n) for n in re.findall(r"LAMMPS created (\d+) grains", log))
@@ -178,15 +180,26 @@ def test_the_fines_leave_through_the_outlet_and_the_coarse_grains_stay(column):
 
 
 def test_poured_grains_feel_the_drag_from_their_first_coupling(column):
-    """At the first step that couples a poured grain, its drag is the law's at its slip and fluid fraction (the
-    independent script, to 1e-9): the bridge couples it at once, and fix fluid/drag gave it none before."""
-    _, _, table, _ = column
+    """A poured grain feels no fluid force in the CFD step LAMMPS creates it in (fix fluid/drag's per-atom force,
+    dumped at the end of each CFD step, is zero there), the bridge couples it at the next step's start, the
+    step's end time of its creation (its first row in particles.dat), and its drag there is the law's at its slip
+    and fluid fraction (the independent script, to 1e-9)."""
+    case, _, table, _ = column
     first = table["time"] == 0
     drag = reference_drag()
     initial = set(table["tag"][first].astype(int))
+    dumped = {}
+    for block in (case / "dump.poured").read_text().split("ITEM: TIMESTEP\n")[1:]:
+        lines = block.splitlines()
+        atoms = lines[lines.index("ITEM: ATOMS id f_fluid[1] f_fluid[2] f_fluid[3]") + 1:]
+        for a in atoms:
+            dumped.setdefault(int(a.split()[0]), (int(lines[0]), [float(x) for x in a.split()[1:]]))
     checked = 0
     for tag in sorted(set(table["tag"].astype(int)) - initial):
+        step, force = dumped[tag]  # its first dump: the end of the CFD step LAMMPS created it in
+        assert force == [0.0, 0.0, 0.0], (tag, step, force)
         row = np.flatnonzero(table["tag"] == tag)[0]
+        assert abs(table["time"][row] - step * 2e-6) < 1e-9, (tag, table["time"][row], step)
         slip = np.array([table[f"Uf{c}"][row] - table[f"v{c}"][row] for c in "xyz"])
         expected = drag(table["d"][row], table["epsf"][row], np.linalg.norm(slip))
         assert abs(np.linalg.norm([table[f"Fd{c}"][row] for c in "xyz"]) - expected) <= 1e-9 * expected, tag

@@ -188,7 +188,9 @@ def convert(src: Path, dest: Path):
     out["lammpsInput"] = None  # set below, with the script's name
     for k, why in DROPPED.items():
         if k in values:
-            changed.append(f"{cp}: {k} dropped: {why}")
+            same = switch_on(values[k]) == (k != "UfSmooth")  # as sediFoamRs does: it smooths all but U_f
+            (changed if same else left).append(f"{cp}: {k} {values[k]} dropped: {why}"
+                                               + ("" if same else " (not as the SediFoam case had it)"))
     for k, why in NOT_AVAILABLE.items():
         if k in values:
             (left if switch_on(values[k]) else changed).append(
@@ -216,9 +218,12 @@ def convert(src: Path, dest: Path):
                     "give SediFoam's value if the case relied on its own default")
 
     # --- the LAMMPS script
-    scripts = sorted(p for p in dest.iterdir() if p.is_file() and (p.name.startswith("in.") or p.suffix == ".lammps"))
+    # in.lammps, or else the first in.* or *.lammps file that reads as a LAMMPS script (not a data file)
+    candidates = sorted(p for p in dest.iterdir() if p.is_file() and (p.name.startswith("in.") or p.suffix == ".lammps"))
+    scripts = [p for p in candidates if p.name == "in.lammps"] + \
+        [p for p in candidates if re.search(r"^\s*(units|atom_style|read_data|read_restart)\s", p.read_text(errors="replace"), re.M)]
     if not scripts:
-        raise SystemExit(f"sedifoam-convert: {src} has no LAMMPS script (in.* or *.lammps)")
+        raise SystemExit(f"sedifoam-convert: {src} has no LAMMPS script (in.* or *.lammps with units or atom_style)")
     script = scripts[0]
     out["lammpsInput"] = f'"{script.name}"'
     lines = script.read_text().splitlines()
@@ -278,6 +283,13 @@ def convert(src: Path, dest: Path):
                         left.append(f"0/p: {patch}'s fixedValue {m.group(1)} Pa is {float(m.group(1)) / float(rhob)!r} "
                                     "m^2/s^2 (over rhob); if it held the hydrostatic pressure there, give the dynamic "
                                     "part only")
+                    elif not m:
+                        left.append(f"0/p: {patch}'s fixedValue is not uniform: give it in m^2/s^2, without the "
+                                    "hydrostatic part")
+                elif kind not in ("zeroGradient", "fixedFluxPressure", "cyclic", "empty", "symmetry",
+                                  "symmetryPlane", "processor", "calculated"):
+                    left.append(f"0/p: {patch}'s {kind}: any pressure it holds (p0, ...) is in Pa and with the "
+                                "hydrostatic part; sediFoamRs's p is kinematic (over rhob) and has none")
             changed.append("0/p: kinematic (Pa over rhob), without its hydrostatic part (gravity acts on the grains; "
                            "the fluid's weight is in no term): internalField uniform 0")
 

@@ -169,12 +169,14 @@ pub struct FixLibrary {
     fixed_boundaries: FixedBoundaries,
     output: Output,
     problems: Problems,
+    take_created: TakeCreated,
 }
 
 type Gravity = unsafe extern "C" fn(*mut libc::c_void, i32, *mut f64, *mut *const libc::c_char) -> i32;
 type FixedBoundaries = unsafe extern "C" fn(*mut libc::c_void, *mut i32);
 type Output = unsafe extern "C" fn(*mut libc::c_void, i32);
 type Problems = unsafe extern "C" fn(*mut libc::c_void) -> *const libc::c_char;
+type TakeCreated = unsafe extern "C" fn(*mut libc::c_void) -> libc::c_longlong;
 
 impl FixLibrary {
     /// Before a `run N pre no`: have every `fix fluid/drag` put the new forces into the atoms' forces, which the
@@ -192,10 +194,16 @@ impl FixLibrary {
         if shown {
             return f();
         }
+        /// Gives LAMMPS its output back when dropped, also if `f` unwinds.
+        struct Silenced(Output, *mut libc::c_void);
+        impl Drop for Silenced {
+            fn drop(&mut self) {
+                unsafe { (self.0)(self.1, 1) };
+            }
+        }
         unsafe { (self.output)(lammps.raw(), 0) };
-        let out = f();
-        unsafe { (self.output)(lammps.raw(), 1) };
-        out
+        let _silenced = Silenced(self.output, lammps.raw());
+        f()
     }
 
     /// What every `fix fluid/drag` finds wrong with the fixes around it (their order, the groups they move or hold),
@@ -208,6 +216,12 @@ impl FixLibrary {
             unsafe { std::ffi::CStr::from_ptr(text) }.to_string_lossy().into_owned()
         };
         (!text.is_empty()).then_some(text)
+    }
+
+    /// The atoms LAMMPS created since the last call (fix pour, fix deposit, create_atoms: those it gives the fixes'
+    /// `set_arrays`), over all ranks, as `fix fluid/drag` counted them (collective).
+    pub fn take_created(&self, lammps: &super::Lammps) -> u64 {
+        unsafe { (self.take_created)(lammps.raw()) }.max(0) as u64
     }
 
     /// The name of the pair style of `lammps`, if the script defines one.
@@ -265,6 +279,8 @@ pub fn register_fix_styles(lammps: &super::Lammps, ctx: *mut ForceTable, api: *c
             lib.get(b"sedi_lammps_fixed_boundaries\0").map_err(symbol_error)?;
         let output: libloading::Symbol<Output> = lib.get(b"sedi_lammps_output\0").map_err(symbol_error)?;
         let problems: libloading::Symbol<Problems> = lib.get(b"sedi_lammps_fix_problems\0").map_err(symbol_error)?;
+        let take_created: libloading::Symbol<TakeCreated> =
+            lib.get(b"sedi_lammps_take_created\0").map_err(symbol_error)?;
         let library = FixLibrary {
             refresh: *refresh,
             pair_style: *pair_style,
@@ -272,6 +288,7 @@ pub fn register_fix_styles(lammps: &super::Lammps, ctx: *mut ForceTable, api: *c
             fixed_boundaries: *fixed,
             output: *output,
             problems: *problems,
+            take_created: *take_created,
         };
         (register(lammps.raw(), ctx, api), library)
     };

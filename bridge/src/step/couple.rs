@@ -173,15 +173,14 @@ impl Bridge {
         let boxes = self.rank_boxes.as_ref().expect("gathered above");
         let ledger = &self.ledger;
         let at_outlet = |tag: i64| ledger.at_outlet(tag).is_some();
-        let census = Census { lammps_atoms: natoms, last_max_tag: ledger.last_max_tag, at_outlet: &at_outlet };
+        let census = Census { lammps_atoms: natoms, at_outlet: &at_outlet };
         let routed = route(self.comm.as_ref(), boxes, &owned, at, locate, &census, &mut self.timers)?;
         let comm = std::rc::Rc::clone(&self.comm);
         let clock = Stopwatch::start(comm.as_ref(), SediTimer::Routing);
-        let grains =
-            self.account_turnover(at, &owned, routed.owned, routed.created, &routed.leaving, sim_box.as_ref())?;
+        let grains = self.account_turnover(at, &owned, routed.owned, &routed.leaving, sim_box.as_ref())?;
         clock.stop(&mut self.timers);
         let particles = routed.particles;
-        self.ledger.routed(&particles, routed.max_tag);
+        self.ledger.routed(&particles);
         self.grains_coupled = Some(grains);
         self.most_grains = self.most_grains.max(particles.len());
         self.last_cell = particles.tag.iter().copied().zip(particles.cell.iter().copied()).collect();

@@ -393,7 +393,8 @@ impl Bridge {
         let pre = if run.needs_setup { "yes" } else { "no" };
         run.needs_setup = false;
         let shown = lammps_output.shows(run.step == 1, write_time);
-        if let (Some(lammps), Some(fix)) = (run.lammps.as_ref(), run.fix_library.as_ref()) {
+        if let Some(lammps) = run.lammps.as_ref() {
+            let fix = run.fix_library.as_ref().expect("registered when LAMMPS was opened");
             let (clock, fetched) = (Instant::now(), run.table().lookup_seconds());
             fix.refresh_forces(lammps)?;
             fix.with_output(lammps, shown, || lammps.command(&format!("run {} pre {pre} post no", run.substeps)))?;

@@ -131,14 +131,10 @@ pub fn owned_grains(local: &LocalAtoms, sim_box: Option<&SimulationBox>) -> Resu
         .collect()
 }
 
-/// What the routing checks its counts against: LAMMPS's, and what it knows of the grains' comings and goings since
-/// the last step.
+/// What the routing checks its counts against: LAMMPS's, and which grains were at an outlet at the last step.
 pub struct Census<'a> {
     /// LAMMPS's global atom count (none for a prescribed bed, whose counts are not checked)
     pub lammps_atoms: Option<u64>,
-    /// the largest tag of the grains coupled at the last step: LAMMPS created those above it since (fix pour and
-    /// fix deposit number new atoms on); `i64::MAX` at a run's first step
-    pub last_max_tag: i64,
     /// whether this rank had the grain of a tag in a cell on an outlet patch at the last step
     pub at_outlet: &'a dyn Fn(i64) -> bool,
 }
@@ -152,10 +148,6 @@ pub struct Routed {
     /// the grains that left the fluid mesh through an outlet since the last step, over all ranks (the same list on
     /// every rank, by tag): not coupled, for LAMMPS to remove
     pub leaving: Vec<GrainState>,
-    /// the grains LAMMPS created since the last step (tags above `Census::last_max_tag`), and the largest tag now,
-    /// over all ranks
-    pub created: u64,
-    pub max_tag: i64,
 }
 
 /// Route this rank's `owned` grains to the ranks whose cells hold them (collective; see the module). `locate`
@@ -223,10 +215,8 @@ pub fn route(
             }
         }
     }
-    let created = owned.iter().filter(|g| g.tag > census.last_max_tag).count();
-    let mut totals = [owned.len() as u64, particles.len() as u64, outside_mesh.len() as u64, created as u64];
+    let mut totals = [owned.len() as u64, particles.len() as u64, outside_mesh.len() as u64];
     comm.sum_counts(&mut totals);
-    let max_tag = comm.max(owned.iter().map(|g| g.tag).max().unwrap_or(0) as f64) as i64;
     let mut leaving = Vec::new();
     if totals[2] > 0 {
         // Every rank sees every grain outside the mesh; those that a rank had at an outlet left through it, and
@@ -244,7 +234,7 @@ pub fn route(
         check_count(at.step, total, totals[0], totals[1] + leaving.len() as u64)?;
     }
     clock.stop(timers);
-    Ok(Routed { particles: particles.sorted_by_tag(), owned: totals[0], leaving, created: totals[3], max_tag })
+    Ok(Routed { particles: particles.sorted_by_tag(), owned: totals[0], leaving })
 }
 
 /// One grain that LAMMPS lost, as the bridge last coupled it.

@@ -176,7 +176,7 @@ impl CoupledRun {
             ));
         }
         let library = run.fix_library.as_ref().expect("registered above");
-        problems.extend(library.fix_problems(lammps));
+        problems.extend(library.fix_problems(lammps).iter().flat_map(|text| text.lines().map(String::from)));
         problems.extend(check_gravity(&library.gravities(lammps), s.config.g).err());
         problems.extend(check_box(&lammps.simulation_box()?, library.fixed_boundaries(lammps), &s.domain).err());
         run.dem_time_step = lammps.timestep()?;

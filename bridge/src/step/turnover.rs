@@ -1,8 +1,8 @@
 //! Grains that come and go during a run.
 //!
-//! LAMMPS may create grains (fix pour, fix deposit): they are numbered on from the largest tag, so the routing
-//! counts those above the last step's largest tag as created, and the count check follows LAMMPS's total; they
-//! are coupled from the next CFD step on (`fix fluid/drag` gives them no fluid force until then).
+//! LAMMPS may create grains (fix pour, fix deposit): `fix fluid/drag` counts them as LAMMPS creates them (its
+//! `set_arrays`, whatever tags they get), the count check follows LAMMPS's total, and they are coupled from the
+//! next CFD step on (the fix gives them no fluid force until then).
 //!
 //! Grains leave the fluid through the boundary patches that `outletPatches` names. A grain outside the fluid mesh,
 //! or one that LAMMPS dropped at a fixed boundary of its box, that a rank had in a cell on such a patch at the
@@ -28,6 +28,7 @@ pub struct BoundaryPatch {
 }
 
 /// The run's account of the grains that came and went.
+#[derive(Default)]
 pub(super) struct GrainLedger {
     /// per local cell: whether it has a face on an outlet patch (empty without outlets)
     outlet_cell: Vec<bool>,
@@ -35,27 +36,11 @@ pub(super) struct GrainLedger {
     outlets: Vec<String>,
     /// the grains this rank coupled in an outlet cell at the last step: tag and diameter (m)
     at_outlet: HashMap<i64, f64>,
-    /// the largest tag of the last step's grains; `i64::MAX` before the first (no grain counts as created)
-    pub last_max_tag: i64,
     /// since this run's start: the grains LAMMPS created, and those that left through the outlets
     created: u64,
     left: u64,
     /// the outflow table (rank 0, with outlets)
     table: Option<OutflowWriter>,
-}
-
-impl Default for GrainLedger {
-    fn default() -> Self {
-        GrainLedger {
-            outlet_cell: Vec::new(),
-            outlets: Vec::new(),
-            at_outlet: HashMap::new(),
-            last_max_tag: i64::MAX,
-            created: 0,
-            left: 0,
-            table: None,
-        }
-    }
 }
 
 impl GrainLedger {
@@ -105,9 +90,8 @@ impl GrainLedger {
         self.at_outlet.get(&tag).copied()
     }
 
-    /// After a step's routing: remember which of this rank's particles are in outlet cells, and the largest tag.
-    pub fn routed(&mut self, particles: &Particles, max_tag: i64) {
-        self.last_max_tag = max_tag;
+    /// After a step's routing: remember which of this rank's particles are in outlet cells.
+    pub fn routed(&mut self, particles: &Particles) {
         if self.outlet_cell.is_empty() {
             return;
         }
@@ -119,23 +103,42 @@ impl GrainLedger {
 }
 
 impl Bridge {
-    /// The grains that came and went since the last coupling step (collective), given this step's routing: the
-    /// `created` ones, the `leaving` ones outside the mesh at an outlet (removed from LAMMPS here), and, when LAMMPS
-    /// owns fewer than `expected` (the last step's grains and the created), those it dropped, which must have been
-    /// at an outlet too (or the error names them). Logs and writes what left; returns the grains LAMMPS holds now.
+    /// The grains that came and went since the last coupling step (collective), given this step's routing: those
+    /// LAMMPS created (as fix fluid/drag counted them), the `leaving` ones outside the mesh at an outlet (removed
+    /// from LAMMPS here), and, when LAMMPS owns fewer than `expected` (the last step's grains and the created),
+    /// those it dropped, which must have been at an outlet too (or the error names them). Logs and writes what
+    /// left; returns the grains LAMMPS holds now.
     pub(super) fn account_turnover(
         &mut self,
         at: StepAt,
         owned: &[GrainState],
         grains: u64,
-        created: u64,
         leaving: &[GrainState],
         sim_box: Option<&SimulationBox>,
     ) -> Result<u64> {
+        let run = self.running()?;
+        let created = match (run.lammps.as_ref(), run.fix_library.as_ref()) {
+            (Some(lammps), Some(fix)) => fix.take_created(lammps),
+            _ => 0,
+        };
+        // the first step of a run: its grains, those the script created among them, are all there is
+        let created = if self.grains_coupled.is_some() { created } else { 0 };
         let mut left: Vec<LeftGrain> = Vec::new();
         let expected = self.grains_coupled.map(|before| before + created);
         if let (Some(expected), Some(sim_box)) = (expected.filter(|&e| grains < e), sim_box) {
             let lost = self.lost_since(owned);
+            if (lost.len() as u64) < expected - grains {
+                return Err(BridgeError::Numerical(format!(
+                    "CFD step {} (t = {} s): LAMMPS has {grains} grains, {expected} were expected (the last step's \
+                     and {created} it created), and {} of the last step's are gone: it dropped {} grains it had \
+                     just created, before the bridge could couple them (created outside the fluid mesh, or \
+                     overlapping others?)",
+                    at.step,
+                    at.time,
+                    lost.len(),
+                    expected - grains - lost.len() as u64
+                )));
+            }
             // the rank that had a grain at an outlet gives its diameter, the others 0
             let mut diameters: Vec<f64> = lost.iter().map(|g| self.ledger.at_outlet(g.tag).unwrap_or(0.0)).collect();
             self.comm.sum_many(&mut diameters);

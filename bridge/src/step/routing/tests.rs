@@ -42,7 +42,7 @@ fn grains() -> Vec<(i32, [f64; 3])> {
 
 /// No grain created or at an outlet since the last step, and LAMMPS's count `n` (none: not checked).
 fn steady(n: Option<u64>) -> Census<'static> {
-    Census { lammps_atoms: n, last_max_tag: i64::MAX, at_outlet: &|_| false }
+    Census { lammps_atoms: n, at_outlet: &|_| false }
 }
 
 fn local_atoms(rank: usize, all: &[(i32, [f64; 3])]) -> LocalAtoms {
@@ -56,14 +56,9 @@ fn local_atoms(rank: usize, all: &[(i32, [f64; 3])]) -> LocalAtoms {
     }
 }
 
-/// Route `all` on the thread ranks, `at_outlet(rank, tag)` saying which grains each rank had at an outlet and
-/// `last_max_tag` the last step's largest tag; each rank's routing, or its error.
-fn route_with(
-    all: &[(i32, [f64; 3])],
-    at: StepAt,
-    last_max_tag: i64,
-    at_outlet: fn(usize, i64) -> bool,
-) -> Vec<Result<Routed>> {
+/// Route `all` on the thread ranks, `at_outlet(rank, tag)` saying which grains each rank had at an outlet; each
+/// rank's routing, or its error.
+fn route_with(all: &[(i32, [f64; 3])], at: StepAt, at_outlet: fn(usize, i64) -> bool) -> Vec<Result<Routed>> {
     let boxes = rank_boxes();
     std::thread::scope(|scope| {
         let handles: Vec<_> = ThreadComm::group(RANKS)
@@ -75,11 +70,8 @@ fn route_with(
                     let owned = owned_grains(&local_atoms(rank, all), Some(&sim_box()))?;
                     let mut timers = Timers::default();
                     let locate = |g: &GrainState| slab_cell(rank, g.x);
-                    let census = Census {
-                        lammps_atoms: Some(all.len() as u64),
-                        last_max_tag,
-                        at_outlet: &|tag| at_outlet(rank, tag),
-                    };
+                    let census =
+                        Census { lammps_atoms: Some(all.len() as u64), at_outlet: &|tag| at_outlet(rank, tag) };
                     let routed = route(&comm, boxes, &owned, at, locate, &census, &mut timers)?;
                     assert_eq!(routed.owned, all.len() as u64, "the grains LAMMPS owns over all ranks");
                     Ok(routed)
@@ -92,11 +84,11 @@ fn route_with(
 
 /// Route `all` on the thread ranks, none created or at an outlet; each rank's particles, or its error.
 fn route_on_threads(all: &[(i32, [f64; 3])], at: StepAt) -> Vec<Result<Particles>> {
-    route_with(all, at, i64::MAX, |_, _| false)
+    route_with(all, at, |_, _| false)
         .into_iter()
         .map(|r| {
             r.map(|routed| {
-                assert!(routed.leaving.is_empty() && routed.created == 0);
+                assert!(routed.leaving.is_empty());
                 routed.particles
             })
         })
@@ -105,22 +97,20 @@ fn route_on_threads(all: &[(i32, [f64; 3])], at: StepAt) -> Vec<Result<Particles
 
 /// A grain outside the mesh that a rank had in a cell on an outlet patch at the last step has left through it:
 /// every rank lists it as leaving, none couples it, and the count check counts it; a second one outside that no
-/// rank had at an outlet is the error, named on every rank. The grains with tags above the last step's largest
-/// are the ones LAMMPS created since.
+/// rank had at an outlet is the error, named on every rank.
 #[test]
-fn grains_leaving_through_an_outlet_and_created_are_counted() {
+fn grains_leaving_through_an_outlet_are_counted() {
     let at = StepAt { step: 7, time: 0.5 };
     let mut all = grains();
     all[10].1 = [1.5, 2.0, 0.5]; // above every slab (tag 11, owned by rank 2); rank 1 had it at the outlet
-    for routed in route_with(&all, at, 55, |rank, tag| rank == 1 && tag == 11) {
+    for routed in route_with(&all, at, |rank, tag| rank == 1 && tag == 11) {
         let routed = routed.unwrap();
         assert_eq!(routed.leaving.iter().map(|g| g.tag).collect::<Vec<_>>(), [11]);
         assert_eq!(routed.leaving[0].x, [1.5, 2.0, 0.5]);
         assert!(!routed.particles.tag.contains(&11));
-        assert_eq!((routed.created, routed.max_tag), (4, 59), "tags 56 to 59 are new");
     }
     all[11].1 = [2.5, 2.0, 0.5]; // tag 12, outside too, at no outlet
-    for result in route_with(&all, at, 55, |rank, tag| rank == 1 && tag == 11) {
+    for result in route_with(&all, at, |rank, tag| rank == 1 && tag == 11) {
         let e = result.err().expect("grain 12 left the mesh elsewhere").to_string();
         assert_eq!(e, "particle 12: at [2.5, 2.0, 0.5] m, outside the fluid mesh at CFD step 7 (t = 0.5 s)");
     }
@@ -268,19 +258,19 @@ fn routing_counts_the_records_it_sends() {
     let (routing, location) = (Part::Routing as usize, Part::Location as usize);
     let (grain, reply_size) = (std::mem::size_of::<GrainState>() as u64, std::mem::size_of::<ForceReply>() as u64);
     assert_eq!(grain, 72);
-    // the sums: owned, coupled, outside the mesh, created (4 counts); the largest tag (a maximum)
-    let (counts_exchanges, sums) = (3 * 4, 4 * 8 + 8);
+    // the sums: owned, coupled, outside the mesh (3 counts)
+    let (counts_exchanges, sums) = (3 * 4, 3 * 8);
     let rank0 = Counts {
         messages: 3 + 2,
         bytes_sent: counts_exchanges + N * grain + N + sums,
         bytes_received: counts_exchanges + 4 * N + sums,
-        collectives: 3 * 2 + 2,
+        collectives: 3 * 2 + 1,
     };
     let rank1 = Counts {
         messages: 3 + 1,
         bytes_sent: counts_exchanges + 4 * N + sums,
         bytes_received: counts_exchanges + N * grain + N + sums,
-        collectives: 3 * 2 + 2,
+        collectives: 3 * 2 + 1,
     };
     assert_eq!(counts[0].0[routing], rank0);
     assert_eq!(counts[1].0[routing], rank1);
