@@ -57,6 +57,22 @@ def test_touching_fcc_and_simple_cubic_packings_have_their_closed_form_voronoi_f
         assert np.abs(t[:, 7] - exact).max() < 1e-6
 
 
+def test_grains_just_outside_a_periodic_side_are_their_images_inside(tmp_path):
+    """LAMMPS remaps atoms into a periodic box only when it rebuilds its lists, so a run's snapshot may hold a grain
+    just outside a periodic side: shifted by 1.2 lattice spacings along x, the last column of the simple cubic
+    lattice sits 0.2 a beyond the box, and its Voronoi fractions are still the lattice's pi / 6."""
+    d = 1e-3
+    h5 = lattice_snapshot(tmp_path, "sc", d, d)
+    with h5py.File(h5, "r+") as f:
+        for s in f["snapshots"].values():
+            x = s["particles/x"][()]
+            x[:, 0] += 1.2 * d
+            assert x[:, 0].max() > 6 * d
+            s["particles/x"][...] = x
+    _, t = micro(tmp_path, h5)
+    assert np.abs(t[:, 7] - math.pi / 6).max() < 1e-6
+
+
 def test_overlapping_lattices_have_their_coordination_numbers(tmp_path):
     d = 1e-3
     for style, a, cn in [("fcc", 0.999 * d * math.sqrt(2), 12), ("sc", 0.999 * d, 6)]:

@@ -33,7 +33,10 @@ pub fn solid_fractions(
     let args = ["-log".into(), log.to_string_lossy().into_owned(), "-screen".into(), "none".into(), "-nocite".into()];
     let lmp = Lammps::open(comm, &args).map_err(PostError::Lammps)?;
     let (lo, mut hi) = (info.sim_box.lo, info.sim_box.hi);
-    if let Some(i) = (0..p.len()).find(|&i| (0..3).any(|d| !(p.x[i][d] >= lo[d] && p.x[i][d] <= hi[d]))) {
+    // LAMMPS remaps its atoms into a periodic box only when it rebuilds its neighbour lists: a snapshot's grain may
+    // sit just outside a periodic side, and is its image inside
+    let x: Vec<[f64; 3]> = p.x.iter().map(|&x| info.sim_box.wrap(x)).collect();
+    if let Some(i) = (0..p.len()).find(|&i| (0..3).any(|d| !(x[i][d] >= lo[d] && x[i][d] <= hi[d]))) {
         return Err(PostError::Data {
             what: None,
             message: format!("grain {} at {:?} is outside the run's box {lo:?} .. {hi:?}", p.tag[i], p.x[i]),
@@ -60,7 +63,7 @@ pub fn solid_fractions(
     // This LAMMPS only tessellates: its masses are the grains' volumes (density 1), from which an atom-style
     // variable gives the radii (a variable cannot read a compute of radii between runs).
     let mass: Vec<f64> = (0..p.len()).map(|i| p.volume(i)).collect();
-    lmp.create_spheres(&p.tag, &p.kind, &p.x, &radius, &mass).map_err(PostError::Lammps)?;
+    lmp.create_spheres(&p.tag, &p.kind, &x, &radius, &mass).map_err(PostError::Lammps)?;
     for c in [
         format!("comm_modify cutoff {cutoff}"),
         "variable sedi_r atom (3*mass/(4*PI))^(1/3)".into(),
