@@ -14,6 +14,32 @@ def write(path, cls, obj, body):
     path.write_text(HEADER.format(cls=cls, obj=obj) + body)
 
 
+def column_mesh(path, width, height, cells, up="y"):
+    """The blockMeshDict at `path` of a column `width` x `width` across, periodic there (cyclic patches x0/x1 and
+    the other lateral pair), `height` tall along `up` (y or z), with patches `inlet` at the bottom and `outlet` at
+    the top; `cells` per axis (x, y, z)."""
+    w, h = width, height
+    if up == "y":
+        corners = [(0, 0, 0), (w, 0, 0), (w, h, 0), (0, h, 0), (0, 0, w), (w, 0, w), (w, h, w), (0, h, w)]
+        lateral, inlet, outlet = {"x": ("(0 4 7 3)", "(1 2 6 5)"), "z": ("(0 3 2 1)", "(4 5 6 7)")}, "(0 1 5 4)", "(3 7 6 2)"
+    else:
+        corners = [(0, 0, 0), (w, 0, 0), (w, w, 0), (0, w, 0), (0, 0, h), (w, 0, h), (w, w, h), (0, w, h)]
+        lateral, inlet, outlet = {"x": ("(0 4 7 3)", "(1 2 6 5)"), "y": ("(0 1 5 4)", "(3 7 6 2)")}, "(0 3 2 1)", "(4 5 6 7)"
+    vertices = " ".join(f"({x} {y} {z})" for x, y, z in corners)
+    patches = "\n".join(f"    {a}{k} {{ type cyclic; neighbourPatch {a}{1 - k}; faces ({lateral[a][k]}); }}"
+                        for a in lateral for k in (0, 1))
+    write(path, "dictionary", "blockMeshDict", f"""
+vertices ({vertices});
+blocks (hex (0 1 2 3 4 5 6 7) ({cells[0]} {cells[1]} {cells[2]}) simpleGrading (1 1 1));
+boundary
+(
+{patches}
+    inlet {{ type patch; faces ({inlet}); }}
+    outlet {{ type patch; faces ({outlet}); }}
+);
+""")
+
+
 def write_numerics(case: Path, tolerance=1e-13, n_correctors=2, reference_cell=True):
     """system/fvSchemes and system/fvSolution of the verification cases: second order in space and time, tight
     tolerances; a pressure reference cell for domains without a fixed-pressure boundary."""

@@ -11,7 +11,7 @@ inlet (it leaves out the hydrostatic part) against the outlet's 0, from a surfac
 import numpy as np
 import pytest
 
-from channel import write, write_numerics
+from channel import column_mesh, write, write_numerics
 from conftest import cell_values, mpirun, particle_table, run
 
 D, RHO_P, RHO_F, NU, G = 2e-4, 2650.0, 1000.0, 1e-6, 9.81
@@ -36,20 +36,8 @@ def ergun(u, eps, height):
 
 
 def bed_case(case):
-    faces = {"x": ("(0 4 7 3)", "(1 2 6 5)"), "z": ("(0 3 2 1)", "(4 5 6 7)")}
-    patches = "\n".join(f"    {a}{k} {{ type cyclic; neighbourPatch {a}{1 - k}; faces ({faces[a][k]}); }}"
-                        for a in "xz" for k in (0, 1))
+    column_mesh(case / "system" / "blockMeshDict", WIDTH, HEIGHT, CELLS)
     w, h = WIDTH, HEIGHT
-    write(case / "system" / "blockMeshDict", "dictionary", "blockMeshDict", f"""
-vertices ((0 0 0) ({w} 0 0) ({w} {h} 0) (0 {h} 0) (0 0 {w}) ({w} 0 {w}) ({w} {h} {w}) (0 {h} {w}));
-blocks (hex (0 1 2 3 4 5 6 7) ({CELLS[0]} {CELLS[1]} {CELLS[2]}) simpleGrading (1 1 1));
-boundary
-(
-{patches}
-    inlet {{ type patch; faces ((0 1 5 4)); }}
-    outlet {{ type patch; faces ((3 7 6 2)); }}
-);
-""")
     write(case / "system" / "controlDict", "dictionary", "controlDict", f"""
 application sediFoamRs; startFrom startTime; startTime 0; stopAt endTime; endTime {END!r}; deltaT 1e-4;
 writeControl timeStep; writeInterval 100; writePrecision 14; runTimeModifiable false;

@@ -7,7 +7,7 @@ import re
 import numpy as np
 import pytest
 
-from channel import write
+from channel import column_mesh, write
 from conftest import TOP, run
 
 D, RHO_P, RHO_F, NU, G = 2e-4, 2650.0, 1000.0, 1e-6, 9.81
@@ -20,19 +20,7 @@ U_IN, DT, DT_DEM, END = 3e-3, 1e-4, 2e-6, 0.2
 def sedifoam_case(case):
     """The bed as a SediFoam user has it."""
     w, h = WIDTH, HEIGHT
-    faces = {"x": ("(0 4 7 3)", "(1 2 6 5)"), "z": ("(0 3 2 1)", "(4 5 6 7)")}
-    patches = "\n".join(f"    {a}{k} {{ type cyclic; neighbourPatch {a}{1 - k}; faces ({faces[a][k]}); }}"
-                        for a in "xz" for k in (0, 1))
-    write(case / "constant" / "polyMesh" / "blockMeshDict", "dictionary", "blockMeshDict", f"""
-vertices ((0 0 0) ({w} 0 0) ({w} {h} 0) (0 {h} 0) (0 0 {w}) ({w} 0 {w}) ({w} {h} {w}) (0 {h} {w}));
-blocks (hex (0 1 2 3 4 5 6 7) ({CELLS[0]} {CELLS[1]} {CELLS[2]}) simpleGrading (1 1 1));
-boundary
-(
-{patches}
-    inlet {{ type patch; faces ((0 1 5 4)); }}
-    outlet {{ type patch; faces ((3 7 6 2)); }}
-);
-""")
+    column_mesh(case / "constant" / "polyMesh" / "blockMeshDict", w, h, CELLS)
     write(case / "system" / "controlDict", "dictionary", "controlDict", f"""
 application lammpsFoam; startFrom startTime; startTime 0; stopAt endTime; endTime {END!r}; deltaT {DT!r};
 writeControl timeStep; writeInterval 500; writePrecision 10; runTimeModifiable false;

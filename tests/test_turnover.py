@@ -11,7 +11,7 @@ import re
 import numpy as np
 import pytest
 
-from channel import write, write_numerics
+from channel import column_mesh, write, write_numerics
 from conftest import particle_table, reference_drag, run
 
 D_COARSE, D_FINE, RHO_P, RHO_F, NU, G = 4e-4, 1e-4, 2650.0, 1000.0, 1e-6, 9.81
@@ -23,19 +23,7 @@ POURED = 20
 
 def column_case(case, lammps_top):
     w, h = WIDTH, HEIGHT
-    faces = {"x": ("(0 4 7 3)", "(1 2 6 5)"), "y": ("(0 1 5 4)", "(3 7 6 2)")}
-    patches = "\n".join(f"    {a}{k} {{ type cyclic; neighbourPatch {a}{1 - k}; faces ({faces[a][k]}); }}"
-                        for a in "xy" for k in (0, 1))
-    write(case / "system" / "blockMeshDict", "dictionary", "blockMeshDict", f"""
-vertices ((0 0 0) ({w} 0 0) ({w} {w} 0) (0 {w} 0) (0 0 {h}) ({w} 0 {h}) ({w} {w} {h}) (0 {w} {h}));
-blocks (hex (0 1 2 3 4 5 6 7) ({CELLS[0]} {CELLS[1]} {CELLS[2]}) simpleGrading (1 1 1));
-boundary
-(
-{patches}
-    inlet {{ type patch; faces ((0 3 2 1)); }}
-    outlet {{ type patch; faces ((4 5 6 7)); }}
-);
-""")
+    column_mesh(case / "system" / "blockMeshDict", w, h, CELLS, up="z")
     write(case / "system" / "controlDict", "dictionary", "controlDict", f"""
 application sediFoamRs; startFrom startTime; startTime 0; stopAt endTime; endTime {END!r}; deltaT {DT!r};
 writeControl timeStep; writeInterval 400; writePrecision 14; runTimeModifiable false;
