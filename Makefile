@@ -20,7 +20,9 @@ FOAM_LIB   := $(BUILD)/lib/libsediFoamRs.so
 HEADER     := $(BUILD)/include/sedibridge.h
 
 .PHONY: all bridge clean
-all: $(SOLVER) $(FOAM_LIB) $(FIX_LIB) $(BUILD)/bin/sedi-lammps $(BUILD)/bin/sedi-post
+MPI_COUNTS := $(BUILD)/lib/libsedi_mpi_counts.so
+PINGPONG   := $(BUILD)/bin/sedi-mpi-pingpong
+all: $(SOLVER) $(FOAM_LIB) $(FIX_LIB) $(BUILD)/bin/sedi-lammps $(BUILD)/bin/sedi-post $(MPI_COUNTS) $(PINGPONG)
 
 # cargo decides itself whether anything is out of date; copy only what changed, into a new file renamed over the
 # old one, so that a run using the old library or binary keeps it (copying over it in place crashes that run).
@@ -42,6 +44,15 @@ $(FIX_LIB): $(FIX_SRC) lammps-fix/fix_fluid_drag.h $(HEADER)
 	  $(MPI_CFLAGS) -I/usr/include/lammps -I$(LMP_INC) -I$(BUILD)/include -Ilammps-fix \
 	  $(FIX_SRC) -o $@ \
 	  -llammps
+
+# ---- scripts/bench-model's tools: the MPI call counter it preloads into a run's ranks, and the ping-pong -----
+$(MPI_COUNTS): tools/mpi-counts.c
+	@mkdir -p $(dir $@)
+	mpicc -O2 -fPIC -shared -Wall -Wextra $< -o $@.new && mv -f $@.new $@
+
+$(PINGPONG): tools/mpi-pingpong.c
+	@mkdir -p $(dir $@)
+	mpicc -O2 -Wall -Wextra $< -o $@.new && mv -f $@.new $@
 
 # ---- the solver ---------------------------------------------------------------------------------------------
 FOAM_LIBS_INC := OpenFOAM OSspecific_POSIX finiteVolume meshTools sampling fvOptions \
