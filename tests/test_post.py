@@ -8,6 +8,7 @@ errors on bad input."""
 import json
 import math
 import os
+import re
 import shutil
 import subprocess
 
@@ -287,13 +288,13 @@ def test_densities_of_the_poured_bed_and_their_plots(poured):
 
 
 def synthetic_run(path, period=2.0, samples=40, periods=2.25, u0=0.3, u1=1.2, bed=7, cells_y=20, dy=1e-3,
-                  times=None, offset=lambda t: 0.0, eps=None, grain_factor=1.0, lx=None, lz=None):
+                  times=None, offset=lambda t: 0.0, eps=None, grain_factor=1.0, lx=None, lz=None, shape=None):
     """A snapshot file of a 'run' whose flux is known: eps_s = 0.5 in the lowest `bed` layers and 0 above (or the
     layer profile `eps`), the streamwise fluid velocity u(t) = u0 + u1 sin(2 pi t / T) + offset(t) everywhere and
     the solid velocity grain_factor u(t), on a mesh of 2 x cells_y x 2 cells over a box lx x cells_y dy x lz
     (default 2 dy wide); one grain (d = dy) per layer of the bed, each moving at the solid velocity. So
     q_sf(t) = 0.5 u(t) bed dy and the net rate 0.5 u0 bed dy. Snapshots at `times`, default every T / samples
-    from 0 over `periods` periods."""
+    from 0 over `periods` periods. With `shape` (a factor per layer), the fluid velocity is u(t) shape(y)."""
     nx = nz = 2
     lx, lz = lx or nx * dy, lz or nz * dy
     ys = (np.arange(cells_y) + 0.5) * dy
@@ -330,8 +331,10 @@ def synthetic_run(path, period=2.0, samples=40, periods=2.25, u0=0.3, u1=1.2, be
             fl["eps_s"] = eps[np.searchsorted(ys, centre[:, 1])]
             u = np.zeros((n, 3))
             u[:, 0] = u_t
-            fl["U"] = u
             fl["Us"] = grain_factor * u
+            if shape is not None:
+                u[:, 0] *= np.asarray(shape)[np.searchsorted(ys, centre[:, 1])]
+            fl["U"] = u
             fl["p"] = np.zeros(n)
     return np.asarray(times)
 
@@ -439,8 +442,10 @@ def test_validate_reports_a_restarted_run_from_its_snapshot_files(poured, tmp_pa
     step = T / samples
     for start, first, last in [("0", 1, 45), ("11.25", 45, 80)]:
         (case / "postProcessing" / "snapshots" / start).mkdir(parents=True)
+        # the fluid velocity grows from the bed's top to the lid (no overshoot): a layer that fills the column
         synthetic_run(case / "postProcessing" / "snapshots" / start / "snapshots.h5", period=T, bed=16, cells_y=40,
-                      times=np.arange(first, last + 1) * step, offset=level, lx=lx, lz=lz)
+                      times=np.arange(first, last + 1) * step, offset=level, lx=lx, lz=lz,
+                      shape=1 + 0.5 * np.clip(np.arange(40) - 15, 0, None) / 40)
         # a second of fluid and half a second of DEM per write interval, from the start's first write on
         timing = case / "postProcessing" / "timing" / start / "timing.dat"
         timing.parent.mkdir(parents=True)
@@ -482,8 +487,9 @@ def test_validate_reports_a_restarted_run_from_its_snapshot_files(poured, tmp_pa
     assert 0.55 < summary["voronoi_peak"] < 0.68 and 4 <= summary["cn_peak"] <= 6
     assert summary["contact_force_peak_log"] > 0
     assert summary["crest_bed_shear_pa"] is not None and summary["bed_shear_phase_lead_deg"] is not None
-    # the synthetic velocity has no overshoot above the lid's value: no boundary-layer height, and the report says why
-    assert summary["bl_height_mm"] is None and "overshoot" in summary["null_reasons"]["bl_height_mm"]
+    # the synthetic velocity grows to the lid: its first maximum going up is the lid's cell (39.5 mm), above y0
+    y0 = float(re.search(r"initial bed top y0 = ([0-9.]+) mm", (report / "report.md").read_text()).group(1))
+    assert summary["bl_height_at_lid"] is True and abs(summary["bl_height_mm"] - (39.5 - y0)) < 1e-3
     assert abs(summary["wall_s_per_period"] - 1.5 * samples) < 1e-9 and abs(summary["wall_split"]["cfd"] - 2 / 3) < 1e-9
     text = (report / "report.md").read_text()
     assert "| net transport rate | 53 mm^2/s | 56 mm^2/s | 16400.0 mm^2/s" in text

@@ -17,7 +17,8 @@ summary.json holds, in the units its keys name (null where the run cannot give a
                                                     the run of the bed held still, from OUT/held-still.json
   crest_bed_shear_pa                                the peak of the phase-averaged bed shear stress (wave_bl)
   bed_shear_phase_lead_deg                          its first harmonic's lead over u1 sin(wt) (whole periods)
-  bl_height_mm                                      the first maximum of U_f,x at t/T = 0.25 above the bed top
+  bl_height_mm, bl_height_at_lid                    the first maximum of U_f,x at t/T = 0.25 above the bed top,
+                                                    going up; at_lid true when it is the lid's (no overshoot)
   voronoi_peak, cn_peak                             peaks of the interior mobile grains' densities at phase 0
                                                     (Voronoi bins of 0.005)
   contact_force_peak_log                            F_n / m g at the peak of the per-contact density on log10
@@ -180,12 +181,18 @@ def boundary_layer(post, basis, y0, give, values, reasons):
     ph_u, u_avg = basis.average(times, u)
     near = int(np.argmin(np.abs(ph_u - 0.25)))
     if len(ph_u) and abs(ph_u[near] - 0.25) <= 0.5 / basis.bins + 1e-9:
-        height = wave_bl.bl_height(y, u_avg[near], y0)
-        if height is None:
-            give("bl_height_mm", None, "the velocity at t/T = 0.25 has no maximum above the lid's (no overshoot: "
-                 "the layer fills the column)")
-        else:
+        profile = u_avg[near]
+        height = wave_bl.bl_height(y, profile, y0)
+        if height is not None:
             give("bl_height_mm", 1e3 * height)
+            values["bl_height_at_lid"] = False
+        elif len(profile) > 1 and np.argmax(profile) == len(profile) - 1 and profile[-1] > profile[-2]:
+            # going up from the bed, u grows to the lid: the first maximum is the lid's, the layer fills the column
+            give("bl_height_mm", 1e3 * (y[-1] - y0))
+            values["bl_height_at_lid"] = True
+        else:
+            give("bl_height_mm", None, "the velocity at t/T = 0.25 has no maximum above the lid's (no overshoot) "
+                 "and does not grow to the lid")
     else:
         give("bl_height_mm", None, f"no snapshot at t/T = 0.25 in {basis.text}")
     lines = ["## Wave boundary layer", "",
@@ -197,6 +204,8 @@ def boundary_layer(post, basis, y0, give, values, reasons):
                        ("bl_height_mm", "first maximum of U_f,x at t/T = 0.25 above the bed top (mm)")]:
         v = values[key]
         shown = (f"{v:.2f}" + (f" at t/T = {crest_phase:.3f}" if key == "crest_bed_shear_pa" else "")
+                 + (" (the lid's cell: u grows all the way up, no overshoot below the lid; the layer fills the "
+                    "column)" if key == "bl_height_mm" and values.get("bl_height_at_lid") else "")
                  if v is not None else f"not available: {reasons[key]}")
         lines.append(f"| {label} | {GATES[key]} | {shown} |")
     lines += [""]
