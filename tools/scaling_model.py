@@ -43,7 +43,7 @@ BRIDGE_STEP_PARTS = ("routing", "location", "averaging", "closures", "fix_exchan
 # rank gets when all ranks of a node exchange at once (a 100 Gb/s link shared by 12 ranks), and cores as fast as
 # this machine's.
 CLUSTER = {"latency_s": 2e-6, "bandwidth_B_s": 1.0e9}
-PREDICT_RANKS = (64, 512)
+PREDICT_RANKS = (64, 128, 512)
 PERIOD_S = 5.0
 # Bytes the snapshot gathers to rank 0 per grain at a write time (the grains, their contacts and the cells;
 # README's scaling table: 51.7 MB from the rank holding half of Case 1's 256,000 grains), and write times per
@@ -211,14 +211,19 @@ def model_stage(a):
                 px, pz, imbalance = best_decomposition(nx, nz, p)
                 cp = scaled_counts(counts[case]["per_ranks"]["8"]["all"], nx, ny, nz, px, pz)
                 comm = communication(cp, p, CLUSTER)
-                step = imbalance * compute1 / p + sum(comm.values())
+                compute = imbalance * compute1 / p
+                step = compute + sum(comm.values())
+                # the compute as slow as this machine's 2 ranks were against the model (their shared memory
+                # bandwidth, the waits): the same loss on every rank
+                slow_step = compute / min(1.0, entry["model_2_over_measured"]) + sum(comm.values())
                 steps = PERIOD_S / geo["cfd_step_s"]
                 writes = WRITES_PER_PERIOD * SNAPSHOT_B_PER_GRAIN * geo["grains"] / CLUSTER["bandwidth_B_s"]
                 per_period.append({
                     "ranks": p, "split": [px, 1, pz], "imbalance": imbalance,
-                    "compute_s_per_step": imbalance * compute1 / p, "communication_s_per_step": comm,
-                    "step_s": step, "snapshot_gathers_s_per_period": writes,
+                    "compute_s_per_step": compute, "communication_s_per_step": comm,
+                    "step_s": step, "step_with_2_rank_loss_s": slow_step, "snapshot_gathers_s_per_period": writes,
                     "period_h": (step * steps + writes) / 3600,
+                    "period_with_2_rank_loss_h": (slow_step * steps + writes) / 3600,
                 })
             entry["prediction"] = per_period
         report["cases"][case] = entry
@@ -267,13 +272,19 @@ def markdown(report, counts, times, command):
     if "case1" in report["cases"] and "prediction" in report["cases"]["case1"]:
         out.append("\n## The full Case 1 on a cluster (predicted)\n")
         out.append("| cores | split (x y z) | imbalance | compute per step | communication per step | step | "
-                   "wall time per period |")
-        out.append("| --- | --- | --- | --- | --- | --- | --- |")
+                   "wall time per period | with the 2-rank runs' loss |")
+        out.append("| --- | --- | --- | --- | --- | --- | --- | --- |")
         for p in report["cases"]["case1"]["prediction"]:
             comm = sum(p["communication_s_per_step"].values())
             out.append(f"| {p['ranks']} | {' '.join(map(str, p['split']))} | {p['imbalance']:.2f} | "
                        f"{p['compute_s_per_step'] * 1e3:.0f} ms | {comm * 1e3:.1f} ms | {p['step_s'] * 1e3:.0f} ms | "
-                       f"{p['period_h']:.2f} h |")
+                       f"{p['period_h']:.2f} h | {p['period_with_2_rank_loss_h']:.2f} h |")
+        biggest = max(report["cases"]["case1"]["prediction"][-1]["communication_s_per_step"].items(),
+                      key=lambda kv: kv[1])
+        out.append(f"\nAt {PREDICT_RANKS[-1]} cores the largest communication term is {biggest[0]} "
+                   f"({biggest[1] * 1e3:.1f} ms per step). The last column divides the compute by the model's "
+                   "ratio on this machine's 2 ranks (what they lost beyond the model: shared memory bandwidth, waits "
+                   "at the collectives).")
         out.append(f"""
 Assumptions: cores as fast as this machine's (the 1-rank run's compute, divided over the ranks); the bed's
 columns split in blocks of whole columns in x and z, never in y (the grains lie in the bottom 7% of the height:
