@@ -157,7 +157,9 @@ def steps_text(c):
                  f"(1 - theta) grad(p) of the step's start and theta grad(p) of its end; the fluid's -eps_f grad(p) "
                  f"is the end's), whose bound in the model is {bound[c['theta']][0]:.2e} to "
                  f"{bound[c['theta']][1]:.2e} s: at {dt:g} s it ran 1,200 steps from t/T = 0.26 on steadily. Its "
-                 "effect on the transport at this step against half of it is issue 15's check, still to be run.")
+                 "effect on the transport against half this step is `scripts/check-steps`'s to measure (issue 15), "
+                 "not yet run: half of it must be a whole number of DEM steps, which 2e-6 s is not (62.5), so the "
+                 "check needs the DEM step at 2.5e-6 s (1/58 of a contact) or 1.25e-6 s.")
     else:
         text += (" The reduced Case 2 (DEM 5e-6 s) ran 300 steps at 5e-4 s steadily and diverged after about 35 at "
                  "7.5e-4 s, but at 2.5e-4 s it diverged under the wave's crest, at t/T = 0.19 (step 3,767), in the "

@@ -1,0 +1,125 @@
+#!/usr/bin/env python3
+"""Do a case's steps move its transport? (scripts/check-steps; issue 15, goal 2)
+
+    step-check.py --reference RUN --check RUN2 --at T0 [--periods N] [--period 5] [--bed bed.h5] --out DIR
+                  [--command TEXT] [--steps TEXT]
+
+RUN is a run of the case at its own steps; RUN2 the same case continued from RUN's write at T0 at other steps (a
+CFD step divided by a factor). For each of the N periods from T0 on, and both runs, the period's mean of q_sf (Eq. 9,
+by sedi-post transport: the rectangle rule on the snapshots t_start < t <= t_end) and its peak; RUN2 passes where
+each differs from RUN's by at most max(5% of RUN's, 2 standard errors), the standard errors those of RUN's own
+measured periods (after its spin-up; period to period, std / sqrt(n)). Writes DIR/step-check.md and
+DIR/step-check.json, and exits 1 when a figure falls outside.
+"""
+import argparse
+import json
+import math
+import os
+import subprocess
+import sys
+import tempfile
+
+import numpy as np
+
+TOLERANCE = 0.05
+
+
+def transport(run, period, bed, out):
+    """sedi-post transport of a run folder: (t, q_sf) and the summary's lines."""
+    cmd = ["sedi-post", "transport", run, "--period", str(period), "--out", out]
+    if bed:
+        cmd += ["--bed", bed]
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+    path = os.path.join(out, "transport.dat")
+    names = [line for line in open(path) if line.startswith("# t ")][0][2:].split()
+    table = np.loadtxt(path, ndmin=2)
+    summary = dict(line.rstrip("\n").split(" ", 1) for line in open(os.path.join(out, "transport_summary.txt")))
+    return table[:, names.index("t")], table[:, names.index("q_sf")], summary
+
+
+def window(t, q, start, period):
+    """The samples of the period (start, start + period]."""
+    keep = (t > start + 1e-9 * period) & (t <= start + period + 1e-9 * period)
+    return q[keep]
+
+
+def period_figures(t, q, start, period):
+    """(mean, peak, samples) of q_sf over the period from `start`, m^2/s."""
+    w = window(t, q, start, period)
+    if len(w) == 0:
+        return None
+    return float(w.mean()), float(w.max()), int(len(w))
+
+
+def standard_errors(t, q, summary, period):
+    """The standard errors (mean, peak) over the reference's measured periods, and how many there are."""
+    spinup = int(summary["spinup_periods"].split()[0]) if summary["spinup_periods"].split()[0] != "none" else None
+    whole = int(summary["whole_periods"])
+    if spinup is None or whole - spinup < 2:
+        return None, None, max(0, whole - (spinup or whole))
+    figs = [period_figures(t, q, k * period, period) for k in range(spinup, whole)]
+    means, peaks = np.array([f[0] for f in figs]), np.array([f[1] for f in figs])
+    n = len(figs)
+    return float(means.std(ddof=1) / math.sqrt(n)), float(peaks.std(ddof=1) / math.sqrt(n)), n
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--reference", required=True)
+    p.add_argument("--check", required=True)
+    p.add_argument("--at", type=float, required=True, help="T0 (s), where the check run starts from the reference")
+    p.add_argument("--periods", type=int, default=1)
+    p.add_argument("--period", type=float, default=5.0)
+    p.add_argument("--bed", default=None, help="the poured bed (bed.h5), for y0; default the reference's")
+    p.add_argument("--out", required=True)
+    p.add_argument("--command", default="scripts/check-steps")
+    p.add_argument("--steps", default="", help="the two runs' steps, for the report")
+    a = p.parse_args()
+    bed = a.bed or (os.path.join(a.reference, "bed.h5") if os.path.exists(os.path.join(a.reference, "bed.h5")) else None)
+    with tempfile.TemporaryDirectory() as tmp:
+        tr, qr, sr = transport(a.reference, a.period, bed, os.path.join(tmp, "reference"))
+        tc, qc, _ = transport(a.check, a.period, bed, os.path.join(tmp, "check"))
+    se_mean, se_peak, n_se = standard_errors(tr, qr, sr, a.period)
+    rows, passed = [], True
+    for k in range(a.periods):
+        start = a.at + k * a.period
+        ref, chk = period_figures(tr, qr, start, a.period), period_figures(tc, qc, start, a.period)
+        if ref is None or chk is None or ref[2] != chk[2]:
+            sys.exit(f"step-check: the period from t = {start:g} s is not covered alike by both runs "
+                     f"(samples: reference {ref and ref[2]}, check {chk and chk[2]})")
+        for what, i, se in (("mean", 0, se_mean), ("peak", 1, se_peak)):
+            allowed = max(TOLERANCE * abs(ref[i]), 2 * se if se is not None else 0.0)
+            ok = abs(chk[i] - ref[i]) <= allowed
+            passed &= ok
+            rows.append({"period_start_s": start, "figure": what, "reference_mm2_s": ref[i] * 1e6,
+                         "check_mm2_s": chk[i] * 1e6, "difference_mm2_s": (chk[i] - ref[i]) * 1e6,
+                         "allowed_mm2_s": allowed * 1e6, "passed": bool(ok), "samples": ref[2]})
+    result = {"reference": os.path.abspath(a.reference), "check": os.path.abspath(a.check), "at_s": a.at,
+              "periods": a.periods, "steps": a.steps, "tolerance": TOLERANCE,
+              "standard_error_mean_mm2_s": se_mean and se_mean * 1e6,
+              "standard_error_peak_mm2_s": se_peak and se_peak * 1e6, "standard_error_periods": n_se,
+              "rows": rows, "passed": bool(passed)}
+    os.makedirs(a.out, exist_ok=True)
+    with open(os.path.join(a.out, "step-check.json"), "w") as f:
+        json.dump(result, f, indent=1)
+    se_text = (f"the reference's {n_se} measured periods give standard errors of {se_mean * 1e6:.2f} mm^2/s (mean) "
+               f"and {se_peak * 1e6:.2f} mm^2/s (peak)" if se_mean is not None else
+               f"the reference has {n_se} measured period(s), too few for a standard error: 5% alone")
+    lines = [f"# Do the steps move the transport?\n\nWritten by `tools/step-check.py`; rerun: `{a.command}`.\n",
+             f"{a.steps} The check run continues the reference from its write at t = {a.at:g} s; q_sf by Eq. 9 "
+             f"(sedi-post transport), each period's mean and peak; allowed: max(5% of the reference's, 2 standard "
+             f"errors), where {se_text}.\n",
+             "| period from (s) | figure | reference (mm^2/s) | check (mm^2/s) | difference | allowed | passed |",
+             "| --- | --- | --- | --- | --- | --- | --- |"]
+    for r in rows:
+        lines.append(f"| {r['period_start_s']:g} | {r['figure']} | {r['reference_mm2_s']:.2f} | {r['check_mm2_s']:.2f} "
+                     f"| {r['difference_mm2_s']:+.2f} | {r['allowed_mm2_s']:.2f} | {'yes' if r['passed'] else 'no'} |")
+    lines.append(f"\n{'Passed' if passed else 'Failed'}.\n")
+    with open(os.path.join(a.out, "step-check.md"), "w") as f:
+        f.write("\n".join(lines))
+    print("\n".join(lines))
+    sys.exit(0 if passed else 1)
+
+
+if __name__ == "__main__":
+    main()
