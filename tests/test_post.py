@@ -572,13 +572,18 @@ def test_help_names_every_command(tmp_path):
     assert "--bandwidth" in out and "--cells" in out
 
 
-@pytest.mark.parametrize("shift, passed", [(0.05, True), (0.2, False)])
-def test_step_check_compares_a_period_against_the_run_and_its_standard_errors(tmp_path, shift, passed):
+@pytest.mark.parametrize("levels, shift, passed", [
+    ([4.0, 2.0, 2.02, 2.01], 0.05, True),  # the periods agree: 5% of the reference decides
+    ([4.0, 2.0, 2.02, 2.01], 0.2, False),
+    ([4.0, 2.0, 2.4, 2.2], 0.3, True),     # the periods scatter: 2 standard errors decide
+    ([4.0, 2.0, 2.4, 2.2], 0.7, False),
+])
+def test_step_check_compares_a_period_against_the_run_and_its_standard_errors(tmp_path, levels, shift, passed):
     """tools/step-check.py (scripts/check-steps -post-only): a reference run of 4 periods whose period means are
-    flux x a_k (spin-up 1, measured 2.0, 2.1, 2.05) and a check run continuing it from t = 10 s with the level of
-    period 3 raised by `shift`: the mean and the peak differ by flux x shift, allowed max(5% of the reference's,
-    2 standard errors of its measured periods); 0.05 passes, 0.2 fails (exit 1)."""
-    T, a, samples, flux = 5.0, [4.0, 2.0, 2.1, 2.05], 20, 0.5 * 7e-3
+    flux x a_k (spin-up 1, measured a_1..a_3) and a check run continuing it from t = 10 s with the level of period 3
+    raised by `shift`: the mean and the peak differ by flux x shift, allowed max(5% of the reference's, 2 standard
+    errors of the difference, sqrt(2) x the standard deviation over the measured periods)."""
+    T, a, samples, flux = 5.0, levels, 20, 0.5 * 7e-3
     step = T / samples
     level = lambda t: a[min(int(math.ceil(t / T - 1e-9)) - 1, 3)] - 0.3  # noqa: E731  (u0 = 0.3)
     ref, check = tmp_path / "reference", tmp_path / "check"
@@ -589,11 +594,15 @@ def test_step_check_compares_a_period_against_the_run_and_its_standard_errors(tm
     synthetic_run(check / "postProcessing" / "snapshots" / "10" / "snapshots.h5", period=T,
                   times=np.arange(2 * samples + 1, 3 * samples + 1) * step, offset=lambda t: level(t) + shift)
     code, out = run(["/usr/bin/python3", str(TOP / "tools" / "step-check.py"), "--reference", str(ref), "--check",
-                     str(check), "--at", "10", "--out", str(tmp_path / "report")], tmp_path, check=False)
+                     str(check), "--at", "10", "--spinup", "1", "--out", str(tmp_path / "report")], tmp_path,
+                    check=False)
     assert code == (0 if passed else 1), out
     result = json.loads((tmp_path / "report" / "step-check.json").read_text())
-    se = flux * np.std(a[1:], ddof=1) / math.sqrt(3)
-    assert result["standard_error_periods"] == 3 and abs(result["standard_error_mean_mm2_s"] / (se * 1e6) - 1) < 1e-9
+    # the peaks scatter as the means do (each period's curve is the same sine on its level)
+    se = flux * math.sqrt(2) * np.std(a[1:], ddof=1)
+    assert result["standard_error_periods"] == 3
+    assert abs(result["standard_error_mean_mm2_s"] / (se * 1e6) - 1) < 1e-9
+    assert abs(result["standard_error_peak_mm2_s"] / (se * 1e6) - 1) < 1e-9
     mean, peak = (r for r in result["rows"])
     peak_ref = flux * (a[2] + 1.2 * max(math.sin(2 * math.pi * k / samples) for k in range(samples)))
     assert abs(mean["reference_mm2_s"] / (flux * a[2] * 1e6) - 1) < 1e-9
@@ -602,3 +611,20 @@ def test_step_check_compares_a_period_against_the_run_and_its_standard_errors(tm
         assert abs(r["difference_mm2_s"] / (flux * shift * 1e6) - 1) < 1e-9
         assert abs(r["allowed_mm2_s"] / (max(0.05 * ref_value, 2 * se) * 1e6) - 1) < 1e-9
     assert result["passed"] is passed and (tmp_path / "report" / "step-check.md").read_text().count("| 10 |") == 2
+
+
+def test_step_check_refuses_periods_sampled_at_other_times(tmp_path):
+    """A check run whose snapshots fall half a write interval off the reference's is refused, not compared."""
+    T, samples = 5.0, 20
+    step = T / samples
+    ref, check = tmp_path / "reference", tmp_path / "check"
+    (ref / "postProcessing" / "snapshots" / "0").mkdir(parents=True)
+    (check / "postProcessing" / "snapshots" / "10").mkdir(parents=True)
+    synthetic_run(ref / "postProcessing" / "snapshots" / "0" / "snapshots.h5", period=T,
+                  times=np.arange(1, 4 * samples + 1) * step)
+    synthetic_run(check / "postProcessing" / "snapshots" / "10" / "snapshots.h5", period=T,
+                  times=(np.arange(2 * samples + 1, 3 * samples + 1) - 0.5) * step)
+    code, out = run(["/usr/bin/python3", str(TOP / "tools" / "step-check.py"), "--reference", str(ref), "--check",
+                     str(check), "--at", "10", "--spinup", "1", "--out", str(tmp_path / "report")], tmp_path,
+                    check=False)
+    assert code != 0 and "not sampled at the same times" in out

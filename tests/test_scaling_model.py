@@ -33,6 +33,7 @@ int main(int argc, char **argv)
     MPI_Alltoall(counts, 1, MPI_INT, rcounts, 1, MPI_INT, MPI_COMM_WORLD);
     int mine = counts[rank], from[2] = {mine, mine}, at[2] = {0, mine};   /* each rank gets counts[rank] from each */
     MPI_Alltoallv(all, counts, displs, MPI_DOUBLE, got, from, at, MPI_DOUBLE, MPI_COMM_WORLD);
+    MPI_Allgather(MPI_IN_PLACE, 0, MPI_DATATYPE_NULL, got, 2, MPI_DOUBLE, MPI_COMM_WORLD);
     MPI_Barrier(MPI_COMM_WORLD);
     MPI_Finalize();
     return 0;
@@ -50,10 +51,12 @@ def test_the_counter_counts_each_call_and_its_bytes(tmp_path):
         c = scaling_model.read_counts(tmp_path / f"counts.{rank}")
         # 3 messages of 10 doubles and one of 4 ints; 2 allreduces of a double; all-to-alls of 2 doubles and of one
         # int to each rank, of which the other rank's share leaves; an all-to-all-v of 3 doubles for rank 0 and 5
-        # for rank 1, of which the other's leave; a barrier
+        # for rank 1, of which the other's leave; an all-gather in place of 2 doubles a rank (its receive count
+        # stands for the send one); a barrier
         assert c == {"p2p_messages": 4, "p2p_bytes": 3 * 80 + 16, "allreduce_calls": 2, "allreduce_bytes": 16,
                      "alltoall_calls": 2, "alltoall_bytes": 16 + 4, "alltoallv_calls": 1,
-                     "alltoallv_bytes": 8 * (5 if rank == 0 else 3), "barrier_calls": 1, "barrier_bytes": 0}
+                     "alltoallv_bytes": 8 * (5 if rank == 0 else 3), "allgather_calls": 1, "allgather_bytes": 16,
+                     "barrier_calls": 1, "barrier_bytes": 0}
 
 
 @pytest.mark.parametrize("ranks, split, imbalance", [

@@ -4,8 +4,10 @@
    Preloaded into the ranks of a run (mpirun -x LD_PRELOAD=build/lib/libsedi_mpi_counts.so -x SEDI_MPI_COUNTS=DIR),
    it wraps the point-to-point sends and the collectives through MPI's profiling interface (PMPI_*) and, at
    MPI_Finalize, writes DIR/counts.<rank>: the messages and bytes this rank sent point to point, and for each kind
-   of collective its calls and the bytes this rank gave it (count x type size of its send buffer; of an
-   all-to-all, the shares for the other ranks only). It counts the
+   of collective its calls and the bytes this rank gave it (count x type size of its send buffer, or of its
+   receive buffer where MPI_IN_PLACE stands for it; of an all-to-all, the shares for the other ranks only; a
+   broadcast's bytes on every rank). Calls without a wrapper here go uncounted: persistent requests (MPI_Send_init,
+   MPI_Start), MPI_Alltoallw, one-sided and neighbourhood calls. It counts the
    calls of OpenFOAM, LAMMPS and the bridge alike (the bridge's own are in its traffic file as well); the
    difference of two runs of different lengths gives the counts per step without the set-up's. Nothing is timed:
    the counts hold whatever else shares the cores. */
@@ -15,10 +17,12 @@
 #include <stdlib.h>
 
 enum { ALLREDUCE, REDUCE, BCAST, ALLTOALL, ALLTOALLV, ALLGATHER, ALLGATHERV, GATHER, GATHERV, SCATTER, SCATTERV,
-       BARRIER, SCAN, EXSCAN, REDUCE_SCATTER, IALLREDUCE, IALLTOALL, IALLTOALLV, IBCAST, IBARRIER, KINDS };
+       BARRIER, SCAN, EXSCAN, REDUCE_SCATTER, REDUCE_SCATTER_BLOCK, IALLREDUCE, IREDUCE, IALLTOALL, IALLTOALLV,
+       IALLGATHER, IALLGATHERV, IGATHER, IGATHERV, ISCATTER, ISCATTERV, IBCAST, IBARRIER, KINDS };
 static const char *kind_names[KINDS] = {
     "allreduce", "reduce", "bcast", "alltoall", "alltoallv", "allgather", "allgatherv", "gather", "gatherv",
-    "scatter", "scatterv", "barrier", "scan", "exscan", "reduce_scatter", "iallreduce", "ialltoall", "ialltoallv",
+    "scatter", "scatterv", "barrier", "scan", "exscan", "reduce_scatter", "reduce_scatter_block", "iallreduce",
+    "ireduce", "ialltoall", "ialltoallv", "iallgather", "iallgatherv", "igather", "igatherv", "iscatter", "iscatterv",
     "ibcast", "ibarrier"};
 
 static long long p2p_messages, p2p_bytes;
@@ -32,11 +36,19 @@ static long long size_of(int count, MPI_Datatype type)
 }
 
 static void sent(int count, MPI_Datatype type) { p2p_messages++; p2p_bytes += size_of(count, type); }
+
+/* a collective's own share: its send buffer's count and type, or with MPI_IN_PLACE the receive ones */
+static long long share(const void *sb, int sc, MPI_Datatype st, int rc, MPI_Datatype rt)
+{
+    return sb == MPI_IN_PLACE ? size_of(rc, rt) : size_of(sc, st);
+}
 static void collective(int kind, long long n) { calls[kind]++; bytes[kind] += n; }
 
-/* the bytes a rank gives an all-to-all-v for the other ranks (its own share stays in its memory) */
+/* the bytes a rank gives an all-to-all-v for the other ranks (its own share stays in its memory); with MPI_IN_PLACE
+   the receive counts and type stand for the send ones */
 static long long sum_counts(const int counts[], MPI_Comm comm, MPI_Datatype type)
 {
+    if (!counts) return 0;
     int n = 0, me = 0;
     long long total = 0;
     PMPI_Comm_size(comm, &n);
@@ -82,25 +94,31 @@ int MPI_Reduce(const void *sb, void *rb, int c, MPI_Datatype t, MPI_Op op, int r
 int MPI_Bcast(void *b, int c, MPI_Datatype t, int root, MPI_Comm comm)
 { collective(BCAST, size_of(c, t)); return PMPI_Bcast(b, c, t, root, comm); }
 int MPI_Alltoall(const void *sb, int sc, MPI_Datatype st, void *rb, int rc, MPI_Datatype rt, MPI_Comm comm)
-{ collective(ALLTOALL, others_share(sc, st, comm)); return PMPI_Alltoall(sb, sc, st, rb, rc, rt, comm); }
+{
+    collective(ALLTOALL, sb == MPI_IN_PLACE ? others_share(rc, rt, comm) : others_share(sc, st, comm));
+    return PMPI_Alltoall(sb, sc, st, rb, rc, rt, comm);
+}
 int MPI_Alltoallv(const void *sb, const int sc[], const int sd[], MPI_Datatype st, void *rb, const int rc[],
                   const int rd[], MPI_Datatype rt, MPI_Comm comm)
-{ collective(ALLTOALLV, sum_counts(sc, comm, st)); return PMPI_Alltoallv(sb, sc, sd, st, rb, rc, rd, rt, comm); }
+{
+    collective(ALLTOALLV, sb == MPI_IN_PLACE ? sum_counts(rc, comm, rt) : sum_counts(sc, comm, st));
+    return PMPI_Alltoallv(sb, sc, sd, st, rb, rc, rd, rt, comm);
+}
 int MPI_Allgather(const void *sb, int sc, MPI_Datatype st, void *rb, int rc, MPI_Datatype rt, MPI_Comm comm)
-{ collective(ALLGATHER, size_of(sc, st)); return PMPI_Allgather(sb, sc, st, rb, rc, rt, comm); }
+{ collective(ALLGATHER, share(sb, sc, st, rc, rt)); return PMPI_Allgather(sb, sc, st, rb, rc, rt, comm); }
 int MPI_Allgatherv(const void *sb, int sc, MPI_Datatype st, void *rb, const int rc[], const int rd[],
                    MPI_Datatype rt, MPI_Comm comm)
-{ collective(ALLGATHERV, size_of(sc, st)); return PMPI_Allgatherv(sb, sc, st, rb, rc, rd, rt, comm); }
+{ collective(ALLGATHERV, sb == MPI_IN_PLACE ? 0 : size_of(sc, st)); return PMPI_Allgatherv(sb, sc, st, rb, rc, rd, rt, comm); }
 int MPI_Gather(const void *sb, int sc, MPI_Datatype st, void *rb, int rc, MPI_Datatype rt, int root, MPI_Comm comm)
-{ collective(GATHER, size_of(sc, st)); return PMPI_Gather(sb, sc, st, rb, rc, rt, root, comm); }
+{ collective(GATHER, share(sb, sc, st, rc, rt)); return PMPI_Gather(sb, sc, st, rb, rc, rt, root, comm); }
 int MPI_Gatherv(const void *sb, int sc, MPI_Datatype st, void *rb, const int rc[], const int rd[], MPI_Datatype rt,
                 int root, MPI_Comm comm)
-{ collective(GATHERV, size_of(sc, st)); return PMPI_Gatherv(sb, sc, st, rb, rc, rd, rt, root, comm); }
+{ collective(GATHERV, sb == MPI_IN_PLACE ? 0 : size_of(sc, st)); return PMPI_Gatherv(sb, sc, st, rb, rc, rd, rt, root, comm); }
 int MPI_Scatter(const void *sb, int sc, MPI_Datatype st, void *rb, int rc, MPI_Datatype rt, int root, MPI_Comm comm)
-{ collective(SCATTER, size_of(rc, rt)); return PMPI_Scatter(sb, sc, st, rb, rc, rt, root, comm); }
+{ collective(SCATTER, rb == MPI_IN_PLACE ? size_of(sc, st) : size_of(rc, rt)); return PMPI_Scatter(sb, sc, st, rb, rc, rt, root, comm); }
 int MPI_Scatterv(const void *sb, const int sc[], const int sd[], MPI_Datatype st, void *rb, int rc, MPI_Datatype rt,
                  int root, MPI_Comm comm)
-{ collective(SCATTERV, size_of(rc, rt)); return PMPI_Scatterv(sb, sc, sd, st, rb, rc, rt, root, comm); }
+{ collective(SCATTERV, rb == MPI_IN_PLACE ? 0 : size_of(rc, rt)); return PMPI_Scatterv(sb, sc, sd, st, rb, rc, rt, root, comm); }
 int MPI_Barrier(MPI_Comm comm) { collective(BARRIER, 0); return PMPI_Barrier(comm); }
 int MPI_Scan(const void *sb, void *rb, int c, MPI_Datatype t, MPI_Op op, MPI_Comm comm)
 { collective(SCAN, size_of(c, t)); return PMPI_Scan(sb, rb, c, t, op, comm); }
@@ -112,13 +130,59 @@ int MPI_Iallreduce(const void *sb, void *rb, int c, MPI_Datatype t, MPI_Op op, M
 { collective(IALLREDUCE, size_of(c, t)); return PMPI_Iallreduce(sb, rb, c, t, op, comm, r); }
 int MPI_Ialltoall(const void *sb, int sc, MPI_Datatype st, void *rb, int rc, MPI_Datatype rt, MPI_Comm comm,
                   MPI_Request *r)
-{ collective(IALLTOALL, others_share(sc, st, comm)); return PMPI_Ialltoall(sb, sc, st, rb, rc, rt, comm, r); }
+{
+    collective(IALLTOALL, sb == MPI_IN_PLACE ? others_share(rc, rt, comm) : others_share(sc, st, comm));
+    return PMPI_Ialltoall(sb, sc, st, rb, rc, rt, comm, r);
+}
 int MPI_Ialltoallv(const void *sb, const int sc[], const int sd[], MPI_Datatype st, void *rb, const int rc[],
                    const int rd[], MPI_Datatype rt, MPI_Comm comm, MPI_Request *r)
-{ collective(IALLTOALLV, sum_counts(sc, comm, st)); return PMPI_Ialltoallv(sb, sc, sd, st, rb, rc, rd, rt, comm, r); }
+{
+    collective(IALLTOALLV, sb == MPI_IN_PLACE ? sum_counts(rc, comm, rt) : sum_counts(sc, comm, st));
+    return PMPI_Ialltoallv(sb, sc, sd, st, rb, rc, rd, rt, comm, r);
+}
 int MPI_Ibcast(void *b, int c, MPI_Datatype t, int root, MPI_Comm comm, MPI_Request *r)
 { collective(IBCAST, size_of(c, t)); return PMPI_Ibcast(b, c, t, root, comm, r); }
 int MPI_Ibarrier(MPI_Comm comm, MPI_Request *r) { collective(IBARRIER, 0); return PMPI_Ibarrier(comm, r); }
+int MPI_Reduce_scatter_block(const void *sb, void *rb, int rc, MPI_Datatype t, MPI_Op op, MPI_Comm comm)
+{
+    int n = 0;
+    PMPI_Comm_size(comm, &n);
+    collective(REDUCE_SCATTER_BLOCK, size_of(rc, t) * (n - 1));
+    return PMPI_Reduce_scatter_block(sb, rb, rc, t, op, comm);
+}
+int MPI_Ireduce(const void *sb, void *rb, int c, MPI_Datatype t, MPI_Op op, int root, MPI_Comm comm, MPI_Request *r)
+{ collective(IREDUCE, size_of(c, t)); return PMPI_Ireduce(sb, rb, c, t, op, root, comm, r); }
+int MPI_Iallgather(const void *sb, int sc, MPI_Datatype st, void *rb, int rc, MPI_Datatype rt, MPI_Comm comm,
+                   MPI_Request *r)
+{ collective(IALLGATHER, share(sb, sc, st, rc, rt)); return PMPI_Iallgather(sb, sc, st, rb, rc, rt, comm, r); }
+int MPI_Iallgatherv(const void *sb, int sc, MPI_Datatype st, void *rb, const int rc[], const int rd[],
+                    MPI_Datatype rt, MPI_Comm comm, MPI_Request *r)
+{
+    collective(IALLGATHERV, sb == MPI_IN_PLACE ? 0 : size_of(sc, st));
+    return PMPI_Iallgatherv(sb, sc, st, rb, rc, rd, rt, comm, r);
+}
+int MPI_Igather(const void *sb, int sc, MPI_Datatype st, void *rb, int rc, MPI_Datatype rt, int root, MPI_Comm comm,
+                MPI_Request *r)
+{ collective(IGATHER, share(sb, sc, st, rc, rt)); return PMPI_Igather(sb, sc, st, rb, rc, rt, root, comm, r); }
+int MPI_Igatherv(const void *sb, int sc, MPI_Datatype st, void *rb, const int rc[], const int rd[], MPI_Datatype rt,
+                 int root, MPI_Comm comm, MPI_Request *r)
+{
+    collective(IGATHERV, sb == MPI_IN_PLACE ? 0 : size_of(sc, st));
+    return PMPI_Igatherv(sb, sc, st, rb, rc, rd, rt, root, comm, r);
+}
+int MPI_Iscatter(const void *sb, int sc, MPI_Datatype st, void *rb, int rc, MPI_Datatype rt, int root, MPI_Comm comm,
+                 MPI_Request *r)
+{
+    collective(ISCATTER, rb == MPI_IN_PLACE ? size_of(sc, st) : size_of(rc, rt));
+    return PMPI_Iscatter(sb, sc, st, rb, rc, rt, root, comm, r);
+}
+int MPI_Iscatterv(const void *sb, const int sc[], const int sd[], MPI_Datatype st, void *rb, int rc, MPI_Datatype rt,
+                  int root, MPI_Comm comm, MPI_Request *r)
+{
+    collective(ISCATTERV, rb == MPI_IN_PLACE ? 0 : size_of(rc, rt));
+    return PMPI_Iscatterv(sb, sc, sd, st, rb, rc, rt, root, comm, r);
+}
+
 int MPI_Finalize(void)
 {
     const char *dir = getenv("SEDI_MPI_COUNTS");

@@ -6,9 +6,9 @@
     scaling_model.py model  --dir DIR [--command TEXT]
 
 `counts` reads the MPI call counts (tools/mpi-counts.c) of the runs of WARM and WARM + STEPS CFD steps on 2, 4 and
-8 ranks and keeps, per rank count, their difference per CFD step for the rank that sent the most, with the
+8 ranks and keeps, per rank count, their difference per CFD step, each count the largest over the ranks, with the
 bridge's own share from its traffic file; `times` keeps the parts' wall seconds per CFD step of the 1- and 2-rank
-runs (the bridge's timing file, after the warm-up) and the ping-pong's latency and bandwidth; `model` writes
+runs (the bridge's timing file, after the warm-up; medians over rounds of the two in turn) and the ping-pong's latency and bandwidth; `model` writes
 scaling-model.md and scaling-model.json from both.
 
 The model, per CFD step on P ranks:
@@ -28,6 +28,7 @@ import json
 import math
 import os
 import re
+import statistics
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -116,12 +117,18 @@ def counts_stage(a):
 
 
 def times_stage(a):
-    value = {"pingpong": json.loads(a.pingpong), "steps": a.steps}
+    value = {"pingpong": json.loads(a.pingpong), "steps": a.steps, "rounds": a.rounds}
     for n in (1, 2):
-        first, last, seconds = timing_split.per_step(f"{a.work}/{a.case}-time-{n}")
-        if last - first != a.steps:
-            raise SystemExit(f"scaling_model: the {n}-rank run's timing rows span {last - first} steps, not {a.steps}")
-        value[str(n)] = seconds
+        rounds = []
+        for k in range(1, a.rounds + 1):
+            first, last, seconds = timing_split.per_step(f"{a.work}/{a.case}-time-{n}-{k}")
+            if last - first != a.steps:
+                raise SystemExit(f"scaling_model: the {n}-rank run's timing rows span {last - first} steps, "
+                                 f"not {a.steps}")
+            rounds.append(seconds)
+        # each part's median over the rounds, and the rounds' totals
+        value[str(n)] = {part: statistics.median(r[part] for r in rounds) for part in rounds[0]}
+        value[f"{n}_round_totals"] = [sum(r.values()) for r in rounds]
     update_json(a.out, a.case, value)
 
 
@@ -131,6 +138,8 @@ def collective_cost(kind, calls, nbytes, ranks, net, allreduce_s=None):
         return 0.0
     if kind in ALL_TO_ALL:
         return calls * (ranks - 1) * net["latency_s"] + nbytes / net["bandwidth_B_s"]
+    if kind in ("allgather", "allgatherv"):  # every rank receives every other rank's share
+        return calls * math.ceil(math.log2(ranks)) * net["latency_s"] + (ranks - 1) * nbytes / net["bandwidth_B_s"]
     if allreduce_s is not None and kind in ("allreduce", "iallreduce"):
         return calls * allreduce_s + nbytes / net["bandwidth_B_s"]
     return calls * math.ceil(math.log2(ranks)) * net["latency_s"] + nbytes / net["bandwidth_B_s"]
@@ -244,8 +253,10 @@ def markdown(report, counts, times, command):
     for case, e in report["cases"].items():
         out.append(f"| {case} | {e['measured_1_s']:.3f} | {e['measured_2_s']:.3f} | {e['model_2_s']:.3f} | "
                    f"{e['model_2_over_measured']:.2f} | {sum(e['communication_2_s'].values()) * 1e3:.1f} ms |")
-    out.append("\nThe 1-rank figure is the model's by construction (its compute is the 1-rank run's). Parts "
-               "(s per CFD step, 1 rank / 2 ranks):\n")
+    rounds = {case: t.get("rounds", 1) for case, t in times.items()}
+    out.append("\nThe 1-rank figure is the model's by construction (its compute is the 1-rank run's). Measured in "
+               + ", ".join(f"{r} round(s) of 1 and 2 ranks in turn ({case})" for case, r in rounds.items())
+               + ", medians. Parts (s per CFD step, 1 rank / 2 ranks):\n")
     for case, e in report["cases"].items():
         out.append(f"- {case}: " + ", ".join(f"{k} {e['parts_1_s'][k]:.4f} / {e['parts_2_s'][k]:.4f}"
                                               for k in e["parts_1_s"]))
@@ -253,8 +264,8 @@ def markdown(report, counts, times, command):
     out.append(f"\nThis machine's MPI between its 2 ranks (`build/bin/sedi-mpi-pingpong`): latency "
                f"{pp['latency_s'] * 1e6:.2f} us, bandwidth {pp['bandwidth_B_s'] / 1e9:.2f} GB/s, an 8-byte allreduce "
                f"{pp['allreduce_s'] * 1e6:.2f} us.\n")
-    out.append("## What a rank sends per CFD step (the rank that sends most; all of OpenFOAM's, LAMMPS's and the "
-               "bridge's MPI calls, counted by tools/mpi-counts.c)\n")
+    out.append("## What a rank sends per CFD step (each count the largest over the ranks; all of OpenFOAM's, LAMMPS's "
+               "and the bridge's MPI calls, counted by tools/mpi-counts.c)\n")
     out.append("| case | ranks | point-to-point messages / MB | allreduces | other collectives (calls) | the bridge's "
                "own messages / MB / collectives |")
     out.append("| --- | --- | --- | --- | --- | --- |")
@@ -310,6 +321,7 @@ def main():
     for name in ("--work", "--case", "--pingpong", "--out"):
         t.add_argument(name, required=True)
     t.add_argument("--steps", type=int, required=True)
+    t.add_argument("--rounds", type=int, default=1)
     m = sub.add_parser("model")
     m.add_argument("--dir", required=True)
     m.add_argument("--command", default="scripts/bench-model")

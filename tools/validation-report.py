@@ -193,8 +193,10 @@ def boundary_layer(post, basis, y0, give, values, reasons):
         else:
             give("bl_height_mm", None, "the velocity at t/T = 0.25 has no maximum above the lid's (no overshoot) "
                  "and does not grow to the lid")
+            values["bl_height_at_lid"] = False
     else:
         give("bl_height_mm", None, f"no snapshot at t/T = 0.25 in {basis.text}")
+        values["bl_height_at_lid"] = False
     lines = ["## Wave boundary layer", "",
               "The bed shear stress tau_b by the momentum integral above the initial bed top (tools/wave_bl.py), "
               "phase-averaged over " + basis.text + ".", "",
@@ -205,7 +207,8 @@ def boundary_layer(post, basis, y0, give, values, reasons):
         v = values[key]
         shown = (f"{v:.2f}" + (f" at t/T = {crest_phase:.3f}" if key == "crest_bed_shear_pa" else "")
                  + (" (the lid's cell: u grows all the way up, no overshoot below the lid; the layer fills the "
-                    "column)" if key == "bl_height_mm" and values.get("bl_height_at_lid") else "")
+                    "column, and this is a lower bound set by the domain)"
+                    if key == "bl_height_mm" and values.get("bl_height_at_lid") else "")
                  if v is not None else f"not available: {reasons[key]}")
         lines.append(f"| {label} | {GATES[key]} | {shown} |")
     lines += [""]
@@ -250,7 +253,7 @@ def write_held_still(out, values, reasons, floor, command, lines):
     """held-still.md and held-still.json: the floor's phase curve and the boundary layer over the still grains."""
     keep = ("wall_s_per_period", "wall_split", "periods_measured", "spinup_periods", "grain_flux_max_abs_mm2_s",
             "grain_velocity_flux_max_abs_mm2_s", "crest_bed_shear_pa", "bed_shear_phase_lead_deg", "bl_height_mm",
-            "floor_at_case_peak_mm2_s", "case_qsf_peak_mm2_s")
+            "bl_height_at_lid", "floor_at_case_peak_mm2_s", "case_qsf_peak_mm2_s")
     record = {k: values.get(k) for k in keep}
     record.update(command=command, floor_phase=[float(x) for x in floor["phase"]],
                   floor_mm2_s=[float(x) * 1e6 for x in floor["q_sf"]],
