@@ -641,6 +641,26 @@ def write_case(name, dest):
     return write_files(os.path.join(dest, name), case_files(name))
 
 
+def coarsened(name, nx, nz):
+    """The case `name` with its mesh coarsened laterally to nx x nz cells (its vertical mesh as it is): whole
+    multiples of its cells, so that the fixed hexagonal layers still give every bottom cell the same solid
+    fraction. For the reduced (RANS, horizontally homogeneous) cases the lateral cells carry only the grains' own
+    heterogeneity; whether a coarser mesh keeps the transport is for a run to show (issue 15)."""
+    files = case_files(name)
+    hex_line = re.compile(r"hex \(0 1 2 3 4 5 6 7\) \((\d+) (\d+) (\d+)\)")
+    cx, cy, cz = (int(x) for x in hex_line.search(files["system/blockMeshDict"]).groups())
+    if nx < 1 or nz < 1 or cx % nx or cz % nz:
+        raise SystemExit(f"sheetflow-case.py: --lateral-cells {nx} {nz}: {name}'s mesh has {cx} x {cz} cells across; "
+                         "give divisors of them")
+    files["system/blockMeshDict"] = hex_line.sub(f"hex (0 1 2 3 4 5 6 7) ({nx} {cy} {nz})", files["system/blockMeshDict"])
+    files["README.md"] += (f"\n## Coarsened laterally\n\nThis folder is `{name}` with its mesh coarsened across to "
+                           f"{nx} x {nz} cells (from {cx} x {cz}; `tools/sheetflow-case.py --lateral-cells {nx} {nz}`), "
+                           f"each {cx // nx} x {cz // nz} of the case's cells, its {cy} cells in y as they are. Not "
+                           "the shipped case: a run of it must show against the case's own that the transport stays "
+                           "(issue 15).\n")
+    return files
+
+
 def main(argv):
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("dest", help="the folder to write the case folder(s) into")
@@ -651,6 +671,9 @@ def main(argv):
                         "closure (case: the case's own), into DEST/<case>-fluid-<closure>")
     p.add_argument("--box", action="store_true", help="with --fluid-check: the case's whole mesh, not a column")
     p.add_argument("--periods", type=int, default=2, help="with --fluid-check: wave periods to run (default 2)")
+    p.add_argument("--lateral-cells", type=int, nargs=2, metavar=("NX", "NZ"),
+                   help="write each case with its mesh coarsened across to NX x NZ cells (divisors of its own), "
+                        "into DEST/<case>-lateral-NXxNZ")
     p.add_argument("--dt", type=float, default=DT_CFD,
                    help=f"with --fluid-check: the CFD step (s; default the case's, {DT_CFD:g})")
     a = p.parse_args(argv)
@@ -664,6 +687,9 @@ def main(argv):
                 p.error("an LES needs the box's width for its eddies: give --box with an LES fluid check")
             files = fluid_check_files(name, closure, column=not a.box, periods=a.periods, dt=a.dt)
             print(write_files(os.path.join(a.dest, f"{name}-fluid-{closure}"), files))
+        elif a.lateral_cells:
+            nx, nz = a.lateral_cells
+            print(write_files(os.path.join(a.dest, f"{name}-lateral-{nx}x{nz}"), coarsened(name, nx, nz)))
         else:
             print(write_case(name, a.dest))
 
