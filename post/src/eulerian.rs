@@ -231,12 +231,12 @@ pub fn at_phase(times: &[f64], period: f64, target: f64, tolerance: f64) -> Resu
 
 /// Half the median spacing of `times` in units of `period`: the default tolerance of [`at_phase`].
 pub fn default_tolerance(times: &[f64], period: f64) -> f64 {
-    let mut gaps: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).filter(|g| *g > 0.0).collect();
-    if gaps.is_empty() {
-        return 1e-6;
+    let gap = median_spacing(times);
+    if gap > 0.0 {
+        0.5 * gap / period * (1.0 + 1e-6)
+    } else {
+        1e-6
     }
-    gaps.sort_by(f64::total_cmp);
-    0.5 * gaps[gaps.len() / 2] / period * (1.0 + 1e-6)
 }
 
 /// Wave period k, from k T to (k + 1) T, and the samples in it: those with k T < t <= (k + 1) T (to 1e-6 T).
@@ -246,18 +246,32 @@ pub struct Period {
     pub samples: std::ops::Range<usize>,
 }
 
-/// The whole periods that the sample times `t` (increasing, s) cover: those with a sample at their end, (k + 1) T
-/// to 1e-6 T, whose first sample follows k T by at most 1.5 times the median spacing of the samples.
+/// The median spacing of the sample times `t` (s).
+fn median_spacing(t: &[f64]) -> f64 {
+    let mut gaps: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).filter(|g| *g > 0.0).collect();
+    if gaps.is_empty() {
+        return 0.0;
+    }
+    gaps.sort_by(f64::total_cmp);
+    gaps[gaps.len() / 2]
+}
+
+/// The whole periods that the sample times `t` (increasing, s) cover: those whose first sample follows k T by at
+/// most 1.5 times the median spacing of the samples and whose last sample is less than one spacing before
+/// (k + 1) T (at it, to 1e-6 T, when the writes fall on the period's ends; half a spacing before when a run's
+/// writes are offset from them, as after a change of its CFD step).
 pub fn whole_periods(t: &[f64], period: f64) -> Vec<Period> {
     let index = |ti: f64| ((ti / period - 1e-6).ceil() - 1.0) as i64;
-    let gap = default_tolerance(t, 1.0) * 2.0;
+    let gap = median_spacing(t) * (1.0 + 1e-6);
     let mut out = Vec::new();
     let mut i = 0;
     while i < t.len() {
         let k = index(t[i]);
         let j = (i..t.len()).find(|&j| index(t[j]) != k).unwrap_or(t.len());
         let (start, end) = (k as f64 * period, (k + 1) as f64 * period);
-        if k >= 0 && (t[j - 1] - end).abs() <= 1e-6 * period && t[i] - start <= 1.5 * gap {
+        let short = end - t[j - 1];
+        let ends = short <= 1e-6 * period || short < gap * (1.0 - 2e-6);
+        if k >= 0 && ends && t[i] - start <= 1.5 * gap {
             out.push(Period { k: k as usize, samples: i..j });
         }
         i = j;
@@ -266,16 +280,19 @@ pub fn whole_periods(t: &[f64], period: f64) -> Vec<Period> {
 }
 
 /// The mean of q over period `p` (the rectangle rule on the samples, each standing for the time back to the
-/// sample before, or to the period's start): exact for a periodic signal sampled uniformly, a trigonometric
-/// polynomial of lower degree than the samples per period.
-pub fn period_mean(t: &[f64], q: &[f64], p: &Period, period: f64) -> f64 {
-    let start = p.k as f64 * period;
+/// sample before, in this period or the last one, or one median spacing where there is none): exact for a
+/// periodic signal sampled uniformly, a trigonometric polynomial of lower degree than the samples per period,
+/// whether the samples fall on the period's ends or are offset from them.
+pub fn period_mean(t: &[f64], q: &[f64], p: &Period, _period: f64) -> f64 {
+    let gap = median_spacing(t);
+    let first = p.samples.start;
+    let before_first = if first > 0 && t[first] - t[first - 1] <= 1.5 * gap { t[first - 1] } else { t[first] - gap };
     let mut sum = 0.0;
     for i in p.samples.clone() {
-        let before = if i == p.samples.start { start } else { t[i - 1] };
+        let before = if i == first { before_first } else { t[i - 1] };
         sum += q[i] * (t[i] - before);
     }
-    sum / (t[p.samples.end - 1] - start)
+    sum / (t[p.samples.end - 1] - before_first)
 }
 
 /// The automatic spin-up: the number of leading periods to skip, the first period k >= 1 whose mean (`means`,
@@ -393,6 +410,23 @@ mod tests {
         // samples from t = T/40 on (a run's first write) still make period 0 whole; one missing end does not
         assert_eq!(whole_periods(&t[1..], period).len(), 3);
         assert_eq!(whole_periods(&t[..80], period).len(), 1);
+        // writes offset by half a spacing from the period's ends (a run whose CFD step changed): the same periods
+        // and means; without the last write the last period is not whole
+        let t_off: Vec<f64> = (0..120).map(|i| (i as f64 + 0.5) * period / 40.0).collect();
+        let q_off: Vec<f64> = t_off
+            .iter()
+            .map(|&t| {
+                a[((t / period - 1e-9).ceil() as usize).saturating_sub(1).min(2)]
+                    + 3.0 * (w * t).sin()
+                    + (2.0 * w * t).cos()
+            })
+            .collect();
+        let p_off = whole_periods(&t_off, period);
+        assert_eq!(p_off.iter().map(|p| p.k).collect::<Vec<_>>(), vec![0, 1, 2]);
+        for (p, a) in p_off.iter().zip(a) {
+            assert!((period_mean(&t_off, &q_off, p, period) - a).abs() < 1e-12);
+        }
+        assert_eq!(whole_periods(&t_off[..119], period).len(), 2);
         let (m, e) = mean_and_stderr(&[1.0, 2.0, 3.0]);
         assert!((m - 2.0).abs() < 1e-15 && (e - (1.0f64 / 3.0).sqrt()).abs() < 1e-15);
     }
