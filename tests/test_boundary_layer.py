@@ -36,6 +36,20 @@ def test_stokes_layer_closed_form_against_its_own_equation():
     assert abs(shear - wave_bl.stokes_shear(0.7)) < 1e-4 * abs(shear)
 
 
+def test_a_layer_without_overshoot_is_as_high_as_it_takes_to_reach_its_free_stream():
+    """u = U (1 - exp(-(y - y_b) / delta)) has no overshoot (bl_height None); wave_bl.layer_top gives the lowest
+    height within 0.1% of its largest value, delta ln(1000) above the bed to a layer's spacing; a profile with
+    the Stokes overshoot keeps its first maximum."""
+    wave_bl = load_report_module().wave_bl
+    y_b, delta, h = 0.005, 0.004, 1e-4
+    y = np.arange(0.0, 0.075, h) + h / 2
+    u = np.where(y > y_b, 1.2 * (1 - np.exp(-(y - y_b) / delta)), 0.0)
+    assert wave_bl.bl_height(y, u, y_b) is None
+    assert abs(wave_bl.layer_top(y, u, y_b) - delta * np.log(1000 * (1 - np.exp(-(0.075 - y_b) / delta)))) <= h
+    stokes = wave_bl.stokes_layer(y, [1.25])[0]
+    assert wave_bl.bl_height(y, stokes, 0.0) is not None
+
+
 def test_momentum_integral_gives_the_wall_shear_of_the_stokes_layer():
     """The bed shear stress by the momentum integral (tools/wave_bl.py), on the Stokes layer sampled as the runs
     are (every T/100, on a graded grid of layers over a wall at y_b = 5 mm, with a porous bed below it), equals

@@ -487,9 +487,10 @@ def test_validate_reports_a_restarted_run_from_its_snapshot_files(poured, tmp_pa
     assert 0.55 < summary["voronoi_peak"] < 0.68 and 4 <= summary["cn_peak"] <= 6
     assert summary["contact_force_peak_log"] > 0
     assert summary["crest_bed_shear_pa"] is not None and summary["bed_shear_phase_lead_deg"] is not None
-    # the synthetic velocity grows to the lid: its first maximum going up is the lid's cell (39.5 mm), above y0
+    # the synthetic velocity grows to the lid, no overshoot: the lowest layer within 0.1% of the largest velocity
+    # is the lid's (39.5 mm; the one below it is 0.96% slower), above y0
     y0 = float(re.search(r"initial bed top y0 = ([0-9.]+) mm", (report / "report.md").read_text()).group(1))
-    assert summary["bl_height_at_lid"] is True and abs(summary["bl_height_mm"] - (39.5 - y0)) < 1e-3
+    assert summary["bl_height_no_overshoot"] is True and abs(summary["bl_height_mm"] - (39.5 - y0)) < 1e-3
     assert abs(summary["wall_s_per_period"] - 1.5 * samples) < 1e-9 and abs(summary["wall_split"]["cfd"] - 2 / 3) < 1e-9
     text = (report / "report.md").read_text()
     assert "| net transport rate | 53 mm^2/s | 56 mm^2/s | 16400.0 mm^2/s" in text

@@ -17,8 +17,9 @@ summary.json holds, in the units its keys name (null where the run cannot give a
                                                     the run of the bed held still, from OUT/held-still.json
   crest_bed_shear_pa                                the peak of the phase-averaged bed shear stress (wave_bl)
   bed_shear_phase_lead_deg                          its first harmonic's lead over u1 sin(wt) (whole periods)
-  bl_height_mm, bl_height_at_lid                    the first maximum of U_f,x at t/T = 0.25 above the bed top,
-                                                    going up; at_lid true when it is the lid's (no overshoot)
+  bl_height_mm, bl_height_no_overshoot              the first maximum of U_f,x at t/T = 0.25 above the bed top;
+                                                    without an overshoot (no_overshoot true) the lowest height
+                                                    within 0.1% of the largest velocity above the bed
   voronoi_peak, cn_peak                             peaks of the interior mobile grains' densities at phase 0
                                                     (Voronoi bins of 0.005)
   contact_force_peak_log                            F_n / m g at the peak of the per-contact density on log10
@@ -183,20 +184,17 @@ def boundary_layer(post, basis, y0, give, values, reasons):
     if len(ph_u) and abs(ph_u[near] - 0.25) <= 0.5 / basis.bins + 1e-9:
         profile = u_avg[near]
         height = wave_bl.bl_height(y, profile, y0)
+        values["bl_height_no_overshoot"] = height is None
+        if height is None:
+            # no overshoot: the layer fills the column; its height is where it reaches its free stream
+            height = wave_bl.layer_top(y, profile, y0)
         if height is not None:
             give("bl_height_mm", 1e3 * height)
-            values["bl_height_at_lid"] = False
-        elif len(profile) > 1 and np.argmax(profile) == len(profile) - 1 and profile[-1] > profile[-2]:
-            # going up from the bed, u grows to the lid: the first maximum is the lid's, the layer fills the column
-            give("bl_height_mm", 1e3 * (y[-1] - y0))
-            values["bl_height_at_lid"] = True
         else:
-            give("bl_height_mm", None, "the velocity at t/T = 0.25 has no maximum above the lid's (no overshoot) "
-                 "and does not grow to the lid")
-            values["bl_height_at_lid"] = False
+            give("bl_height_mm", None, "no layer of the profile at t/T = 0.25 lies above the bed top")
     else:
         give("bl_height_mm", None, f"no snapshot at t/T = 0.25 in {basis.text}")
-        values["bl_height_at_lid"] = False
+        values["bl_height_no_overshoot"] = False
     lines = ["## Wave boundary layer", "",
               "The bed shear stress tau_b by the momentum integral above the initial bed top (tools/wave_bl.py), "
               "phase-averaged over " + basis.text + ".", "",
@@ -206,9 +204,9 @@ def boundary_layer(post, basis, y0, give, values, reasons):
                        ("bl_height_mm", "first maximum of U_f,x at t/T = 0.25 above the bed top (mm)")]:
         v = values[key]
         shown = (f"{v:.2f}" + (f" at t/T = {crest_phase:.3f}" if key == "crest_bed_shear_pa" else "")
-                 + (" (the lid's cell: u grows all the way up, no overshoot below the lid; the layer fills the "
-                    "column, and this is a lower bound set by the domain)"
-                    if key == "bl_height_mm" and values.get("bl_height_at_lid") else "")
+                 + (" (no overshoot: the layer fills the column; the lowest height within 0.1% of the largest "
+                    "velocity above the bed, a bound the domain sets)"
+                    if key == "bl_height_mm" and values.get("bl_height_no_overshoot") else "")
                  if v is not None else f"not available: {reasons[key]}")
         lines.append(f"| {label} | {GATES[key]} | {shown} |")
     lines += [""]
@@ -253,7 +251,7 @@ def write_held_still(out, values, reasons, floor, command, lines):
     """held-still.md and held-still.json: the floor's phase curve and the boundary layer over the still grains."""
     keep = ("wall_s_per_period", "wall_split", "periods_measured", "spinup_periods", "grain_flux_max_abs_mm2_s",
             "grain_velocity_flux_max_abs_mm2_s", "crest_bed_shear_pa", "bed_shear_phase_lead_deg", "bl_height_mm",
-            "bl_height_at_lid", "floor_at_case_peak_mm2_s", "case_qsf_peak_mm2_s")
+            "bl_height_no_overshoot", "floor_at_case_peak_mm2_s", "case_qsf_peak_mm2_s")
     record = {k: values.get(k) for k in keep}
     record.update(command=command, floor_phase=[float(x) for x in floor["phase"]],
                   floor_mm2_s=[float(x) * 1e6 for x in floor["q_sf"]],

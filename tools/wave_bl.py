@@ -118,6 +118,18 @@ def bl_height(y, u, y_bed, margin=1e-3):
     return None
 
 
+def layer_top(y, u, y_bed, margin=1e-3):
+    """Height (m) above y_bed of the lowest layer whose velocity comes within `margin` of the largest above the
+    bed: where a profile without an overshoot (bl_height None: the layer fills the column) reaches its free
+    stream. None when no layer lies above the bed."""
+    y, u = np.asarray(y, dtype=float), np.asarray(u, dtype=float)
+    above = np.nonzero(y > y_bed)[0]
+    if len(above) == 0:
+        return None
+    top = u[above].max()
+    return float(y[above[np.nonzero(u[above] >= (1 - margin) * top)[0][0]]] - y_bed)
+
+
 def stokes_layer(y, t, u1=U1, u2=U2, period=PERIOD, nu=NU):
     """The laminar solution over a no-slip wall at y = 0 under the free stream of Eq. 7 (Stokes' second problem,
     one term per harmonic): u = Re[U_k e^{i k w t} (1 - exp(-(1 + i) y / delta_k))], delta_k = sqrt(2 nu / (k w)).
