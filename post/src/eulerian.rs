@@ -389,14 +389,12 @@ mod tests {
         let a = [4.0, 2.0, 2.1];
         let t: Vec<f64> = (0..=140).map(|i| i as f64 * period / 40.0).collect();
         let w = 2.0 * std::f64::consts::PI / period;
-        let q: Vec<f64> = t
-            .iter()
-            .map(|&t| {
-                a[((t / period - 1e-9).ceil() as usize).saturating_sub(1).min(2)]
-                    + 3.0 * (w * t).sin()
-                    + (2.0 * w * t).cos()
-            })
-            .collect();
+        let wave = |t: f64| {
+            a[((t / period - 1e-9).ceil() as usize).saturating_sub(1).min(2)]
+                + 3.0 * (w * t).sin()
+                + (2.0 * w * t).cos()
+        };
+        let q: Vec<f64> = t.iter().map(|&t| wave(t)).collect();
         let p = whole_periods(&t, period);
         assert_eq!(p.iter().map(|p| p.k).collect::<Vec<_>>(), vec![0, 1, 2]);
         assert_eq!(p[0].samples, 1..41);
@@ -413,14 +411,7 @@ mod tests {
         // writes offset by half a spacing from the period's ends (a run whose CFD step changed): the same periods
         // and means; without the last write the last period is not whole
         let t_off: Vec<f64> = (0..120).map(|i| (i as f64 + 0.5) * period / 40.0).collect();
-        let q_off: Vec<f64> = t_off
-            .iter()
-            .map(|&t| {
-                a[((t / period - 1e-9).ceil() as usize).saturating_sub(1).min(2)]
-                    + 3.0 * (w * t).sin()
-                    + (2.0 * w * t).cos()
-            })
-            .collect();
+        let q_off: Vec<f64> = t_off.iter().map(|&t| wave(t)).collect();
         let p_off = whole_periods(&t_off, period);
         assert_eq!(p_off.iter().map(|p| p.k).collect::<Vec<_>>(), vec![0, 1, 2]);
         for (p, a) in p_off.iter().zip(a) {
