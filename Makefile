@@ -67,17 +67,18 @@ FOAM_LDLIBS := -Wl,--no-as-needed -lfiniteVolume -lfvOptions -lmeshTools -lsampl
   -lincompressibleTurbulenceModels -lincompressibleTransportModels -lOpenFOAM -lPstream -ldl -lm
 
 SOLVER_DIR := foam-plugin/sediFoamRs
-# The boundary conditions and the drives go into libsediFoamRs.so, which the solver links and a case names in its
-# controlDict (libs ("libsediFoamRs.so");) so that OpenFOAM's utilities (decomposePar, reconstructPar, foamToVTK,
-# paraFoam) construct them too; the rest is the solver.
-LIB_SRC    := $(wildcard $(SOLVER_DIR)/fluidDrives/*.C $(SOLVER_DIR)/boundaryConditions/*.C)
+# The boundary conditions, the drives and the fvOptions go into libsediFoamRs.so, which the solver links and a case
+# names in its controlDict (libs ("libsediFoamRs.so");) so that OpenFOAM's utilities (decomposePar, reconstructPar,
+# foamToVTK, paraFoam) construct them too; the rest is the solver.
+LIB_SRC    := $(wildcard $(SOLVER_DIR)/fluidDrives/*.C $(SOLVER_DIR)/boundaryConditions/*.C $(SOLVER_DIR)/fvOptions/*.C)
 LIB_OBJ    := $(patsubst $(SOLVER_DIR)/%.C,$(BUILD)/obj/sediFoamRs/%.o,$(LIB_SRC))
 SOLVER_SRC := $(wildcard $(SOLVER_DIR)/*.C)
 SOLVER_OBJ := $(patsubst $(SOLVER_DIR)/%.C,$(BUILD)/obj/sediFoamRs/%.o,$(SOLVER_SRC))
 
 $(BUILD)/obj/sediFoamRs/%.o: $(SOLVER_DIR)/%.C $(wildcard $(SOLVER_DIR)/*.H $(SOLVER_DIR)/*/*.H) $(HEADER) $(FOAM_INC)/.done
 	@mkdir -p $(dir $@)
-	$(CXX) $(FOAM_CXXFLAGS) -I$(SOLVER_DIR) -I$(SOLVER_DIR)/fluidDrives -I$(SOLVER_DIR)/boundaryConditions -c $< -o $@
+	$(CXX) $(FOAM_CXXFLAGS) -I$(SOLVER_DIR) -I$(SOLVER_DIR)/fluidDrives -I$(SOLVER_DIR)/boundaryConditions \
+	  -I$(SOLVER_DIR)/fvOptions -c $< -o $@
 
 $(FOAM_LIB): $(LIB_OBJ)
 	@mkdir -p $(dir $@)

@@ -1,0 +1,164 @@
+/*---------------------------------------------------------------------------*\
+  sediFoamRs: CFD-DEM sediment transport on Debian's OpenFOAM v1912 and LAMMPS.
+  SPDX-License-Identifier: GPL-3.0-or-later
+\*---------------------------------------------------------------------------*/
+
+#include "particleTurbulenceDamping.H"
+#include "fvMatrices.H"
+#include "fvmSup.H"
+#include "IOdictionary.H"
+#include "addToRunTimeSelectionTable.H"
+
+namespace Foam
+{
+namespace fv
+{
+    defineTypeNameAndDebug(particleTurbulenceDamping, 0);
+    addToRunTimeSelectionTable(option, particleTurbulenceDamping, dictionary);
+}
+}
+
+Foam::scalar Foam::fv::particleTurbulenceDamping::readCoefficient
+(
+    const word& name,
+    const scalar deflt,
+    const bool required,
+    const bool allowZero,
+    const char* what
+) const
+{
+    const entry* e = coeffs_.findEntry(name, keyType::LITERAL);
+    if (!e)
+    {
+        if (required)
+        {
+            FatalIOErrorInFunction(coeffs_)
+                << coeffs_.name().c_str() << ": entry '" << name
+                << "' is missing; expected " << what << exit(FatalIOError);
+        }
+        return deflt;
+    }
+    bool number = e->isStream() && e->stream().size() == 1
+        && e->stream()[0].isNumber();
+    const scalar value = number ? e->stream()[0].number() : 0;
+    if (!number || value < 0 || (!allowZero && value == 0))
+    {
+        FatalIOErrorInFunction(coeffs_)
+            << coeffs_.name().c_str() << ": entry '" << name << "' is not "
+            << (allowZero ? "a non-negative" : "a positive") << " number; "
+            << "expected " << what << exit(FatalIOError);
+    }
+    return value;
+}
+
+
+Foam::fv::particleTurbulenceDamping::particleTurbulenceDamping
+(
+    const word& name,
+    const word& modelType,
+    const dictionary& dict,
+    const fvMesh& mesh
+)
+:
+    option(name, modelType, dict, mesh),
+    particleDensity_(0),
+    C3omega_(0),
+    B_(0),
+    betaStar_(0)
+{
+    read(dict);
+}
+
+
+bool Foam::fv::particleTurbulenceDamping::read(const dictionary& dict)
+{
+    if (!option::read(dict))
+    {
+        return false;
+    }
+    fieldNames_ = coeffs_.getOrDefault<wordList>("fields", wordList{"k", "omega"});
+    if (fieldNames_.size() != 2)
+    {
+        FatalIOErrorInFunction(coeffs_)
+            << coeffs_.name().c_str() << ": entry 'fields' has "
+            << fieldNames_.size() << " names; expected the turbulence "
+            << "model's k and omega, e.g. fields (k omega);"
+            << exit(FatalIOError);
+    }
+    applied_.setSize(fieldNames_.size(), false);
+    particleDensity_ = readCoefficient
+    (
+        "particleDensity", 0, true, false,
+        "the grains' density in kg/m^3, e.g. particleDensity 2650;"
+    );
+    C3omega_ = readCoefficient
+    (
+        "C3omega", 0.35, false, true,
+        "the share of k's damping rate that omega takes, e.g. C3omega 0.35;"
+    );
+    B_ = readCoefficient
+    (
+        "B", 0.25, false, true,
+        "t_mf = exp(-B St)'s coefficient, e.g. B 0.25;"
+    );
+    betaStar_ = readCoefficient
+    (
+        "betaStar", 0.09, false, false,
+        "the k-omega model's beta*, epsilon = betaStar k omega, e.g. "
+        "betaStar 0.09;"
+    );
+    return true;
+}
+
+
+Foam::tmp<Foam::volScalarField>
+Foam::fv::particleTurbulenceDamping::kRate() const
+{
+    const volScalarField& Kd = mesh_.lookupObject<volScalarField>("Kd");
+    const volScalarField& epss = mesh_.lookupObject<volScalarField>("epss");
+    const volScalarField& omega =
+        mesh_.lookupObject<volScalarField>(fieldNames_[1]);
+    const IOdictionary& transport =
+        mesh_.lookupObject<IOdictionary>("transportProperties");
+    const scalar rhof = dimensionedScalar("rhob", dimDensity, transport).value();
+
+    // St = t_p / t_l = (rho_s eps_s / (rho_f Kd)) 6 betaStar omega; where
+    // Kd = 0 (no grains) the rate 2 (1 - t_mf) Kd is zero whatever t_mf
+    const dimensionedScalar KdSmall("KdSmall", Kd.dimensions(), VSMALL);
+    const volScalarField St
+    (
+        6*betaStar_*omega*(particleDensity_/rhof)*epss/(Kd + KdSmall)
+    );
+    return 2*(1 - exp(-B_*St))*Kd;
+}
+
+
+void Foam::fv::particleTurbulenceDamping::addSup
+(
+    fvMatrix<scalar>& eqn,
+    const label fieldi
+)
+{
+    const tmp<volScalarField> rate(kRate());
+    if (fieldi == 0)
+    {
+        eqn -= fvm::Sp(rate(), eqn.psi());
+    }
+    else
+    {
+        eqn -= fvm::Sp(C3omega_*rate(), eqn.psi());
+    }
+}
+
+
+void Foam::fv::particleTurbulenceDamping::addSup
+(
+    const volScalarField& rho,
+    fvMatrix<scalar>& eqn,
+    const label fieldi
+)
+{
+    FatalErrorInFunction
+        << name() << ": particleTurbulenceDamping is for the incompressible "
+        << "turbulence models of sediFoamRs" << exit(FatalError);
+}

@@ -1,0 +1,104 @@
+/*---------------------------------------------------------------------------*\
+  sediFoamRs: CFD-DEM sediment transport on Debian's OpenFOAM v1912 and LAMMPS.
+  SPDX-License-Identifier: GPL-3.0-or-later
+
+Class
+    Foam::fv::particleTurbulenceDamping
+
+Description
+    The grains' damping of a k-omega model's turbulence, as in SedFoam-2.0's
+    two-phase k-omega (Chauchat et al. 2017, Geosci. Model Dev. 10, 4367;
+    after Amoudry 2014): the drag's work on the fluid's fluctuations takes k
+    at the rate
+        S_k     = -2 (1 - t_mf) Kd k,
+        S_omega = -C3omega 2 (1 - t_mf) Kd omega,
+    with Kd the drag coefficient per unit volume and fluid density (1/s; the
+    fluid gets -Kd (U - Ud)) and t_mf = exp(-B St) the grains' share of the
+    fluid's fluctuations, St = t_p / t_l the grains' drag relaxation time
+        t_p = rho_s eps_s / (rho_f Kd)
+    over the eddies' time k / (6 epsilon) = 1 / (6 betaStar omega). The net
+    damping of nut = k / omega is 2 (1 - t_mf) Kd (1 - C3omega). Without it a
+    k-omega model's turbulence passes unhindered into a packed bed (nothing
+    takes k there but the model's own dissipation) and mixes momentum deep
+    into the sheet.
+
+    Both sinks are implicit (fvm::Sp, rates >= 0), so they keep k and omega
+    positive at any step.
+
+    \verbatim
+    particleDamping
+    {
+        type            particleTurbulenceDamping;
+        particleTurbulenceDampingCoeffs
+        {
+            fields          (k omega);  // the turbulence model's k and omega
+            particleDensity 2650;       // kg/m^3, rho_s (the fluid's: rhob of
+                                        // transportProperties)
+            C3omega         0.35;       // default 0.35 (SedFoam-2.0's)
+            B               0.25;       // default 0.25 (SedFoam-2.0's)
+            betaStar        0.09;       // default 0.09 (the k-omega models')
+        }
+    }
+    \endverbatim
+
+\*---------------------------------------------------------------------------*/
+
+#ifndef fv_particleTurbulenceDamping_H
+#define fv_particleTurbulenceDamping_H
+
+#include "fvOption.H"
+
+namespace Foam
+{
+namespace fv
+{
+
+class particleTurbulenceDamping : public option
+{
+    scalar particleDensity_;
+    scalar C3omega_;
+    scalar B_;
+    scalar betaStar_;
+
+    //- The damping rate of k, 2 (1 - t_mf) Kd (1/s)
+    tmp<volScalarField> kRate() const;
+
+    //- A coefficient of coeffs_: positive (or, with allowZero, non-negative)
+    //  number, else an error naming the dictionary, the entry and `what`
+    scalar readCoefficient
+    (
+        const word& name,
+        const scalar deflt,
+        const bool required,
+        const bool allowZero,
+        const char* what
+    ) const;
+
+public:
+
+    TypeName("particleTurbulenceDamping");
+
+    particleTurbulenceDamping
+    (
+        const word& name,
+        const word& modelType,
+        const dictionary& dict,
+        const fvMesh& mesh
+    );
+
+    virtual void addSup(fvMatrix<scalar>& eqn, const label fieldi);
+
+    virtual void addSup
+    (
+        const volScalarField& rho,
+        fvMatrix<scalar>& eqn,
+        const label fieldi
+    );
+
+    virtual bool read(const dictionary& dict);
+};
+
+} // End namespace fv
+} // End namespace Foam
+
+#endif
