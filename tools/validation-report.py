@@ -24,6 +24,12 @@ summary.json holds, in the units its keys name (null where the run cannot give a
                                                     (Voronoi bins of 0.005)
   contact_force_peak_log                            F_n / m g at the peak of the per-contact density on log10
                                                     bins, phase 0
+  law_wave_friction_{peak,net}_mm2_s                Ribberink's quasi-steady law under Swart's wave-friction
+                                                    stress (k_s = 2.5 d) of the case's free stream
+                                                    (tools/transport_law.py): the experiments' conditions
+  law_from_bed_shear_{peak,net}_mm2_s               the same law under the run's phase-averaged tau_b(t)
+  law_shields_of_qsf_peak                           the Shields number at which the law gives the run's peak
+  cubic_net_from_qsf_peak_mm2_s                     the net rate of a q_sf(t) that follows u|u|^2 from the peak
   wall_s_per_period, wall_split                     the run's cost: wall seconds per simulated period, and the
                                                     fractions of its parts
 Phase averages are over the measured periods (after the spin-up) when there are any, else over all snapshots
@@ -45,6 +51,7 @@ import sys
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import transport_law  # noqa: E402
 import wave_bl  # noqa: E402
 
 PERIOD = 5.0
@@ -157,7 +164,8 @@ def timing(case_dir):
 def boundary_layer(post, basis, y0, give, values, reasons):
     """The wave boundary layer's figures from POST/layers.dat (given to `give`) and the report's lines on them:
     the crest bed shear stress and its first harmonic's lead (the momentum integral above y0, wave_bl), and the
-    height of the first maximum of U_f,x at t/T = 0.25."""
+    height of the first maximum of U_f,x at t/T = 0.25. Returns the lines and the phase-averaged bed shear stress
+    (phases t/T, Pa), None without 3 snapshots."""
     lay = columns(os.path.join(post, "layers.dat"))
     times = np.unique(lay["t"])
     m = len(lay["t"]) // len(times)
@@ -175,10 +183,12 @@ def boundary_layer(post, basis, y0, give, values, reasons):
         except ValueError as e:
             give("bed_shear_phase_lead_deg", None, str(e))
         crest_phase = float(ph_tau[kt])
+        tau_phase = (ph_tau, tau_avg)
     else:
         give("crest_bed_shear_pa", None, f"the bed shear stress needs 3 snapshots, the run has {len(times)}")
         give("bed_shear_phase_lead_deg", None, reasons["crest_bed_shear_pa"])
         crest_phase = None
+        tau_phase = None
     ph_u, u_avg = basis.average(times, u)
     near = int(np.argmin(np.abs(ph_u - 0.25)))
     if len(ph_u) and abs(ph_u[near] - 0.25) <= 0.5 / basis.bins + 1e-9:
@@ -210,6 +220,58 @@ def boundary_layer(post, basis, y0, give, values, reasons):
                  if v is not None else f"not available: {reasons[key]}")
         lines.append(f"| {label} | {GATES[key]} | {shown} |")
     lines += [""]
+    return lines, tau_phase
+
+
+def transport_estimates(tau_phase, d, paper, basis, give, values, reasons):
+    """Independent estimates of the transport (tools/transport_law.py; given to `give`) and the report's lines on
+    them: Ribberink's quasi-steady law driven by the run's own phase-averaged bed shear stress, the same law under
+    Swart's wave-friction stress of the case's free stream (the experiments' conditions), the Shields number at
+    which the law gives the run's own q_sf peak, and the net rate that the run's peak implies if q_sf followed
+    u|u|^2."""
+    u = wave_bl.free_stream(np.arange(1000) / 1000 * PERIOD)
+    ks = transport_law.KS_OVER_D * d
+    tau_wave = transport_law.wave_friction_stress(u, ks, wave_bl.U1, PERIOD)
+    _, wave_peak, wave_net = transport_law.period_estimate(tau_wave, d)
+    give("law_wave_friction_net_mm2_s", wave_net * 1e6)
+    give("law_wave_friction_peak_mm2_s", wave_peak * 1e6)
+    if tau_phase is not None:
+        _, own_peak, own_net = transport_law.period_estimate(tau_phase[1], d)
+        give("law_from_bed_shear_net_mm2_s", own_net * 1e6)
+        give("law_from_bed_shear_peak_mm2_s", own_peak * 1e6)
+    else:
+        for key in ("law_from_bed_shear_net_mm2_s", "law_from_bed_shear_peak_mm2_s"):
+            give(key, None, reasons["crest_bed_shear_pa"])
+    peak = values["qsf_peak_mm2_s"] * 1e-6
+    give("law_shields_of_qsf_peak", transport_law.shields_of_rate(peak, d))
+    give("cubic_net_from_qsf_peak_mm2_s", transport_law.cubic_net_over_peak(u) * peak * 1e6)
+    shown = lambda key, unit="mm^2/s": (f"{values[key]:.1f} {unit}" if values[key] is not None  # noqa: E731
+                                        else f"not available: {reasons[key]}")
+    net = values["net_transport_mm2_s"]
+    lines = ["## Independent estimates", "",
+             "Ribberink's (1998) quasi-steady law for oscillatory sheet flow, q = 11 sqrt((s - 1) g d^3) "
+             "(|theta| - 0.05)^1.65 sign(theta), theta = tau_b / ((rho_s - rho) g d) (tools/transport_law.py), "
+             f"under two stresses: Swart's wave friction rho f_w u|u| / 2 of the free stream with k_s = "
+             f"{transport_law.KS_OVER_D:g} d (f_w = {transport_law.swart_friction(ks, wave_bl.U1, PERIOD):.4f}; "
+             "for the paper's two cases this gives 46 and 53 mm^2/s against the measured 56 and 45), and this "
+             f"run's own bed shear stress tau_b(t), phase-averaged over {basis.text}. Beside them: the net rate "
+             f"that q_sf would have if it followed u|u|^2 from this run's peak (net = "
+             f"{transport_law.cubic_net_over_peak(u):.3f} of the peak for this wave), and the Shields number at "
+             "which the law gives this run's peak.", "",
+             "| | peak (mm^2/s) | net (mm^2/s) |", "| --- | --- | --- |",
+             f"| the law, wave friction (crest {tau_wave.max():.1f} Pa) | {shown('law_wave_friction_peak_mm2_s')} | "
+             f"{shown('law_wave_friction_net_mm2_s')} |",
+             f"| the law, this run's tau_b (crest {values['crest_bed_shear_pa'] or float('nan'):.1f} Pa) | "
+             f"{shown('law_from_bed_shear_peak_mm2_s')} | {shown('law_from_bed_shear_net_mm2_s')} |",
+             f"| u\|u\|^2 from this run's q_sf peak | {values['qsf_peak_mm2_s']:.1f} mm^2/s | "
+             f"{shown('cubic_net_from_qsf_peak_mm2_s')} |",
+             f"| this run (Eq. 9) | {values['qsf_peak_mm2_s']:.1f} mm^2/s | "
+             + (f"{net:.1f} mm^2/s" if net is not None else f"not available: {reasons['net_transport_mm2_s']}")
+             + " |", "",
+             f"The law gives this run's q_sf peak at theta = {values['law_shields_of_qsf_peak']:.2f} "
+             f"(tau_b = {values['law_shields_of_qsf_peak'] * (transport_law.RHO_S - transport_law.RHO_F) * transport_law.G * d:.1f} Pa)"
+             + (f", against the run's crest theta of {transport_law.shields(values['crest_bed_shear_pa'], d):.2f}"
+                if values["crest_bed_shear_pa"] is not None else "") + ".", ""]
     return lines
 
 
@@ -355,7 +417,7 @@ def main():
          f"no run of the bed held still ({held_path}: scripts/validate {name} -held-still)")
     if a.held_still:
         lines += held_still_transport(values, phases, avg, tr, y0, d, basis, out, floor_at)
-        lines += boundary_layer(a.post, basis, y0, give, values, reasons)
+        lines += boundary_layer(a.post, basis, y0, give, values, reasons)[0]
         return write_held_still(out, values, reasons, floor, a.command, lines)
 
     lines += ["## Transport rate", "",
@@ -398,7 +460,9 @@ def main():
               "of a bed that does not move counts as transport.",
               "", "![fluxes against t/T](transport.png)", ""]
 
-    lines += boundary_layer(a.post, basis, y0, give, values, reasons)
+    bl_lines, tau_phase = boundary_layer(a.post, basis, y0, give, values, reasons)
+    lines += bl_lines
+    lines += transport_estimates(tau_phase, d, paper, basis, give, values, reasons)
 
     # ---- profiles at the phases
     profiles = sorted(glob.glob(os.path.join(a.post, "profiles_phase_*.dat")), key=phase_of)
