@@ -37,8 +37,11 @@ KN, FRICTION, RESTITUTION = 20.0, 0.4, 0.01
 # at 2.5e-4 s after 40 steps, the sign turning every step; with theta 0.8 (0.6 and 0.75 alike) 2.5e-4 s ran 1,200
 # steps from t/T = 0.26 on steadily. Those are the 1-D model's modes and ordering.
 DT_CFD, DT_DEM = 1e-4, 2e-6
-# the reduced Case 1's: its CFD step and the share of the step's end in its grains' pressure force
-REDUCED_DT_CFD, REDUCED_THETA = 2.5e-4, 0.8
+# the reduced Case 1's: its CFD step, the share of the step's end in its grains' pressure force, and its DEM step:
+# 2.5e-6 s is 1/58 of a contact of two mobile grains (the paper's criterion: at least 50 steps), and half the CFD
+# step is still a whole number of DEM steps (50), as scripts/check-steps needs; 2e-6 s would make it 62.5. The
+# beds are poured at DT_DEM whatever the wave's DEM step.
+REDUCED_DT_CFD, REDUCED_THETA, REDUCED_DT_DEM = 2.5e-4, 0.8, 2.5e-6
 U1, U2, PERIOD = 1.06, 0.22, 5.0
 LIFT_COEFFICIENT = 1.6  # Saffman, the paper's C_l
 # The bed's pour: a lower friction than the wave's gives the paper's interior Voronoi fraction (0.62; the pour at
@@ -70,6 +73,7 @@ CASES = {
                             title="Case 2 (coarse sand), full: 60 sqrt(3) d x 163 d x 60 d, 108,000 grains"),
     "sheetflow-case1-reduced": dict(d=0.27e-3, rows=24, per_row=12, layers=20, mesh="case1-reduced",
                                     end=PERIOD / 4, closure="RAS", dt=REDUCED_DT_CFD, theta=REDUCED_THETA,
+                                    dt_dem=REDUCED_DT_DEM,
                                     title="Case 1 reduced: 12 sqrt(3) d x 278 d x 12 d, 5,760 grains"),
     "sheetflow-case2-reduced": dict(d=0.46e-3, rows=24, per_row=12, layers=15, mesh="case2-reduced",
                                     end=PERIOD / 4, closure="RAS",
@@ -77,6 +81,7 @@ CASES = {
 }
 for _case in CASES.values():
     _case.setdefault("dt", DT_CFD)
+    _case.setdefault("dt_dem", DT_DEM)
     _case.setdefault("theta", 0.0)
 FIXED_LAYERS = 3
 HEIGHT = 0.075
@@ -133,15 +138,15 @@ def counterflow_step_bound(d, eps_f, slip, theta):
 
 def steps_text(c):
     """The case README's account of its steps and their checks."""
-    tc, cell, dt = contact_time(c["d"]), math.sqrt(3) * c["d"], c["dt"]
+    tc, cell, dt, dt_dem = contact_time(c["d"]), math.sqrt(3) * c["d"], c["dt"], c["dt_dem"]
     # The poured beds' interior: eps_s 0.612 (the reduced Case 1's averaged profile); slips of a still bed's pores
     # (1e-5 m/s) to 0.1 mm/s.
     tau = [drag_relaxation_time(c["d"], 0.388, slip) for slip in (1e-5, 1e-4)]
     bound = {theta: [counterflow_step_bound(c["d"], 0.388, slip, theta) for slip in (1e-5, 1e-4)]
              for theta in (0.0, c["theta"])}
     text = (f"CFD {dt:g} s (Courant {1.35 * dt / cell:.2g} at 1.35 m/s, u1 and the boundary layer's "
-            f"overshoot, on the sqrt(3) d cells), DEM {DT_DEM:g} s ({tc / DT_DEM:.0f} steps per contact of two mobile "
-            f"grains, {tc:.2e} s; the paper's criterion is 50; {round(dt / DT_DEM)} per CFD step). The explicit "
+            f"overshoot, on the sqrt(3) d cells), DEM {dt_dem:g} s ({tc / dt_dem:.0f} steps per contact of two mobile "
+            f"grains, {tc:.2e} s; the paper's criterion is 50; {round(dt / dt_dem)} per CFD step). The explicit "
             "coupling bounds the CFD step by the packed bed's counterflow (the grains moving together one way, the "
             "pore fluid the other, and the pore pressure that this takes pushing back on the grains a step late): "
             f"in a 1-D model of the bed's two phases (tools/sheetflow-case.py, counterflow_growth; the grains' drag "
@@ -157,9 +162,9 @@ def steps_text(c):
                  f"(1 - theta) grad(p) of the step's start and theta grad(p) of its end; the fluid's -eps_f grad(p) "
                  f"is the end's), whose bound in the model is {bound[c['theta']][0]:.2e} to "
                  f"{bound[c['theta']][1]:.2e} s: at {dt:g} s it ran 1,200 steps from t/T = 0.26 on steadily. Its "
-                 "effect on the transport against half this step is `scripts/check-steps`'s to measure (issue 15), "
-                 "not yet run: half of it must be a whole number of DEM steps, which 2e-6 s is not (62.5), so the "
-                 "check needs the DEM step at 2.5e-6 s (1/58 of a contact) or 1.25e-6 s.")
+                 "effect on the transport against half this step is `scripts/check-steps`'s to measure (issue 15): "
+                 f"half of it is {round(dt / 2 / dt_dem)} DEM steps, the whole number that the check needs (the "
+                 "paper's 2e-6 s would make it 62.5).")
     else:
         text += (" The reduced Case 2 (DEM 5e-6 s) ran 300 steps at 5e-4 s steadily and diverged after about 35 at "
                  "7.5e-4 s, but at 2.5e-4 s it diverged under the wave's crest, at t/T = 0.19 (step 3,767), in the "
@@ -252,6 +257,45 @@ dimensions      [0 2 -1 0 0 0 0];
 internalField   uniform 0;
 """ + bc.format(bottom=nut_wall, top="type calculated; value uniform 0;")
     return files
+
+
+# The reduced Case 1's fluid-only check (scripts/check-boundary-layer, 3 periods, the last one's figures), with the
+# grains' damping of k and omega and without it: for its README.
+BL_CHECK_CASE1 = ("a crest of 15.1 Pa against 7-15 Pa of wave-friction formulas, an overshoot 34 mm above the bed "
+                  "against a 20-26 mm layer, a lead of 23 degrees; without the damping 18.3 Pa, 41 mm, 22 degrees")
+
+
+# The lateral mesh's check, per case whose mesh is coarser across than one cell per hexagonal column.
+LATERAL_CHECKS = {
+    "sheetflow-case1-reduced": (
+        "- **The mesh across**: 4 x 2 cells (3 sqrt(3) d x 6 d each), its 180 cells in y the full case's. The RANS "
+        "flow is horizontally homogeneous, so the cells across carry only the grains' own heterogeneity (which the "
+        "averaging's b = 4 d smooths anyway). Checked coupled from the poured bed over the first crest against 12 x 6 "
+        "cells (one per hexagonal column; with the paper's steps, CFD 1e-4 s and DEM 2e-6 s, before the run went to "
+        "2.5e-4 s at t = 2.15 s): q_sf within 1% throughout (128.2 against 127.6 mm^2/s at t = 1.05 s, 112.0 "
+        "against 111.6 at 1.25 s, 55.5 against 55.4 at 1.5 s), the fluid's part of the step five times cheaper "
+        "(0.011 s against 0.052-0.062 s a CFD step, 200 steps from the poured bed, two rounds alone).\n"),
+}
+
+
+def turbulence_damping():
+    """system/fvOptions of the RANS cases: the grains' damping of k and omega (particleTurbulenceDamping, the
+    solver's README: SedFoam-2.0's drag sink), without which k-omega's turbulence passes unhindered into the bed."""
+    return header("dictionary", "fvOptions", "system") + f"""\
+// The grains take k at the rate 2 (1 - t_mf) Kd and omega at C3omega of it (the case's README.md)
+particleDamping
+{{
+    type            particleTurbulenceDamping;
+    particleTurbulenceDampingCoeffs
+    {{
+        selectionMode   all;
+        fields          (k omega);
+        particleDensity {RHO_S:g};     // kg/m^3
+        C3omega         0.35;     // SedFoam-2.0's (the default)
+        B               0.25;     // t_mf = exp(-B St), SedFoam-2.0's (the default)
+    }}
+}}
+"""
 
 
 def box(c):
@@ -349,6 +393,8 @@ rhob            {RHO_F:g};      // kg/m^3
 """
     files["constant/turbulenceProperties"] = header("dictionary", "turbulenceProperties", "constant") + (
         RAS_PROPERTIES if c["closure"] == "RAS" else LES_PROPERTIES)
+    if c["closure"] == "RAS":
+        files["system/fvOptions"] = turbulence_damping()
     files["constant/driveProperties"] = header("dictionary", "driveProperties", "constant") + f"""\
 drive           wave;
 waveCoeffs
@@ -387,7 +433,7 @@ internalField   uniform 0;
     files["in.lammps"] = f"""\
 # {c['title']}: the grains for sediFoamRs (written by tools/sheetflow-case.py).
 # Contacts (Table 1): K_n {KN:g} N/m, K_t 2/7 K_n, restitution {RESTITUTION:g} between two mobile grains
-# (gamma_n {gn:.4g} 1/s, gamma_t gamma_n / 2), friction {FRICTION:g}; DEM step {DT_DEM:g} s (M = {round(c['dt'] / DT_DEM)} per CFD step).
+# (gamma_n {gn:.4g} 1/s, gamma_t gamma_n / 2), friction {FRICTION:g}; DEM step {c['dt_dem']:g} s (M = {round(c['dt'] / c['dt_dem'])} per CFD step).
 # The bed (bed.data) comes from Allrun.pre. When sediFoamRs restarts from a write time it sets sedi_restarting
 # to 1 and sedi_restart_file to LAMMPS's restart of that time. sedi_held_still 1 holds the bed still (no grain
 # moves, at rest; the wave and the coupling as ever): Eq. 9's flux of a bed that does not move, the still-bed
@@ -406,7 +452,7 @@ pair_style      gran/hooke/history {KN:g} {kt:.6g} {gn:.6g} {gn / 2:.6g} {FRICTI
 pair_coeff      * *
 neighbor        {0.2 * d:.4g} bin
 neigh_modify    delay 0 exclude type 2 2   # the fixed layers' grains do not touch one another
-timestep        {DT_DEM:g}
+timestep        {c['dt_dem']:g}
 group           mobile type 1
 group           bottom type 2
 if "${{sedi_held_still}} == 0" then "fix integrate mobile nve/sphere" else &
@@ -533,7 +579,7 @@ Written by `tools/sheetflow-case.py` (edit that, not these files). d = {d * 1e3:
 kg/m^3; {c['layers']} layers' worth of grains ({grains:,}: {FIXED_LAYERS} fixed hexagonal layers of {per_layer:,}
 and {loose:,} poured onto them); domain {lx * 1e3:.4g} x {HEIGHT * 1e3:g} x {lz * 1e3:.4g} mm, mesh
 `cases/meshes/{c['mesh']}`; the wave u1 = {U1:g} m/s, u2 = {U2:g} m/s, T = {PERIOD:g} s; CFD step {c['dt']:g} s,
-DEM step {DT_DEM:g} s; contacts K_n = {KN:g} N/m, K_t = 2/7 K_n, gamma_n = {gn:.4g} 1/s (restitution
+DEM step {c['dt_dem']:g} s; contacts K_n = {KN:g} N/m, K_t = 2/7 K_n, gamma_n = {gn:.4g} 1/s (restitution
 {RESTITUTION:g}), friction {FRICTION:g}; Syamlal-O'Brien drag, lift (C_l = {LIFT_COEFFICIENT:g}), buoyancy and
 pressure gradient; {closure}. End time {c['end']:g} s (t/T = {c['end'] / PERIOD:g};
 `foamDictionary -entry endTime -set 5 system/controlDict` for a whole period).
@@ -552,7 +598,7 @@ pressure gradient; {closure}. End time {c['end']:g} s (t/T = {c['end'] / PERIOD:
   paper's bed (0.62); at {POUR_FRICTION:g} the reduced Case 1's bed peaks at 0.6225 with its coordination number at 5.
   The fixed layers' grains do not touch one another (`neigh_modify exclude type 2 2`): touching lattice
   neighbours are not contacts, and `fix freeze` holds them anyway.
-- **Turbulence.** {"The wave boundary layer is turbulent (Re = u1^2 T / (2 pi nu) about 10^6, 20-26 mm thick), but a box " + f"{lx * 1e3:.3g} x {lz * 1e3:.3g} mm across cannot hold LES eddies of that size (an LES here stays a laminar Stokes layer, 3 mm thick, whose bed shear leads the free stream by 45 degrees): the reduced case uses RANS, Debian's k-omega SST, which is turbulent in a periodic box of any width. Its check, fluid only over the bed held still (`scripts/check-boundary-layer {name}`, report in docs/validation/{name}/boundary-layer.md), passes the gates of a turbulent wave boundary layer (a crest bed shear stress several times the laminar one, a lead of 10-28 degrees, an overshoot well above the laminar one) but is rougher and thicker than the real layer (for the reduced Case 1 a crest of 18 Pa against 7-15 Pa of wave-friction formulas, an overshoot 41 mm above the bed against a 20-26 mm layer): over the porous bed nothing damps the model's turbulence (no drag sink for k and omega). Over a whole width (the full case) the LES's eddies carry the turbulence instead." if reduced else "The paper's LES (kEqn) on the paper's mesh. Allrun seeds the initial velocity with perturbations above the bed (`tools/perturb-velocity.py`: streaks and spanwise motions of " + f"{LES_PERTURBATION:g} u2 peaking {LES_PERTURBATION_DELTA * 1e3:g} mm above the bed, and noise): an unperturbed uniform start never trips, and the layer would stay laminar."}
+- **Turbulence.** {"The wave boundary layer is turbulent (Re = u1^2 T / (2 pi nu) about 10^6, 20-26 mm thick), but a box " + f"{lx * 1e3:.3g} x {lz * 1e3:.3g} mm across cannot hold LES eddies of that size (an LES here stays a laminar Stokes layer, 3 mm thick, whose bed shear leads the free stream by 45 degrees): the reduced case uses RANS, Debian's k-omega SST, which is turbulent in a periodic box of any width, with the grains' damping of k and omega (`system/fvOptions`: `particleTurbulenceDamping`, SedFoam-2.0's drag sink, see the solver's section of the project's README): without it the model's turbulence passes unhindered into the packed bed and mixes momentum deep into it. Its check, fluid only over the bed held still (`scripts/check-boundary-layer {name}`, report in docs/validation/{name}/boundary-layer.md), passes the gates of a turbulent wave boundary layer (a crest bed shear stress several times the laminar one, a lead of 10-28 degrees, an overshoot well above the laminar one) but is rougher and thicker than the real layer (for the reduced Case 1 {BL_CHECK_CASE1}): the damping saturates (C3omega 0 gives the same crest to 0.5%: k dies in the bed either way), so what remains is the model's flow above the bed, whose wall distance is the mesh floor's under the bed. Coupled (the reduced Case 1 from its poured bed, over the first crest), the damping raised q_sf by 16% (148 against 128 mm^2/s at t = 1.05 s, 90 against 56 at t = 1.5 s). Over a whole width (the full case) the LES's eddies carry the turbulence instead." if reduced else "The paper's LES (kEqn) on the paper's mesh. Allrun seeds the initial velocity with perturbations above the bed (`tools/perturb-velocity.py`: streaks and spanwise motions of " + f"{LES_PERTURBATION:g} u2 peaking {LES_PERTURBATION_DELTA * 1e3:g} mm above the bed, and noise): an unperturbed uniform start never trips, and the layer would stay laminar."}
 - **Lift** on, C_l = {LIFT_COEFFICIENT:g}, as in the paper's runs (Saffman, van Rijn's form).
 - **The coupling's averaging** (the paper gives b = 4 d for its post-processing kernel only): b = {BANDWIDTH:g} d in
   every direction, by the exact diffusion kernel on the mesh (`diffusionScheme Chebyshev`). With SediFoam's 6
@@ -566,7 +612,7 @@ pressure gradient; {closure}. End time {c['end']:g} s (t/T = {c['end'] / PERIOD:
   number 0.04 -> 2 in a two-step oscillation), at 4 d it ran on.
 - **Steps.** {steps_text(c)} K_t = 2/7 K_n and gamma_t = gamma_n / 2 (LAMMPS's defaults for
   gran/hooke/history), as the paper's Table 1 where it speaks.
-{f"- **Reduced in width only**: the bed depth, the mesh in y and the wave are the full case's. With {lx * 1e3:.3g} x {lz * 1e3:.3g} mm of bed instead of the full width, the horizontal averages are over {ratio:.0f} times fewer grains (their scatter about {math.sqrt(ratio):.1f} times larger) and the periodic box correlates the grains across it: the sheet-flow layer's thickness and the transport rate may move by some tens of percent; the Voronoi fraction, coordination number and contact-force distributions, which are local, much less." if reduced else "- The full case is for a cluster: the bed's pour alone is about 75,000 DEM steps of all grains."}
+{LATERAL_CHECKS.get(name, "")}{f"- **Reduced in width only**: the bed depth, the mesh in y and the wave are the full case's. With {lx * 1e3:.3g} x {lz * 1e3:.3g} mm of bed instead of the full width, the horizontal averages are over {ratio:.0f} times fewer grains (their scatter about {math.sqrt(ratio):.1f} times larger) and the periodic box correlates the grains across it: the sheet-flow layer's thickness and the transport rate may move by some tens of percent; the Voronoi fraction, coordination number and contact-force distributions, which are local, much less." if reduced else "- The full case is for a cluster: the bed's pour alone is about 75,000 DEM steps of all grains."}
 """
     return files
 
@@ -588,6 +634,8 @@ def fluid_check_files(name, closure=None, column=True, periods=2, dt=DT_CFD):
     files["constant/turbulenceProperties"] = header("dictionary", "turbulenceProperties", "constant") + {
         "RAS": RAS_PROPERTIES, "LES": LES_PROPERTIES, "laminar": LAMINAR_PROPERTIES}[closure]
     files.update(turbulence_fields(closure))
+    if closure != "RAS":
+        files.pop("system/fvOptions", None)  # the grains' damping of k and omega is the RANS closure's part
     if column:
         files["system/blockMeshDict"] = re.sub(r"hex \(0 1 2 3 4 5 6 7\) \((\d+) (\d+) (\d+)\)",
                                                r"hex (0 1 2 3 4 5 6 7) (1 \2 1)", files["system/blockMeshDict"])
