@@ -491,13 +491,21 @@ def test_validate_reports_a_restarted_run_from_its_snapshot_files(poured, tmp_pa
     # is the lid's (39.5 mm; the one below it is 0.96% slower), above y0
     y0 = float(re.search(r"initial bed top y0 = ([0-9.]+) mm", (report / "report.md").read_text()).group(1))
     assert summary["bl_height_no_overshoot"] is True and abs(summary["bl_height_mm"] - (39.5 - y0)) < 1e-3
-    # the independent estimates (tools/transport_law.py): u|u|^2 from the peak is 0.0884 of it for this wave (3 u1^2
-    # u2 / 4 over (u1 + u2)^3 to first order: 0.0897), Ribberink's law at the reported Shields number gives the peak
-    assert abs(summary["cubic_net_from_qsf_peak_mm2_s"] / summary["qsf_peak_mm2_s"] - 0.0884) < 1e-4
+    # the independent estimates (tools/transport_law.py): u|u|^2 = u^3 from the peak is 3 u1^2 u2 / 4 over (u1 + u2)^3
+    # of it for this wave (0.0884), Ribberink's law at the reported Shields number gives the peak, and the law under
+    # Swart's stress (k_s = 2.5 d) is the one written out here
+    assert abs(summary["cubic_net_from_qsf_peak_mm2_s"] / summary["qsf_peak_mm2_s"]
+               - 0.75 * 1.06**2 * 0.22 / 1.28**3) < 1e-6
     d = 1e-3 * float(re.search(r"d = ([0-9.]+) mm\)", (report / "report.md").read_text()).group(1))
     theta, scale = summary["law_shields_of_qsf_peak"], 11 * math.sqrt(1.65 * 9.81 * d**3)
     assert abs(scale * (theta - 0.05) ** 1.65 * 1e6 / summary["qsf_peak_mm2_s"] - 1) < 1e-9
-    assert summary["law_wave_friction_net_mm2_s"] > 0 and summary["law_from_bed_shear_net_mm2_s"] is not None
+    w = 2 * math.pi / T
+    u = 1.06 * np.sin(w * np.arange(1000) / 1000 * T) - 0.22 * np.cos(2 * w * np.arange(1000) / 1000 * T)
+    fw = math.exp(5.213 * (2.5 * d / (1.06 / w)) ** 0.194 - 5.977)
+    shields = 0.5 * 1000 * fw * u * np.abs(u) / (1650 * 9.81 * d)
+    q = scale * np.maximum(np.abs(shields) - 0.05, 0) ** 1.65 * np.sign(shields)
+    assert abs(summary["law_wave_friction_net_mm2_s"] / (q.mean() * 1e6) - 1) < 1e-9
+    assert summary["law_from_bed_shear_net_mm2_s"] is not None  # the measured periods cover every phase
     assert abs(summary["wall_s_per_period"] - 1.5 * samples) < 1e-9 and abs(summary["wall_split"]["cfd"] - 2 / 3) < 1e-9
     text = (report / "report.md").read_text()
     assert "| net transport rate | 53 mm^2/s | 56 mm^2/s | 16400.0 mm^2/s" in text

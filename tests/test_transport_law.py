@@ -30,25 +30,27 @@ def test_ribberink_law_at_an_excess_shields_number_of_one_and_its_inverse():
 
 def test_swart_friction_factor_matches_soulsbys_form():
     """Soulsby (1997, Dynamics of marine sands, Eq. 60a): f_w = 0.00251 exp(5.21 r^-0.19), r = A / k_s; at r = 100
-    that is 0.0221 (Swart's own constants give 2% less); capped at 0.3 for a roughness near the orbit's size."""
+    that is 0.0221 (Swart's own constants give 3% less); capped at 0.3 for a roughness near the orbit's size."""
     u1, period = 1.0, 2 * math.pi  # A = 1 m
-    assert tl.swart_friction(0.01, u1, period) == pytest.approx(0.00251 * math.exp(5.21 * 100**-0.19), rel=0.03)
+    assert tl.swart_friction(0.01, u1, period) == pytest.approx(0.00251 * math.exp(5.21 * 100**-0.19), rel=0.04)
     assert tl.swart_friction(1.0, u1, period) == 0.3
 
 
-def test_cubic_law_net_over_peak_follows_its_expansion_in_u2():
-    """mean(u|u|^2) of u1 sin(wt) - u2 cos(2wt) is 3 u1^2 u2 / 4 to first order in u2 (and zero for a pure sine),
-    its peak (u1 + u2)^3: for the paper's wave 0.0884 within 2%."""
+def test_cubic_law_net_over_peak_is_its_closed_form():
+    """u|u|^2 = u^3, and for u1 sin(wt) - u2 cos(2wt) only the 3 u1^2 u2 sin^2 cos term survives the period's mean:
+    3 u1^2 u2 / 4, its peak (u1 + u2)^3 at the crest (u1 > 4 u2); zero for a pure sine."""
     t = np.arange(20000) / 20000 * 5.0
     assert abs(tl.cubic_net_over_peak(np.sin(2 * math.pi * t / 5.0))) < 1e-12
-    expansion = 0.75 * 1.06**2 * 0.22 / (1.06 + 0.22) ** 3
-    assert tl.cubic_net_over_peak(wave_bl.free_stream(t)) == pytest.approx(expansion, rel=0.02)
+    closed = 0.75 * 1.06**2 * 0.22 / (1.06 + 0.22) ** 3
+    assert tl.cubic_net_over_peak(wave_bl.free_stream(t)) == pytest.approx(closed, rel=1e-9)
 
 
 @pytest.mark.parametrize("d, measured", [(D1, 56.0), (D2, 45.0)])
 def test_wave_friction_estimate_gives_the_measured_net_rates_within_20_percent(d, measured):
     """The paper's cases (u1 = 1.06, u2 = 0.22 m/s, T = 5 s; O'Donoghue & Wright's medium and coarse sand, net
-    rates 56 and 45 mm^2/s as the paper cites them): the law under Swart's stress with k_s = 2.5 d."""
+    rates 56 and 45 mm^2/s as the paper cites them): the law under Swart's stress with Nikuradse's k_s = 2.5 d
+    (not fitted to these rates) gives 46 and 53, their scale within 20% but not their order (the coarser sand's
+    measured rate is the smaller): an estimate of size, which is what the report uses it for."""
     t = np.arange(1000) / 1000 * 5.0
     tau = tl.wave_friction_stress(wave_bl.free_stream(t), tl.KS_OVER_D * d, 1.06, 5.0)
     _, peak, net = tl.period_estimate(tau, d)

@@ -2,11 +2,12 @@
 model's turbulence: in a periodic box of fixed grains (a prescribed bed, eps_s = 0.4 everywhere) with the fluid at
 rest, Wilcox's kOmega has no production, so
 
-    dk/dt = -betaStar omega k - r k,   domega/dt = -beta omega^2 - C3omega r omega,   r = 2 (1 - t_mf) Kd,
+    dk/dt = -betaStar omega k - r k,   domega/dt = -beta omega^2 - C3omega r omega,   r = 2 (1 - t_mf) Kd / eps_f,
 
 t_mf = exp(-B St), St = 6 betaStar omega rho_s eps_s / (rho_f Kd). Against the same box undamped (the same omega
-when C3omega = 0): k's ratio is exp(-integral of r dt) (implicit Euler: (1 + r dt)^-n), omega's the closed form of
-its Riccati equation, and B = 0 (t_mf = 1) changes nothing."""
+when C3omega = 0): k's ratio is exp(-integral of r dt) (implicit Euler's product), omega's the closed form of its
+Riccati equation, and B = 0 (t_mf = 1) changes nothing. Kd is the solver's, per unit volume (eps_f U gets -Kd (U -
+Ud)); k is per unit mass of fluid, hence the 1 / eps_f."""
 import math
 import re
 
@@ -74,12 +75,12 @@ PISO { nCorrectors 2; nNonOrthogonalCorrectors 0; pRefCell 0; pRefValue 0; }
                                    ("nut", "volScalarField", "[0 2 -1 0 0 0 0]", f"{K0 / OMEGA0}")]:
         write(case / "0" / name, cls, name, f"dimensions {dims};\ninternalField uniform {value};\n" + cyclic)
     if damping is not None:
-        entries = " ".join(f"{k} {v};" for k, v in damping.items())
+        entries = " ".join(f"{k} {v};" for k, v in {"fields": "(k omega)", **damping}.items())
         write(case / "system" / "fvOptions", "dictionary", "fvOptions", f"""
 particleDamping
 {{
     type particleTurbulenceDamping;
-    particleTurbulenceDampingCoeffs {{ selectionMode all; fields (k omega); {entries} }}
+    particleTurbulenceDampingCoeffs {{ {entries} }}
 }}
 """)
 
@@ -123,21 +124,22 @@ def test_without_the_grains_share_nothing_changes(boxes):
 def test_k_decays_at_twice_the_drag_rate_when_the_grains_do_not_follow(boxes):
     """B large, C3omega = 0: omega as undamped, and each implicit Euler step divides k by 1 + dt (betaStar omega +
     r) instead of 1 + dt betaStar omega (omega of the step's end, solved before k): k's ratio is the product of
-    (1 + a) / (1 + a + 2 Kd dt), a = dt betaStar omega, about exp(-2 Kd t)."""
+    (1 + a) / (1 + a + r dt), a = dt betaStar omega, r = 2 Kd / eps_f, about exp(-r t)."""
     kd = value(boxes["full"], "Kd")
     assert 1 < kd < 100, kd  # SyamlalOBrien at zero slip, eps_s 0.4, d 2 mm
     assert value(boxes["full"], "omega") == pytest.approx(value(boxes["undamped"], "omega"), rel=1e-12)
     ratio = value(boxes["full"], "k") / value(boxes["undamped"], "k")
     a = DT * BETA_STAR * OMEGA0 / (1 + BETA * OMEGA0 * DT * np.arange(1, STEPS + 1))
-    assert ratio == pytest.approx(float(np.prod((1 + a) / (1 + a + 2 * kd * DT))), rel=1e-6)
-    assert ratio == pytest.approx(math.exp(-2 * kd * DT * STEPS), rel=5e-3)
+    r = 2 * kd / (1 - EPS_S)
+    assert ratio == pytest.approx(float(np.prod((1 + a) / (1 + a + r * DT))), rel=1e-6)
+    assert ratio == pytest.approx(math.exp(-r * DT * STEPS), rel=5e-3)
 
 
 def test_omega_takes_c3omega_of_the_rate(boxes):
-    """C3omega = 0.35: domega/dt = -beta omega^2 - a omega, a = 0.35 r: omega = a w0 e^-at / (a + beta w0 (1 -
+    """C3omega = 0.35: domega/dt = -beta omega^2 - a omega, a = 0.35 r, r = 2 Kd / eps_f: omega = a w0 e^-at / (a + beta w0 (1 -
     e^-at)), against the undamped w0 / (1 + beta w0 t)."""
     kd, t = value(boxes["full_c3"], "Kd"), DT * STEPS
-    a = 0.35 * 2 * kd
+    a = 0.35 * 2 * kd / (1 - EPS_S)
     damped = a * OMEGA0 * math.exp(-a * t) / (a + BETA * OMEGA0 * (1 - math.exp(-a * t)))
     undamped = OMEGA0 / (1 + BETA * OMEGA0 * t)
     assert value(boxes["undamped"], "omega") == pytest.approx(undamped, rel=1e-3)
@@ -146,18 +148,19 @@ def test_omega_takes_c3omega_of_the_rate(boxes):
 
 
 def test_the_grains_share_follows_their_stokes_number(boxes):
-    """The default B = 0.25: r = 2 (1 - exp(-B St)) Kd with St = 6 betaStar omega(t) rho_s eps_s / (rho_f Kd),
+    """The default B = 0.25: r = 2 (1 - exp(-B St)) Kd / eps_f with St = 6 betaStar omega(t) rho_s eps_s / (rho_f Kd),
     omega(t) the undamped one (C3omega = 0): k's ratio exp(-integral of r dt)."""
     kd, t = value(boxes["default_b"], "Kd"), np.linspace(0, DT * STEPS, 2001)
     omega = OMEGA0 / (1 + BETA * OMEGA0 * t)
     st = 6 * BETA_STAR * omega * RHO_S * EPS_S / (RHO_F * kd)
-    r = 2 * (1 - np.exp(-0.25 * st)) * kd
+    r = 2 * (1 - np.exp(-0.25 * st)) * kd / (1 - EPS_S)
     expected = math.exp(-float(np.sum((r[1:] + r[:-1]) / 2 * np.diff(t))))
     assert expected < 0.99  # the test sees the damping
     assert value(boxes["default_b"], "k") / value(boxes["undamped"], "k") == pytest.approx(expected, rel=2e-3)
 
 
 @pytest.mark.parametrize("entries, message", [
+    ({"particleDensity": RHO_S, "fields": "(omega k)"}, "entry 'fields': omega has dimensions"),
     ({}, "entry 'particleDensity' is missing; expected the grains' density in kg/m^3"),
     ({"particleDensity": "sand"}, "entry 'particleDensity' is not a positive number"),
     ({"particleDensity": RHO_S, "C3omega": -1}, "entry 'C3omega' is not a non-negative number"),

@@ -13,9 +13,9 @@ theta of 1-5). The wave-friction stress is quasi-steady, tau_b(t) = rho f_w u(t)
 
     f_w = exp(5.213 (k_s / A)^0.194 - 5.977),   A = u1 / w the free stream's orbital amplitude,
 
-for a roughness k_s of a few grain diameters. With Nikuradse's k_s = 2.5 d (KS_OVER_D) it gives the paper's two
-cases 46 and 53 mm^2/s against the measured 56 and 45 (tests/test_transport_law.py): within 20%, and k_s of
-1-5 d spans 32-76. Neither estimate includes phase lags (the grains' settling, the plug flow): for medium and
+for a roughness k_s of a few grain diameters. With Nikuradse's k_s = 2.5 d (KS_OVER_D, not fitted) it gives the
+paper's two cases 46 and 53 mm^2/s against the measured 56 and 45 (tests/test_transport_law.py): their scale
+within 20% but not their order, and k_s of 1-5 d spans 32-76. Neither estimate includes phase lags (the grains' settling, the plug flow): for medium and
 coarse sand at T = 5 s they are small, which is why the law fits these experiments.
 """
 import math

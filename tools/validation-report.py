@@ -223,55 +223,69 @@ def boundary_layer(post, basis, y0, give, values, reasons):
     return lines, tau_phase
 
 
-def transport_estimates(tau_phase, d, paper, basis, give, values, reasons):
-    """Independent estimates of the transport (tools/transport_law.py; given to `give`) and the report's lines on
-    them: Ribberink's quasi-steady law driven by the run's own phase-averaged bed shear stress, the same law under
-    Swart's wave-friction stress of the case's free stream (the experiments' conditions), the Shields number at
-    which the law gives the run's own q_sf peak, and the net rate that the run's peak implies if q_sf followed
-    u|u|^2."""
+def wave_friction_estimate(d):
+    """Ribberink's law under Swart's wave-friction stress of the paper's free stream (k_s = KS_OVER_D d) for grains
+    of d (m): (the crest stress (Pa), the peak and the net rate (m^2/s))."""
     u = wave_bl.free_stream(np.arange(1000) / 1000 * PERIOD)
-    ks = transport_law.KS_OVER_D * d
-    tau_wave = transport_law.wave_friction_stress(u, ks, wave_bl.U1, PERIOD)
-    _, wave_peak, wave_net = transport_law.period_estimate(tau_wave, d)
+    tau = transport_law.wave_friction_stress(u, transport_law.KS_OVER_D * d, wave_bl.U1, PERIOD)
+    _, peak, net = transport_law.period_estimate(tau, d)
+    return float(tau.max()), peak, net
+
+
+def transport_estimates(tau_phase, d, basis, give, values, reasons):
+    """Independent estimates of the transport (tools/transport_law.py; given to `give`) and the report's lines on
+    them: Ribberink's quasi-steady law driven by the run's own phase-averaged bed shear stress (over a whole
+    period of phases only: a net rate over part of one is no net rate), the same law under Swart's wave-friction
+    stress of the case's free stream (the experiments' conditions), the Shields number at which the law gives the
+    run's own q_sf peak, and the net rate that the run's peak implies if q_sf followed u|u|^2 (= u^3)."""
+    crest_wave, wave_peak, wave_net = wave_friction_estimate(d)
     give("law_wave_friction_net_mm2_s", wave_net * 1e6)
     give("law_wave_friction_peak_mm2_s", wave_peak * 1e6)
-    if tau_phase is not None:
-        _, own_peak, own_net = transport_law.period_estimate(tau_phase[1], d)
-        give("law_from_bed_shear_net_mm2_s", own_net * 1e6)
-        give("law_from_bed_shear_peak_mm2_s", own_peak * 1e6)
-    else:
+    if tau_phase is None:
         for key in ("law_from_bed_shear_net_mm2_s", "law_from_bed_shear_peak_mm2_s"):
             give(key, None, reasons["crest_bed_shear_pa"])
+    else:
+        _, own_peak, own_net = transport_law.period_estimate(tau_phase[1], d)
+        give("law_from_bed_shear_peak_mm2_s", own_peak * 1e6)
+        whole = len(tau_phase[0]) == basis.bins
+        give("law_from_bed_shear_net_mm2_s", own_net * 1e6 if whole else None,
+             f"the bed shear stress covers {len(tau_phase[0])} of the period's {basis.bins} phases")
     peak = values["qsf_peak_mm2_s"] * 1e-6
     give("law_shields_of_qsf_peak", transport_law.shields_of_rate(peak, d))
+    u = wave_bl.free_stream(np.arange(1000) / 1000 * PERIOD)
     give("cubic_net_from_qsf_peak_mm2_s", transport_law.cubic_net_over_peak(u) * peak * 1e6)
-    shown = lambda key, unit="mm^2/s": (f"{values[key]:.1f} {unit}" if values[key] is not None  # noqa: E731
-                                        else f"not available: {reasons[key]}")
+    shown = lambda key: (f"{values[key]:.1f} mm^2/s" if values[key] is not None  # noqa: E731
+                         else f"not available: {reasons[key]}")
     net = values["net_transport_mm2_s"]
+    crest = values["crest_bed_shear_pa"]
+    cases = "; ".join(f"Case {k} {wave_friction_estimate(p['d'])[2] * 1e6:.0f} mm^2/s against the measured "
+                      f"{p['experiment']:g}" for k, p in sorted(PAPER.items()))
+    scale = (transport_law.RHO_S - transport_law.RHO_F) * transport_law.G * d
     lines = ["## Independent estimates", "",
              "Ribberink's (1998) quasi-steady law for oscillatory sheet flow, q = 11 sqrt((s - 1) g d^3) "
              "(|theta| - 0.05)^1.65 sign(theta), theta = tau_b / ((rho_s - rho) g d) (tools/transport_law.py), "
              f"under two stresses: Swart's wave friction rho f_w u|u| / 2 of the free stream with k_s = "
-             f"{transport_law.KS_OVER_D:g} d (f_w = {transport_law.swart_friction(ks, wave_bl.U1, PERIOD):.4f}; "
-             "for the paper's two cases this gives 46 and 53 mm^2/s against the measured 56 and 45), and this "
+             f"{transport_law.KS_OVER_D:g} d (f_w = "
+             f"{transport_law.swart_friction(transport_law.KS_OVER_D * d, wave_bl.U1, PERIOD):.4f}; for the "
+             f"paper's cases: {cases}, the scale of the measured rates but not their order), and this "
              f"run's own bed shear stress tau_b(t), phase-averaged over {basis.text}. Beside them: the net rate "
              f"that q_sf would have if it followed u|u|^2 from this run's peak (net = "
-             f"{transport_law.cubic_net_over_peak(u):.3f} of the peak for this wave), and the Shields number at "
-             "which the law gives this run's peak.", "",
+             f"{transport_law.cubic_net_over_peak(u):.4f} of the peak for this wave: 3 u1^2 u2 / 4 over "
+             "(u1 + u2)^3), and the Shields number at which the law gives this run's peak.", "",
              "| | peak (mm^2/s) | net (mm^2/s) |", "| --- | --- | --- |",
-             f"| the law, wave friction (crest {tau_wave.max():.1f} Pa) | {shown('law_wave_friction_peak_mm2_s')} | "
+             f"| the law, wave friction (crest {crest_wave:.1f} Pa) | {shown('law_wave_friction_peak_mm2_s')} | "
              f"{shown('law_wave_friction_net_mm2_s')} |",
-             f"| the law, this run's tau_b (crest {values['crest_bed_shear_pa'] or float('nan'):.1f} Pa) | "
+             "| the law, this run's tau_b" + (f" (crest {crest:.1f} Pa)" if crest is not None else "") + " | "
              f"{shown('law_from_bed_shear_peak_mm2_s')} | {shown('law_from_bed_shear_net_mm2_s')} |",
-             f"| u\|u\|^2 from this run's q_sf peak | {values['qsf_peak_mm2_s']:.1f} mm^2/s | "
+             f"| u\\|u\\|^2 from this run's q_sf peak | {values['qsf_peak_mm2_s']:.1f} mm^2/s | "
              f"{shown('cubic_net_from_qsf_peak_mm2_s')} |",
              f"| this run (Eq. 9) | {values['qsf_peak_mm2_s']:.1f} mm^2/s | "
              + (f"{net:.1f} mm^2/s" if net is not None else f"not available: {reasons['net_transport_mm2_s']}")
              + " |", "",
              f"The law gives this run's q_sf peak at theta = {values['law_shields_of_qsf_peak']:.2f} "
-             f"(tau_b = {values['law_shields_of_qsf_peak'] * (transport_law.RHO_S - transport_law.RHO_F) * transport_law.G * d:.1f} Pa)"
-             + (f", against the run's crest theta of {transport_law.shields(values['crest_bed_shear_pa'], d):.2f}"
-                if values["crest_bed_shear_pa"] is not None else "") + ".", ""]
+             f"(tau_b = {values['law_shields_of_qsf_peak'] * scale:.1f} Pa)"
+             + (f", against the run's crest theta of {transport_law.shields(crest, d):.2f}" if crest is not None
+                else "") + ".", ""]
     return lines
 
 
@@ -462,7 +476,7 @@ def main():
 
     bl_lines, tau_phase = boundary_layer(a.post, basis, y0, give, values, reasons)
     lines += bl_lines
-    lines += transport_estimates(tau_phase, d, paper, basis, give, values, reasons)
+    lines += transport_estimates(tau_phase, d, basis, give, values, reasons)
 
     # ---- profiles at the phases
     profiles = sorted(glob.glob(os.path.join(a.post, "profiles_phase_*.dat")), key=phase_of)

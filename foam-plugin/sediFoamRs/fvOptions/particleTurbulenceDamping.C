@@ -86,6 +86,20 @@ bool Foam::fv::particleTurbulenceDamping::read(const dictionary& dict)
             << exit(FatalIOError);
     }
     applied_.setSize(fieldNames_.size(), false);
+    // k first, then omega: the rates differ (C3omega), so the order is checked by the fields' dimensions
+    // (the solver makes the turbulence model, and its fields, before the fvOptions)
+    const dimensionSet dims[2] = {sqr(dimVelocity), inv(dimTime)};
+    for (label i = 0; i < 2; i++)
+    {
+        const volScalarField* f = mesh_.findObject<volScalarField>(fieldNames_[i]);
+        if (f && f->dimensions() != dims[i])
+        {
+            FatalIOErrorInFunction(coeffs_)
+                << coeffs_.name().c_str() << ": entry 'fields': " << fieldNames_[i]
+                << " has dimensions " << f->dimensions() << "; expected k (m^2/s^2) then omega (1/s), "
+                << "e.g. fields (k omega);" << exit(FatalIOError);
+        }
+    }
     particleDensity_ = readCoefficient
     (
         "particleDensity", 0, true, false,
@@ -111,25 +125,43 @@ bool Foam::fv::particleTurbulenceDamping::read(const dictionary& dict)
 }
 
 
+const Foam::volScalarField& Foam::fv::particleTurbulenceDamping::lookupField
+(
+    const word& name,
+    const char* why
+) const
+{
+    const volScalarField* field = mesh_.findObject<volScalarField>(name);
+    if (!field)
+    {
+        FatalIOErrorInFunction(coeffs_)
+            << coeffs_.name().c_str() << ": no field '" << name << "' ("
+            << why << "): particleTurbulenceDamping is for sediFoamRs with a "
+            << "k-omega model (kOmega, kOmegaSST)" << exit(FatalIOError);
+    }
+    return *field;
+}
+
+
 Foam::tmp<Foam::volScalarField>
 Foam::fv::particleTurbulenceDamping::kRate() const
 {
-    const volScalarField& Kd = mesh_.lookupObject<volScalarField>("Kd");
-    const volScalarField& epss = mesh_.lookupObject<volScalarField>("epss");
-    const volScalarField& omega =
-        mesh_.lookupObject<volScalarField>(fieldNames_[1]);
+    const volScalarField& Kd = lookupField("Kd", "the grains' drag coefficient");
+    const volScalarField& epss = lookupField("epss", "the solid fraction");
+    const volScalarField& epsf = lookupField("epsf", "the fluid fraction");
+    const volScalarField& omega = lookupField(fieldNames_[1], "the second of 'fields'");
     const IOdictionary& transport =
         mesh_.lookupObject<IOdictionary>("transportProperties");
     const scalar rhof = dimensionedScalar("rhob", dimDensity, transport).value();
 
     // St = t_p / t_l = (rho_s eps_s / (rho_f Kd)) 6 betaStar omega; where
-    // Kd = 0 (no grains) the rate 2 (1 - t_mf) Kd is zero whatever t_mf
+    // Kd = 0 (no grains) the rate 2 (1 - t_mf) Kd / eps_f is zero whatever t_mf
     const dimensionedScalar KdSmall("KdSmall", Kd.dimensions(), VSMALL);
     const volScalarField St
     (
         6*betaStar_*omega*(particleDensity_/rhof)*epss/(Kd + KdSmall)
     );
-    return 2*(1 - exp(-B_*St))*Kd;
+    return 2*(1 - exp(-B_*St))*Kd/max(epsf, dimensionedScalar("epsfSmall", dimless, SMALL));
 }
 
 
