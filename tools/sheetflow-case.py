@@ -136,16 +136,26 @@ def counterflow_step_bound(d, eps_f, slip, theta):
     return x * tau_d
 
 
+HEX_LINE = re.compile(r"hex \(0 1 2 3 4 5 6 7\) \((\d+) (\d+) (\d+)\)")
+
+
+def mesh_cells(c):
+    """The case mesh's cells (x, y, z) from its blockMeshDict's one block."""
+    with open(os.path.join(TOP, "cases", "meshes", c["mesh"], "blockMeshDict")) as f:
+        return tuple(int(n) for n in HEX_LINE.search(f.read()).groups())
+
+
 def steps_text(c):
     """The case README's account of its steps and their checks."""
-    tc, cell, dt, dt_dem = contact_time(c["d"]), math.sqrt(3) * c["d"], c["dt"], c["dt_dem"]
+    tc, dt, dt_dem = contact_time(c["d"]), c["dt"], c["dt_dem"]
+    cell = box(c)[0] / mesh_cells(c)[0]  # streamwise
     # The poured beds' interior: eps_s 0.612 (the reduced Case 1's averaged profile); slips of a still bed's pores
     # (1e-5 m/s) to 0.1 mm/s.
     tau = [drag_relaxation_time(c["d"], 0.388, slip) for slip in (1e-5, 1e-4)]
     bound = {theta: [counterflow_step_bound(c["d"], 0.388, slip, theta) for slip in (1e-5, 1e-4)]
              for theta in (0.0, c["theta"])}
     text = (f"CFD {dt:g} s (Courant {1.35 * dt / cell:.2g} at 1.35 m/s, u1 and the boundary layer's "
-            f"overshoot, on the sqrt(3) d cells), DEM {dt_dem:g} s ({tc / dt_dem:.0f} steps per contact of two mobile "
+            f"overshoot, on the {cell / c['d']:.3g} d cells along the flow), DEM {dt_dem:g} s ({tc / dt_dem:.0f} steps per contact of two mobile "
             f"grains, {tc:.2e} s; the paper's criterion is 50; {round(dt / dt_dem)} per CFD step). The explicit "
             "coupling bounds the CFD step by the packed bed's counterflow (the grains moving together one way, the "
             "pore fluid the other, and the pore pressure that this takes pushing back on the grains a step late): "
@@ -158,6 +168,8 @@ def steps_text(c):
             "sign every second step); with the pressure of the step's end (theta 1) it diverged at 2.5e-4 s after "
             "40 steps, turning sign every step, as the model has it.")
     if c["theta"] > 0:
+        text += (" (Those runs had 12 x 6 cells across and the DEM step of 2e-6 s.)" if mesh_cells(c)[0] != 12
+                 else "")
         text += (f" The case takes particlePressureGradTheta {c['theta']:g} (the grains' pressure force of "
                  f"(1 - theta) grad(p) of the step's start and theta grad(p) of its end; the fluid's -eps_f grad(p) "
                  f"is the end's), whose bound in the model is {bound[c['theta']][0]:.2e} to "
@@ -261,8 +273,9 @@ internalField   uniform 0;
 
 # The reduced Case 1's fluid-only check (scripts/check-boundary-layer, 3 periods, the last one's figures), with the
 # grains' damping of k and omega and without it: for its README.
-BL_CHECK_CASE1 = ("a crest of 15.1 Pa against 7-15 Pa of wave-friction formulas, an overshoot 34 mm above the bed "
-                  "against a 20-26 mm layer, a lead of 23 degrees; without the damping 18.3 Pa, 41 mm, 22 degrees")
+BL_CHECK_CASE1 = ("a crest of 14.4 Pa, at the top of the 7-15 Pa of wave-friction formulas, an overshoot 33 mm "
+                  "above the bed against a 20-26 mm layer, a lead of 23 degrees; without the damping 18.3 Pa, "
+                  "41 mm, 22 degrees")
 
 
 # The lateral mesh's check, per case whose mesh is coarser across than one cell per hexagonal column.
@@ -270,7 +283,7 @@ LATERAL_CHECKS = {
     "sheetflow-case1-reduced": (
         "- **The mesh across**: 4 x 2 cells (3 sqrt(3) d x 6 d each), its 180 cells in y the full case's. The RANS "
         "flow is horizontally homogeneous, so the cells across carry only the grains' own heterogeneity (which the "
-        "averaging's b = 4 d smooths anyway). Checked coupled from the poured bed over the first crest against 12 x 6 "
+        "averaging's b = " f"{BANDWIDTH:g} d smooths anyway). Checked coupled from the poured bed over the first crest against 12 x 6 "
         "cells (one per hexagonal column; with the paper's steps, CFD 1e-4 s and DEM 2e-6 s, before the run went to "
         "2.5e-4 s at t = 2.15 s): q_sf within 1% throughout (128.2 against 127.6 mm^2/s at t = 1.05 s, 112.0 "
         "against 111.6 at 1.25 s, 55.5 against 55.4 at 1.5 s), the fluid's part of the step five times cheaper "
@@ -288,7 +301,6 @@ particleDamping
     type            particleTurbulenceDamping;
     particleTurbulenceDampingCoeffs
     {{
-        selectionMode   all;
         fields          (k omega);
         particleDensity {RHO_S:g};     // kg/m^3
         C3omega         0.35;     // SedFoam-2.0's (the default)
@@ -598,7 +610,7 @@ pressure gradient; {closure}. End time {c['end']:g} s (t/T = {c['end'] / PERIOD:
   paper's bed (0.62); at {POUR_FRICTION:g} the reduced Case 1's bed peaks at 0.6225 with its coordination number at 5.
   The fixed layers' grains do not touch one another (`neigh_modify exclude type 2 2`): touching lattice
   neighbours are not contacts, and `fix freeze` holds them anyway.
-- **Turbulence.** {"The wave boundary layer is turbulent (Re = u1^2 T / (2 pi nu) about 10^6, 20-26 mm thick), but a box " + f"{lx * 1e3:.3g} x {lz * 1e3:.3g} mm across cannot hold LES eddies of that size (an LES here stays a laminar Stokes layer, 3 mm thick, whose bed shear leads the free stream by 45 degrees): the reduced case uses RANS, Debian's k-omega SST, which is turbulent in a periodic box of any width, with the grains' damping of k and omega (`system/fvOptions`: `particleTurbulenceDamping`, SedFoam-2.0's drag sink, see the solver's section of the project's README): without it the model's turbulence passes unhindered into the packed bed and mixes momentum deep into it. Its check, fluid only over the bed held still (`scripts/check-boundary-layer {name}`, report in docs/validation/{name}/boundary-layer.md), passes the gates of a turbulent wave boundary layer (a crest bed shear stress several times the laminar one, a lead of 10-28 degrees, an overshoot well above the laminar one) but is rougher and thicker than the real layer (for the reduced Case 1 {BL_CHECK_CASE1}): the damping saturates (C3omega 0 gives the same crest to 0.5%: k dies in the bed either way), so what remains is the model's flow above the bed, whose wall distance is the mesh floor's under the bed. Coupled (the reduced Case 1 from its poured bed, over the first crest), the damping raised q_sf by 16% (148 against 128 mm^2/s at t = 1.05 s, 90 against 56 at t = 1.5 s). Over a whole width (the full case) the LES's eddies carry the turbulence instead." if reduced else "The paper's LES (kEqn) on the paper's mesh. Allrun seeds the initial velocity with perturbations above the bed (`tools/perturb-velocity.py`: streaks and spanwise motions of " + f"{LES_PERTURBATION:g} u2 peaking {LES_PERTURBATION_DELTA * 1e3:g} mm above the bed, and noise): an unperturbed uniform start never trips, and the layer would stay laminar."}
+- **Turbulence.** {"The wave boundary layer is turbulent (Re = u1^2 T / (2 pi nu) about 10^6, 20-26 mm thick), but a box " + f"{lx * 1e3:.3g} x {lz * 1e3:.3g} mm across cannot hold LES eddies of that size (an LES here stays a laminar Stokes layer, 3 mm thick, whose bed shear leads the free stream by 45 degrees): the reduced case uses RANS, Debian's k-omega SST, which is turbulent in a periodic box of any width, with the grains' damping of k and omega (`system/fvOptions`: `particleTurbulenceDamping`, SedFoam-2.0's drag sink, see the solver's section of the project's README): without it the model's turbulence passes unhindered into the packed bed and mixes momentum deep into it. Its check, fluid only over the bed held still (`scripts/check-boundary-layer {name}`, report in docs/validation/{name}/boundary-layer.md), passes the gates of a turbulent wave boundary layer (a crest bed shear stress several times the laminar one, a lead of 10-28 degrees, an overshoot well above the laminar one) but is rougher and thicker than the real layer (for the reduced Case 1 {BL_CHECK_CASE1}): the damping saturates in the bed (0.6 times its rate gave a crest 5% higher, 15.1 Pa, and C3omega 0 instead of 0.35 moved that by 0.4%: k dies in the bed either way), so what remains is the model's flow above the bed, whose wall distance is the mesh floor's under the bed. Coupled (the reduced Case 1 from its poured bed, over the first crest), the damping raised q_sf by 16% (148 against 128 mm^2/s at t = 1.05 s, 90 against 56 at t = 1.5 s). Over a whole width (the full case) the LES's eddies carry the turbulence instead." if reduced else "The paper's LES (kEqn) on the paper's mesh. Allrun seeds the initial velocity with perturbations above the bed (`tools/perturb-velocity.py`: streaks and spanwise motions of " + f"{LES_PERTURBATION:g} u2 peaking {LES_PERTURBATION_DELTA * 1e3:g} mm above the bed, and noise): an unperturbed uniform start never trips, and the layer would stay laminar."}
 - **Lift** on, C_l = {LIFT_COEFFICIENT:g}, as in the paper's runs (Saffman, van Rijn's form).
 - **The coupling's averaging** (the paper gives b = 4 d for its post-processing kernel only): b = {BANDWIDTH:g} d in
   every direction, by the exact diffusion kernel on the mesh (`diffusionScheme Chebyshev`). With SediFoam's 6
@@ -637,8 +649,7 @@ def fluid_check_files(name, closure=None, column=True, periods=2, dt=DT_CFD):
     if closure != "RAS":
         files.pop("system/fvOptions", None)  # the grains' damping of k and omega is the RANS closure's part
     if column:
-        files["system/blockMeshDict"] = re.sub(r"hex \(0 1 2 3 4 5 6 7\) \((\d+) (\d+) (\d+)\)",
-                                               r"hex (0 1 2 3 4 5 6 7) (1 \2 1)", files["system/blockMeshDict"])
+        files["system/blockMeshDict"] = HEX_LINE.sub(r"hex (0 1 2 3 4 5 6 7) (1 \2 1)", files["system/blockMeshDict"])
     h = bed_top(c)
     files["constant/cloudProperties"] = header("dictionary", "cloudProperties", "constant") + f"""\
 // The case's bed held still: a porous bed of its grains up to its top, no LAMMPS.
@@ -695,12 +706,11 @@ def coarsened(name, nx, nz):
     fraction. For the reduced (RANS, horizontally homogeneous) cases the lateral cells carry only the grains' own
     heterogeneity; whether a coarser mesh keeps the transport is for a run to show (issue 15)."""
     files = case_files(name)
-    hex_line = re.compile(r"hex \(0 1 2 3 4 5 6 7\) \((\d+) (\d+) (\d+)\)")
-    cx, cy, cz = (int(x) for x in hex_line.search(files["system/blockMeshDict"]).groups())
+    cx, cy, cz = mesh_cells(CASES[name])
     if nx < 1 or nz < 1 or cx % nx or cz % nz:
         raise SystemExit(f"sheetflow-case.py: --lateral-cells {nx} {nz}: {name}'s mesh has {cx} x {cz} cells across; "
                          "give divisors of them")
-    files["system/blockMeshDict"] = hex_line.sub(f"hex (0 1 2 3 4 5 6 7) ({nx} {cy} {nz})", files["system/blockMeshDict"])
+    files["system/blockMeshDict"] = HEX_LINE.sub(f"hex (0 1 2 3 4 5 6 7) ({nx} {cy} {nz})", files["system/blockMeshDict"])
     files["README.md"] += (f"\n## Coarsened laterally\n\nThis folder is `{name}` with its mesh coarsened across to "
                            f"{nx} x {nz} cells (from {cx} x {cz}; `tools/sheetflow-case.py --lateral-cells {nx} {nz}`), "
                            f"each {cx // nx} x {cz // nz} of the case's cells, its {cy} cells in y as they are. Not "
