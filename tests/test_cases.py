@@ -150,7 +150,7 @@ def test_openfoams_utilities_read_the_two_rank_run(reduced, tmp_path):
     reconstructed = np.sort(cell_values(case / "0.004" / "epss"))
     with h5py.File(reduced / "postProcessing" / "snapshots" / "0" / "snapshots.h5") as f:
         snapshot = np.sort(f["snapshots/000001/fluid/eps_s"][:])
-    assert len(reconstructed) == len(snapshot) == 12 * 180 * 6
+    assert len(reconstructed) == len(snapshot) == 4 * 180 * 2  # the case's cells
     assert np.abs(reconstructed - snapshot).max() <= 1e-15, np.abs(reconstructed - snapshot).max()
 
 
