@@ -53,6 +53,6 @@ def test_wave_friction_estimate_gives_the_measured_net_rates_within_20_percent(d
     measured rate is the smaller): an estimate of size, which is what the report uses it for."""
     t = np.arange(1000) / 1000 * 5.0
     tau = tl.wave_friction_stress(wave_bl.free_stream(t), tl.KS_OVER_D * d, 1.06, 5.0)
-    _, peak, net = tl.period_estimate(tau, d)
+    peak, net = tl.period_estimate(tau, d)
     assert net * 1e6 == pytest.approx(measured, rel=0.2)
     assert net / peak == pytest.approx(0.1, abs=0.03)   # near the u|u|^2 law's 0.088: theta^1.65 ~ |u|^3.3

@@ -66,9 +66,9 @@ def wave_friction_stress(u, ks, u1, period, rho=RHO_F):
 
 def period_estimate(tau, d):
     """Ribberink's rate over one period from a bed shear stress sampled evenly over it (tau, Pa, any number of
-    samples): (the rates (m^2/s), their peak, their mean: the net rate)."""
+    samples): (its peak, its mean: the net rate), m^2/s."""
     q = ribberink_rate(shields(tau, d), d)
-    return q, float(q.max()), float(q.mean())
+    return float(q.max()), float(q.mean())
 
 
 def cubic_net_over_peak(u):

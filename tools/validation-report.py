@@ -223,13 +223,15 @@ def boundary_layer(post, basis, y0, give, values, reasons):
     return lines, tau_phase
 
 
+# The paper's free stream sampled evenly over a period, for the estimates from it (m/s).
+WAVE = wave_bl.free_stream(np.arange(1000) / 1000 * PERIOD)
+
+
 def wave_friction_estimate(d):
     """Ribberink's law under Swart's wave-friction stress of the paper's free stream (k_s = KS_OVER_D d) for grains
     of d (m): (the crest stress (Pa), the peak and the net rate (m^2/s))."""
-    u = wave_bl.free_stream(np.arange(1000) / 1000 * PERIOD)
-    tau = transport_law.wave_friction_stress(u, transport_law.KS_OVER_D * d, wave_bl.U1, PERIOD)
-    _, peak, net = transport_law.period_estimate(tau, d)
-    return float(tau.max()), peak, net
+    tau = transport_law.wave_friction_stress(WAVE, transport_law.KS_OVER_D * d, wave_bl.U1, PERIOD)
+    return (float(tau.max()), *transport_law.period_estimate(tau, d))
 
 
 def transport_estimates(tau_phase, d, basis, give, values, reasons):
@@ -245,15 +247,14 @@ def transport_estimates(tau_phase, d, basis, give, values, reasons):
         for key in ("law_from_bed_shear_net_mm2_s", "law_from_bed_shear_peak_mm2_s"):
             give(key, None, reasons["crest_bed_shear_pa"])
     else:
-        _, own_peak, own_net = transport_law.period_estimate(tau_phase[1], d)
+        own_peak, own_net = transport_law.period_estimate(tau_phase[1], d)
         give("law_from_bed_shear_peak_mm2_s", own_peak * 1e6)
         whole = len(tau_phase[0]) == basis.bins
         give("law_from_bed_shear_net_mm2_s", own_net * 1e6 if whole else None,
              f"the bed shear stress covers {len(tau_phase[0])} of the period's {basis.bins} phases")
     peak = values["qsf_peak_mm2_s"] * 1e-6
     give("law_shields_of_qsf_peak", transport_law.shields_of_rate(peak, d))
-    u = wave_bl.free_stream(np.arange(1000) / 1000 * PERIOD)
-    give("cubic_net_from_qsf_peak_mm2_s", transport_law.cubic_net_over_peak(u) * peak * 1e6)
+    give("cubic_net_from_qsf_peak_mm2_s", transport_law.cubic_net_over_peak(WAVE) * peak * 1e6)
     shown = lambda key: (f"{values[key]:.1f} mm^2/s" if values[key] is not None  # noqa: E731
                          else f"not available: {reasons[key]}")
     net = values["net_transport_mm2_s"]
@@ -270,7 +271,7 @@ def transport_estimates(tau_phase, d, basis, give, values, reasons):
              f"paper's cases: {cases}, the scale of the measured rates but not their order), and this "
              f"run's own bed shear stress tau_b(t), phase-averaged over {basis.text}. Beside them: the net rate "
              f"that q_sf would have if it followed u|u|^2 from this run's peak (net = "
-             f"{transport_law.cubic_net_over_peak(u):.4f} of the peak for this wave: 3 u1^2 u2 / 4 over "
+             f"{transport_law.cubic_net_over_peak(WAVE):.4f} of the peak for this wave: 3 u1^2 u2 / 4 over "
              "(u1 + u2)^3), and the Shields number at which the law gives this run's peak.", "",
              "| | peak (mm^2/s) | net (mm^2/s) |", "| --- | --- | --- |",
              f"| the law, wave friction (crest {crest_wave:.1f} Pa) | {shown('law_wave_friction_peak_mm2_s')} | "
