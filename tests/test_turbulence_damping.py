@@ -161,9 +161,9 @@ def test_the_grains_share_follows_their_stokes_number(boxes):
 
 @pytest.mark.parametrize("entries, message", [
     ({"particleDensity": RHO_S, "fields": "(omega k)"}, "entry 'fields': omega has dimensions"),
-    ({}, "entry 'particleDensity' is missing; expected the grains' density in kg/m^3"),
-    ({"particleDensity": "sand"}, "entry 'particleDensity' is not a positive number"),
-    ({"particleDensity": RHO_S, "C3omega": -1}, "entry 'C3omega' is not a non-negative number"),
+    ({}, "entry 'particleDensity': is missing; expected the grains' density in kg/m^3"),
+    ({"particleDensity": "sand"}, "entry 'particleDensity': has no number; expected the grains' density"),
+    ({"particleDensity": RHO_S, "C3omega": -1}, "entry 'C3omega': -1 is negative; expected the share"),
 ])
 def test_bad_coefficients_are_named(tmp_path, entries, message):
     box_case(tmp_path, entries)

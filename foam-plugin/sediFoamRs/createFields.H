@@ -41,7 +41,7 @@ singlePhaseTransportModel laminarTransport(U, phi);
 // (m^2/s) that the closures use.
 const dimensionedScalar rhob
 (
-    positivePhysicalEntry
+    physicalEntry
     (
         laminarTransport, "rhob", dimDensity,
         "the fluid density in kg/m^3, e.g. rhob 1000;"

@@ -100,7 +100,10 @@ int main(int argc, char *argv[])
     Info<< "\nStarting time loop\n" << endl;
 
     clockTime wallClock;
-    const scalar startTime = runTime.value();
+    // The case's start (controlDict's startTime), not this sitting's: a run
+    // continued from a later time shows the share of the whole case done
+    const scalar caseStartTime =
+        runTime.controlDict().getOrDefault<scalar>("startTime", 0);
     label stepsDone = 0;
 
     while (runTime.run())

@@ -6,7 +6,7 @@
 #include "particleTurbulenceDamping.H"
 #include "fvMatrices.H"
 #include "fvmSup.H"
-#include "IOdictionary.H"
+#include "physicalEntry.H"
 #include "addToRunTimeSelectionTable.H"
 
 namespace Foam
@@ -16,39 +16,6 @@ namespace fv
     defineTypeNameAndDebug(particleTurbulenceDamping, 0);
     addToRunTimeSelectionTable(option, particleTurbulenceDamping, dictionary);
 }
-}
-
-Foam::scalar Foam::fv::particleTurbulenceDamping::readCoefficient
-(
-    const word& name,
-    const scalar deflt,
-    const bool required,
-    const bool allowZero,
-    const char* what
-) const
-{
-    const entry* e = coeffs_.findEntry(name, keyType::LITERAL);
-    if (!e)
-    {
-        if (required)
-        {
-            FatalIOErrorInFunction(coeffs_)
-                << coeffs_.name().c_str() << ": entry '" << name
-                << "' is missing; expected " << what << exit(FatalIOError);
-        }
-        return deflt;
-    }
-    bool number = e->isStream() && e->stream().size() == 1
-        && e->stream()[0].isNumber();
-    const scalar value = number ? e->stream()[0].number() : 0;
-    if (!number || value < 0 || (!allowZero && value == 0))
-    {
-        FatalIOErrorInFunction(coeffs_)
-            << coeffs_.name().c_str() << ": entry '" << name << "' is not "
-            << (allowZero ? "a non-negative" : "a positive") << " number; "
-            << "expected " << what << exit(FatalIOError);
-    }
-    return value;
 }
 
 
@@ -100,27 +67,29 @@ bool Foam::fv::particleTurbulenceDamping::read(const dictionary& dict)
                 << "e.g. fields (k omega);" << exit(FatalIOError);
         }
     }
-    particleDensity_ = readCoefficient
+    particleDensity_ = physicalEntry
     (
-        "particleDensity", 0, true, false,
+        coeffs_, "particleDensity", dimDensity,
         "the grains' density in kg/m^3, e.g. particleDensity 2650;"
-    );
-    C3omega_ = readCoefficient
+    ).value();
+    C3omega_ = physicalEntryOrDefault
     (
-        "C3omega", 0.35, false, true,
-        "the share of k's damping rate that omega takes, e.g. C3omega 0.35;"
-    );
-    B_ = readCoefficient
+        coeffs_, "C3omega", dimless, 0.35,
+        "the share of k's damping rate that omega takes, e.g. C3omega 0.35;",
+        physicalBound::nonNegative
+    ).value();
+    B_ = physicalEntryOrDefault
     (
-        "B", 0.25, false, true,
-        "t_mf = exp(-B St)'s coefficient, e.g. B 0.25;"
-    );
-    betaStar_ = readCoefficient
+        coeffs_, "B", dimless, 0.25,
+        "t_mf = exp(-B St)'s coefficient, e.g. B 0.25;",
+        physicalBound::nonNegative
+    ).value();
+    betaStar_ = physicalEntryOrDefault
     (
-        "betaStar", 0.09, false, false,
+        coeffs_, "betaStar", dimless, 0.09,
         "the k-omega model's beta*, epsilon = betaStar k omega, e.g. "
         "betaStar 0.09;"
-    );
+    ).value();
     return true;
 }
 

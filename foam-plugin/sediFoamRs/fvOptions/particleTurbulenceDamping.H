@@ -74,18 +74,6 @@ class particleTurbulenceDamping : public option
     //  dictionary and what it needs the field for
     const volScalarField& lookupField(const word& name, const char* why) const;
 
-    //- A coefficient of coeffs_: positive (or, with allowZero, non-negative)
-    //  number, else an error naming the dictionary, the entry and `what`
-    //  (dictionary::getCheck answers a word with "wrong token type")
-    scalar readCoefficient
-    (
-        const word& name,
-        const scalar deflt,
-        const bool required,
-        const bool allowZero,
-        const char* what
-    ) const;
-
 public:
 
     TypeName("particleTurbulenceDamping");
