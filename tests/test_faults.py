@@ -3,6 +3,7 @@ run stopped between a write time's snapshot and its LAMMPS restart (a determinis
 snapshot, and its restart from the write time before continues as the uninterrupted run, its snapshots' step
 counting on."""
 import os
+import re
 import signal
 import subprocess
 import time
@@ -154,6 +155,8 @@ def test_purge_write_keeps_the_latest_lammps_restarts_and_the_run_continues(case
     set_entry(control, "startFrom", "latestTime")
     code, out = run(["sediFoamRs"], case)
     assert "Time = 0.0051\n" in out and "Time = 0.0001\n" not in out
+    # progress is the share of the case's span, 0 to 0.008 s (7/8), not of this sitting's (2/3)
+    assert re.search(r"Progress: t = 0\.007 s of 0\.008 s \(8[78]%\)", out), out[-2000:]
     # (OpenFOAM purges only what this run wrote: the folders of the run before stay)
     assert kept() == ["0.004", "0.005", "0.007", "0.008"]
 
