@@ -28,17 +28,17 @@ def test_shipped_cases_are_the_generators_output(tmp_path):
 
 
 def test_a_case_coarsened_laterally_keeps_its_vertical_mesh_and_whole_cells(tmp_path):
-    """--lateral-cells 4 2: the reduced Case 2 with 4 x 2 cells across (3 x 3 of its own each), its 180 in y and
+    """--lateral-cells 20 10: the full Case 2 with 20 x 10 cells across (3 x 3 of its own each), its 180 in y and
     every other file as shipped; a count that does not divide the case's is refused."""
-    gen = ["/usr/bin/python3", str(TOP / "tools" / "sheetflow-case.py"), "--case", "sheetflow-case2-reduced"]
-    run([*gen, "--lateral-cells", "4", "2", str(tmp_path)], tmp_path)
-    coarse, shipped = tmp_path / "sheetflow-case2-reduced-lateral-4x2", TOP / "cases" / "sheetflow-case2-reduced"
-    assert "hex (0 1 2 3 4 5 6 7) (4 180 2)" in (coarse / "system" / "blockMeshDict").read_text()
-    assert "hex (0 1 2 3 4 5 6 7) (12 180 6)" in (shipped / "system" / "blockMeshDict").read_text()
+    gen = ["/usr/bin/python3", str(TOP / "tools" / "sheetflow-case.py"), "--case", "sheetflow-case2"]
+    run([*gen, "--lateral-cells", "20", "10", str(tmp_path)], tmp_path)
+    coarse, shipped = tmp_path / "sheetflow-case2-lateral-20x10", TOP / "cases" / "sheetflow-case2"
+    assert "hex (0 1 2 3 4 5 6 7) (20 180 10)" in (coarse / "system" / "blockMeshDict").read_text()
+    assert "hex (0 1 2 3 4 5 6 7) (60 180 30)" in (shipped / "system" / "blockMeshDict").read_text()
     for rel in (p.relative_to(shipped) for p in shipped.rglob("*") if p.is_file()):
         if str(rel) not in ("system/blockMeshDict", "README.md"):
             assert filecmp.cmp(coarse / rel, shipped / rel, shallow=False), rel
-    code, out = run([*gen, "--lateral-cells", "5", "2", str(tmp_path)], tmp_path, check=False)
+    code, out = run([*gen, "--lateral-cells", "7", "10", str(tmp_path)], tmp_path, check=False)
     assert code != 0 and "divisors" in out
 
 

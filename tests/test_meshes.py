@@ -10,9 +10,9 @@ from conftest import TOP, run
 CASES = {  # name: (d, cells, Lx, Ly, Lz in m, streamwise and lateral cell sizes over d)
     "case1": (0.27e-3, 576000, 80 * math.sqrt(3) * 0.27e-3, 0.075, 80 * 0.27e-3, math.sqrt(3), 2),
     "case2": (0.46e-3, 324000, 60 * math.sqrt(3) * 0.46e-3, 0.075, 60 * 0.46e-3, math.sqrt(3), 2),
-    # the reduced Case 1 coarser across: its RANS flow is horizontally homogeneous (the case's README.md)
+    # the reduced cases coarser across: their RANS flow is horizontally homogeneous (the cases' README.md)
     "case1-reduced": (0.27e-3, 1440, 12 * math.sqrt(3) * 0.27e-3, 0.075, 12 * 0.27e-3, 3 * math.sqrt(3), 6),
-    "case2-reduced": (0.46e-3, 12960, 12 * math.sqrt(3) * 0.46e-3, 0.075, 12 * 0.46e-3, math.sqrt(3), 2),
+    "case2-reduced": (0.46e-3, 1440, 12 * math.sqrt(3) * 0.46e-3, 0.075, 12 * 0.46e-3, 3 * math.sqrt(3), 6),
 }
 
 

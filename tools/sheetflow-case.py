@@ -27,7 +27,7 @@ import drag_reference  # noqa: E402  (water: the cases' RHO_F and NU)
 
 RHO_S, RHO_F, NU, G = 2650.0, 1000.0, 1e-6, 9.81
 KN, FRICTION, RESTITUTION = 20.0, 0.4, 0.01
-# The paper's steps (Table 1): CFD 1e-4 s, DEM 2e-6 s, in every case but the reduced Case 1 (CFD 2.5e-4 s). The
+# The paper's steps (Table 1): CFD 1e-4 s, DEM 2e-6 s, in the full cases (the reduced ones' are below). The
 # explicit coupling bounds the CFD step by the packed bed's counterflow (counterflow_step_bound): measured on the
 # reduced Case 1's poured bed (2026-12-20, issue 15), with the grains' pressure force of the step's start (as
 # SediFoam, particlePressureGradTheta 0) 1.2e-4 s ran 300 CFD steps steadily, 1.5e-4 s diverged after about 150
@@ -42,6 +42,10 @@ DT_CFD, DT_DEM = 1e-4, 2e-6
 # step is still a whole number of DEM steps (50), as scripts/check-steps needs; 2e-6 s would make it 62.5. The
 # beds are poured at DT_DEM whatever the wave's DEM step.
 REDUCED_DT_CFD, REDUCED_THETA, REDUCED_DT_DEM = 2.5e-4, 0.8, 2.5e-6
+# the reduced Case 2's, with the same theta: its grains' drag relaxation time is 3 times Case 1's and so is the
+# model's bound (8.1e-4 to 1.1e-3 s); 5e-4 s ran from the poured bed through the first crest with q_sf within 3%
+# of the paper's steps (2026-12-21); 5e-6 s is 1/65 of its grains' contact, and half the CFD step 50 DEM steps.
+REDUCED2_DT_CFD, REDUCED2_DT_DEM = 5e-4, 5e-6
 U1, U2, PERIOD = 1.06, 0.22, 5.0
 LIFT_COEFFICIENT = 1.6  # Saffman, the paper's C_l
 # The bed's pour: a lower friction than the wave's gives the paper's interior Voronoi fraction (0.62; the pour at
@@ -76,7 +80,8 @@ CASES = {
                                     dt_dem=REDUCED_DT_DEM,
                                     title="Case 1 reduced: 12 sqrt(3) d x 278 d x 12 d, 5,760 grains"),
     "sheetflow-case2-reduced": dict(d=0.46e-3, rows=24, per_row=12, layers=15, mesh="case2-reduced",
-                                    end=PERIOD / 4, closure="RAS",
+                                    end=PERIOD / 4, closure="RAS", dt=REDUCED2_DT_CFD, theta=REDUCED_THETA,
+                                    dt_dem=REDUCED2_DT_DEM,
                                     title="Case 2 reduced: 12 sqrt(3) d x 163 d x 12 d, 4,320 grains"),
 }
 for _case in CASES.values():
@@ -145,7 +150,21 @@ def mesh_cells(c):
         return tuple(int(n) for n in HEX_LINE.search(f.read()).groups())
 
 
-def steps_text(c):
+# What each reduced case's CFD step (at its particlePressureGradTheta) did in a coupled run, measured.
+STEP_CHECKS = {
+    "sheetflow-case1-reduced": (
+        "at 2.5e-4 s it ran 1,200 steps from t/T = 0.26 on steadily (with 12 x 6 cells across and the DEM step of "
+        "2e-6 s; the DEM step is now 2.5e-6 s, since with 2e-6 s half the CFD step would be 62.5 DEM steps)."),
+    "sheetflow-case2-reduced": (
+        "at 5e-4 s (with DEM 5e-6 s, undamped) it ran from the poured bed through the first crest steadily, and from "
+        "t = 0.25 s on its q_sf stayed within 3% of the same run at the paper's steps (CFD 1e-4 s, DEM 2e-6 s, "
+        "theta 0): the peak 181.4 against 180.3 mm^2/s at t = 1.0 and 1.05 s, the mean over the quarter period "
+        "109.8 against 109.1; before, in the start from rest (q_sf below 30 mm^2/s), they were up to 18 mm^2/s "
+        "apart (8.1 against -10.0 at t = 0.05 s)."),
+}
+
+
+def steps_text(name, c):
     """The case README's account of its steps and their checks."""
     tc, dt, dt_dem = contact_time(c["d"]), c["dt"], c["dt_dem"]
     cell = box(c)[0] / mesh_cells(c)[0]  # streamwise
@@ -162,21 +181,19 @@ def steps_text(c):
             f"in a 1-D model of the bed's two phases (tools/sheetflow-case.py, counterflow_growth; the grains' drag "
             f"relaxation time tau_d {tau[0]:.2e} to {tau[1]:.2e} s at eps_f 0.388 and slips of 0 to 0.1 mm/s), "
             f"below {bound[0.0][0]:.2e} to {bound[0.0][1]:.2e} s with the pressure force of the step's start, as "
-            "SediFoam (particlePressureGradTheta 0). Measured on the reduced Case 1's poured bed, that scheme ran "
+            "SediFoam (particlePressureGradTheta 0). Measured on the reduced Case 1's poured bed (12 x 6 cells across, "
+            "DEM 2e-6 s), that scheme ran "
             "300 steps steadily at 1.2e-4 s (the model is pessimistic there) and diverged after about 150 at "
             "1.5e-4 s and after 20 to 50 at 2e-4 and 2.5e-4 s, in the model's mode (the bed's velocity turning "
             "sign every second step); with the pressure of the step's end (theta 1) it diverged at 2.5e-4 s after "
             "40 steps, turning sign every step, as the model has it.")
     if c["theta"] > 0:
-        text += (" (Those runs had 12 x 6 cells across and the DEM step of 2e-6 s.)" if mesh_cells(c)[0] != 12
-                 else "")
         text += (f" The case takes particlePressureGradTheta {c['theta']:g} (the grains' pressure force of "
                  f"(1 - theta) grad(p) of the step's start and theta grad(p) of its end; the fluid's -eps_f grad(p) "
                  f"is the end's), whose bound in the model is {bound[c['theta']][0]:.2e} to "
-                 f"{bound[c['theta']][1]:.2e} s: at {dt:g} s it ran 1,200 steps from t/T = 0.26 on steadily. Its "
-                 "effect on the transport against half this step is `scripts/check-steps`'s to measure (issue 15): "
-                 f"half of it is {round(dt / 2 / dt_dem)} DEM steps, the whole number that the check needs (the "
-                 "paper's 2e-6 s would make it 62.5).")
+                 f"{bound[c['theta']][1]:.2e} s: {STEP_CHECKS[name]} Its effect on the transport over whole periods "
+                 "against half this step is `scripts/check-steps`'s to measure (issue 15): half of it is "
+                 f"{round(dt / 2 / dt_dem)} DEM steps, the whole number that the check needs.")
     else:
         text += (" The reduced Case 2 (DEM 5e-6 s) ran 300 steps at 5e-4 s steadily and diverged after about 35 at "
                  "7.5e-4 s, but at 2.5e-4 s it diverged under the wave's crest, at t/T = 0.19 (step 3,767), in the "
@@ -288,6 +305,13 @@ LATERAL_CHECKS = {
         "2.5e-4 s at t = 2.15 s): q_sf within 1% throughout (128.2 against 127.6 mm^2/s at t = 1.05 s, 112.0 "
         "against 111.6 at 1.25 s, 55.5 against 55.4 at 1.5 s), the fluid's part of the step five times cheaper "
         "(0.011 s against 0.052-0.062 s a CFD step, 200 steps from the poured bed, two rounds alone).\n"),
+    "sheetflow-case2-reduced": (
+        "- **The mesh across**: 4 x 2 cells (3 sqrt(3) d x 6 d each), its 180 cells in y the full case's, as the "
+        "reduced Case 1 (its RANS flow is horizontally homogeneous). Checked coupled from the poured bed over the "
+        "first quarter period against 12 x 6 cells (both undamped, at the paper's steps, CFD 1e-4 s and DEM 2e-6 s): "
+        "q_sf within 3.3% from t = 0.2 s on (peak 180.3 against 185.1 mm^2/s at t = 1.05 and 1.0 s, mean over "
+        "the quarter period 109.1 against 109.6; the grains' own flux's peak 133.5 against 137.9), 22.7 against "
+        "5.6 CFD steps a second (2 ranks alone, 2026-12-21).\n"),
 }
 
 
@@ -622,7 +646,7 @@ pressure gradient; {closure}. End time {c['end']:g} s (t/T = {c['end'] / PERIOD:
   vertical bandwidth was not stable with the held forces at the paper's CFD step: at 2 d up (by `smoothDirection
   (1 0 0 0 0.25 0 0 0 1)`, or isotropic) the coupled reduced Case 1 diverged within 140 CFD steps (the Courant
   number 0.04 -> 2 in a two-step oscillation), at 4 d it ran on.
-- **Steps.** {steps_text(c)} K_t = 2/7 K_n and gamma_t = gamma_n / 2 (LAMMPS's defaults for
+- **Steps.** {steps_text(name, c)} K_t = 2/7 K_n and gamma_t = gamma_n / 2 (LAMMPS's defaults for
   gran/hooke/history), as the paper's Table 1 where it speaks.
 {LATERAL_CHECKS.get(name, "")}{f"- **Reduced in width only**: the bed depth, the mesh in y and the wave are the full case's. With {lx * 1e3:.3g} x {lz * 1e3:.3g} mm of bed instead of the full width, the horizontal averages are over {ratio:.0f} times fewer grains (their scatter about {math.sqrt(ratio):.1f} times larger) and the periodic box correlates the grains across it: the sheet-flow layer's thickness and the transport rate may move by some tens of percent; the Voronoi fraction, coordination number and contact-force distributions, which are local, much less." if reduced else "- The full case is for a cluster: the bed's pour alone is about 75,000 DEM steps of all grains."}
 """
