@@ -70,6 +70,40 @@ def test_momentum_integral_gives_the_wall_shear_of_the_stokes_layer():
     assert abs(wave_bl.harmonic_lead_deg(t_mid[-100:], tau[-100:]) - 45) < 0.2
 
 
+def test_bed_shear_tool_gives_the_stokes_layers_wall_shear_and_its_crest_per_period(tmp_path):
+    """tools/bed-shear.py on a layers.dat as sedi-post writes it (the Stokes layer over a wall at y0 = 5 mm, with a
+    porous bed below, sampled every T/100 over three periods): bed_shear.dat is the layer's wall shear stress to
+    the momentum integral's 2e-3 of its crest, and bed_shear_periods.dat holds each whole period's crest, the
+    closed form's largest value at the samples, and where it falls."""
+    wave_bl = load_report_module().wave_bl
+    y_b, height = 5e-3, 0.075
+    faces = np.concatenate([np.linspace(0, 7.5e-3, 55), 7.5e-3 + (height - 7.5e-3) * np.linspace(0, 1, 127)[1:] ** 1.5])
+    y, dy = 0.5 * (faces[1:] + faces[:-1]), np.diff(faces)
+    t = np.arange(1, 301) * 0.05  # a run's writes: from T/100 to 3 T
+    fine = np.linspace(0, 1, 41)
+    u = np.array([wave_bl.stokes_layer(np.clip(f0 + (f1 - f0) * fine - y_b, 0, None), t).mean(axis=1)
+                  for f0, f1 in zip(faces[:-1], faces[1:])]).T
+    eps_f = np.where(y < y_b, 0.38, 1.0)
+    rows = [[ti, y[k], y[k] - y_b, dy[k], 1 - eps_f[k], eps_f[k], u[i, k], 0.0, 0.0]
+            for i, ti in enumerate(t) for k in range(len(y))]
+    post = tmp_path / "post"
+    post.mkdir()
+    np.savetxt(post / "layers.dat", rows, header="sedi-post layers run: a Stokes layer\nt y y_rel dy eps_s eps_f "
+               "U_fx U_sx phi", comments="# ")
+    run(["/usr/bin/python3", str(TOP / "tools" / "bed-shear.py"), str(post)], tmp_path)
+    shear = np.loadtxt(post / "bed_shear.dat")
+    assert np.allclose(shear[:, 0], t[1:-1], rtol=0, atol=1e-12)
+    exact = wave_bl.stokes_shear(shear[:, 0])
+    assert np.abs(shear[:, 1] - exact).max() < 2e-3 * np.abs(exact).max()
+    crests = np.loadtxt(post / "bed_shear_periods.dat", ndmin=2)
+    assert crests[:, 0].tolist() == [0, 1, 2]  # the series starts at T/100 and ends at 3 T: all three are whole
+    for k, crest, phase in crests:
+        inside = (shear[:, 0] > k * 5.0 + 1e-9) & (shear[:, 0] <= (k + 1) * 5.0 + 1e-9)
+        j = np.argmax(exact[inside])
+        assert abs(crest - exact[inside][j]) < 2e-3 * exact.max()
+        assert abs(phase - shear[inside, 0][j] / 5.0) < 0.011
+
+
 def test_the_column_is_the_box(tmp_path):
     """The check runs on a column of one cell across: the RANS flow over the bed is horizontally homogeneous, so
     the case's whole box (12 x 180 x 6 cells) gives the same horizontally averaged profiles (here after 100 steps

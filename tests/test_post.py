@@ -427,14 +427,40 @@ def test_restarted_runs_are_read_once_in_time_order_with_their_period_means(tmp_
     assert abs(float(s2["net_q_sf"].split()[0]) / flux - np.mean(a[2:])) < 1e-12
 
 
+def test_the_automatic_spin_up_waits_for_the_crest_bed_shear_stress(tmp_path):
+    """sedi-post transport --bed-shear (a table of each period's crest tau_b, as tools/bed-shear.py writes it): the
+    automatic spin-up asks the crests of two consecutive periods to agree within 10% as well as their mean q_sf
+    (issue 13's rule). The mean q_sf settles after period 0 (a_k = 4, 2, 2.1, 2.05); crests that settle with it
+    keep the spin-up at 1, crests that change by 40% from period 1 to 2 put it at 2, and a period without a crest
+    does not settle. transport_periods.dat shows the crests beside the means."""
+    T, a = 2.0, [4.0, 2.0, 2.1, 2.05]
+    synthetic_run(tmp_path / "run.h5", periods=4, offset=lambda t: a[min(int(math.ceil(t / T - 1e-9)) - 1, 3)] - 0.3)
+    for crests, spin in [({0: 9.0, 1: 5.0, 2: 5.2, 3: 5.1}, "1 automatic"), ({0: 9.0, 1: 5.0, 2: 7.0, 3: 7.2},
+                         "2 automatic"), ({0: 9.0, 1: 5.0, 3: 5.1}, "none automatic")]:
+        np.savetxt(tmp_path / "crests.dat", [[k, c, 0.2] for k, c in crests.items()], comments="# ",
+                   header="tools/bed-shear.py: each whole period's crest\nperiod crest_bed_shear crest_phase")
+        _, s, periods = transport(tmp_path, "run.h5", "--period", T, "--bed-shear", "crests.dat")
+        assert s["spinup_periods"].startswith(spin) and "mean q_sf and crest bed shear stress" in s["spinup_periods"]
+        names = (tmp_path / "post" / "transport_periods.dat").read_text().splitlines()[1].lstrip("# ").split()
+        column = periods[:, names.index("crest_bed_shear")]
+        assert [crests.get(k, "missing") for k in range(4)] == [c if np.isfinite(c) else "missing" for c in column]
+    _, s, _ = transport(tmp_path, "run.h5", "--period", T)
+    assert s["spinup_periods"].startswith("1 automatic") and "crest" not in s["spinup_periods"]
+    (tmp_path / "crests.dat").write_text("# period crest\n0 9\n")
+    code, out = run(["sedi-post", "transport", "run.h5", "--period", str(T), "--bed-shear", "crests.dat"], tmp_path,
+                    check=False)
+    assert code != 0 and "crests.dat: no column 'crest_bed_shear' (its columns: period crest)" in out, out
+
+
 def test_validate_reports_a_restarted_run_from_its_snapshot_files(poured, tmp_path):
     """scripts/validate -post-only on a run folder as a restarted run leaves it (two starts), with the poured bed:
     report.md and summary.json with every figure issue 13 names; the net rate, its standard error and the peak
     are the synthetic flux's, q_sf = 8e-3 m x u(t) with period means a_k; the cost is the timing files'."""
     folder, h5 = poured
     case = tmp_path / "run"
-    case.mkdir()
+    (case / "constant").mkdir(parents=True)
     shutil.copy(h5, case / "bed.h5")
+    shutil.copy(TOP / "cases" / "sheetflow-case1-reduced" / "constant" / "driveProperties", case / "constant")
     with h5py.File(h5) as f:
         lx, _, lz = f.attrs["box_hi"] - f.attrs["box_lo"]
     T, a, samples = 5.0, [4.0, 2.0, 2.1, 2.05], 20
@@ -457,6 +483,7 @@ def test_validate_reports_a_restarted_run_from_its_snapshot_files(poured, tmp_pa
     # the grains at rest
     still = tmp_path / "still"
     (still / "postProcessing" / "snapshots" / "0").mkdir(parents=True)
+    shutil.copytree(case / "constant", still / "constant")
     shutil.copy(h5, still / "bed.h5")
     synthetic_run(still / "postProcessing" / "snapshots" / "0" / "snapshots.h5", period=T, bed=16, cells_y=40,
                   times=np.arange(1, 2 * samples + 1) * step, grain_factor=0.0, lx=lx, lz=lz)
@@ -467,8 +494,10 @@ def test_validate_reports_a_restarted_run_from_its_snapshot_files(poured, tmp_pa
     assert held["periods_measured"] == 1 and held["grain_flux_max_abs_mm2_s"] == 0
     floor = dict(zip(held["floor_phase"], held["floor_mm2_s"]))
     assert abs(floor[0.25] / (8e3 * 1.5) - 1) < 1e-9 and abs(floor[0.75] / (8e3 * -0.9) - 1) < 1e-9
+    # the spin-up given: the synthetic velocity's steps at the periods' ends make the crest tau_b jump (the rule
+    # that waits for it: test_the_automatic_spin_up_waits_for_the_crest_bed_shear_stress)
     run([str(TOP / "scripts" / "validate"), "sheetflow-case1-reduced", "-post-only", "-dir", str(case), "-report",
-         str(report)], tmp_path)
+         str(report), "-spinup", "1"], tmp_path)
     summary = json.loads((report / "summary.json").read_text())
     keys = ["net_transport_mm2_s", "net_transport_stderr_mm2_s", "periods_measured", "spinup_periods",
             "qsf_peak_phase", "qsf_peak_mm2_s", "grain_flux_at_peak_mm2_s", "grain_flux_peak_phase",
@@ -477,6 +506,14 @@ def test_validate_reports_a_restarted_run_from_its_snapshot_files(poured, tmp_pa
     assert all(k in summary for k in keys), [k for k in keys if k not in summary]
     print({k: summary[k] for k in keys})
     assert summary["spinup_periods"] == 1 and summary["periods_measured"] == 3
+    # each whole period's crest tau_b (tools/bed-shear.py) in transport_periods.dat and the report's table
+    crests = np.loadtxt(case / "post" / "bed_shear_periods.dat", ndmin=2)
+    names = (case / "post" / "transport_periods.dat").read_text().splitlines()[1].lstrip("# ").split()
+    per = np.loadtxt(case / "post" / "transport_periods.dat", ndmin=2)
+    assert crests[:, 0].tolist() == per[:, 0].tolist() == [0, 1, 2, 3]
+    assert np.array_equal(per[:, names.index("crest_bed_shear")], crests[:, 1])
+    row = next(line for line in (report / "report.md").read_text().splitlines() if line.startswith("| 1 | "))
+    assert row.startswith(f"| 1 | {8e3 * a[1]:.1f} |") and row.endswith(f"| {crests[1, 1]:.2f} | yes |"), row
     assert abs(summary["net_transport_mm2_s"] / (8e3 * np.mean(a[1:])) - 1) < 1e-9
     assert abs(summary["net_transport_stderr_mm2_s"] / (8e3 * np.std(a[1:], ddof=1) / math.sqrt(3)) - 1) < 1e-9
     # the phase average over periods 1-3: 8e-3 m (mean a + u1 sin), peak at t/T = 0.25, where the bed held still

@@ -10,7 +10,9 @@ Usage: tools/validation-report.py CASE_DIR POST_DIR --case 1|2 [--out DIR]   (de
 summary.json holds, in the units its keys name (null where the run cannot give a value; the report and
 "null_reasons" say why):
   net_transport_mm2_s, net_transport_stderr_mm2_s  the mean of the measured periods' mean q_sf, std / sqrt(n)
-  periods_measured, spinup_periods                  from sedi-post transport (given, or its automatic spin-up)
+  periods_measured, spinup_periods                  from sedi-post transport (given, or its automatic spin-up:
+                                                    the first period k >= 1 whose mean q_sf and crest tau_b the
+                                                    next period's are within 10% of)
   qsf_peak_phase, qsf_peak_mm2_s                    the peak of the phase-averaged q_sf (Eq. 9)
   grain_flux_at_peak_mm2_s, grain_flux_peak_phase   the grains' own flux at q_sf's peak, and where it peaks
   still_bed_floor_mm2_s                             the still-bed floor at q_sf's peak: the phase-averaged q_sf of
@@ -163,7 +165,8 @@ def timing(case_dir):
 
 def boundary_layer(post, basis, y0, give, values, reasons):
     """The wave boundary layer's figures from POST/layers.dat (given to `give`) and the report's lines on them:
-    the crest bed shear stress and its first harmonic's lead (the momentum integral above y0, wave_bl), and the
+    the crest bed shear stress and its first harmonic's lead (the momentum integral above y0: POST/bed_shear.dat of
+    tools/bed-shear.py), and the
     height of the first maximum of U_f,x at t/T = 0.25. Returns the lines and the phase-averaged bed shear stress
     (phases t/T, Pa), None without 3 snapshots."""
     lay = columns(os.path.join(post, "layers.dat"))
@@ -172,8 +175,12 @@ def boundary_layer(post, basis, y0, give, values, reasons):
     grid = lambda c: lay[c].reshape(len(times), m)  # noqa: E731
     y, dy = grid("y")[0], grid("dy")[0]
     eps_f, u = grid("eps_f"), grid("U_fx")
+    shear_path = os.path.join(post, "bed_shear.dat")
     if len(times) >= 3:
-        t_mid, tau = wave_bl.bed_shear(times, y, dy, eps_f, u, y0)
+        if not os.path.exists(shear_path):
+            sys.exit(f"validation-report: {shear_path} is missing: run tools/bed-shear.py {post} first")
+        shear = columns(shear_path)
+        t_mid, tau = shear["t"], shear["tau_b"]
         ph_tau, tau_avg = basis.average(t_mid, tau)
         kt = int(np.argmax(tau_avg))
         give("crest_bed_shear_pa", float(tau_avg[kt]))
@@ -456,13 +463,16 @@ def main():
                   "of the peak; gate: at most 15%) |" if floor else f"not available: {reasons['still_bed_floor_mm2_s']} |"),
               ""]
     if per:
-        lines += ["Each whole period's means (mm^2/s; measured: after the spin-up):", "",
-                  "| period | q_sf (Eq. 9) | with U_s,x | grains' own flux | total load | measured |",
-                  "| --- | --- | --- | --- | --- | --- |"]
+        crest = "crest_bed_shear" in per
+        lines += ["Each whole period's means (mm^2/s) and crest bed shear stress (Pa); measured: after the spin-up, "
+                  "which waits for two consecutive periods whose mean q_sf and crest tau_b agree within 10%:", "",
+                  "| period | q_sf (Eq. 9) | with U_s,x | grains' own flux | total load | crest tau_b | measured |",
+                  "| --- | --- | --- | --- | --- | --- | --- |"]
         for j in range(len(per["period"])):
             means = " | ".join(f"{per[c][j] * 1e6:.1f}" for c in ("q_sf", "q_sf_grain_velocity", "grain_flux",
                                                                   "total_load"))
-            lines.append(f"| {int(per['period'][j])} | {means} | {'yes' if per['measured'][j] else 'no'} |")
+            tau = f"{per['crest_bed_shear'][j]:.2f}" if crest and math.isfinite(per["crest_bed_shear"][j]) else "-"
+            lines.append(f"| {int(per['period'][j])} | {means} | {tau} | {'yes' if per['measured'][j] else 'no'} |")
         nets = ", ".join(f"{c} {float(s[f'net_{c}'].split()[0]) * 1e6:.1f}" for c in
                          ("q_sf_grain_velocity", "grain_flux", "total_load")
                          if f"net_{c}" in s and measured)

@@ -295,13 +295,15 @@ pub fn period_mean(t: &[f64], q: &[f64], p: &Period, _period: f64) -> f64 {
     sum / (t[p.samples.end - 1] - before_first)
 }
 
-/// The automatic spin-up: the number of leading periods to skip, the first period k >= 1 whose mean (`means`,
-/// one per period of `periods`) the next period's changes by less than `change` (relative, 0.1 for 10%) of it;
-/// consecutive means only. None when no pair of consecutive periods settles so.
-pub fn spinup(periods: &[Period], means: &[f64], change: f64) -> Option<usize> {
+/// The automatic spin-up: the number of leading periods to skip, the first period k >= 1 whose figures (each of
+/// `series` holds one per period of `periods`: the mean q_sf, the crest bed shear stress) the next period's all
+/// change by less than `change` (relative, 0.1 for 10%) of them; consecutive periods only, and a figure that is
+/// missing (NaN) does not settle. None when no pair of consecutive periods settles so.
+pub fn spinup(periods: &[Period], series: &[&[f64]], change: f64) -> Option<usize> {
+    let settles = |v: &[f64], j: usize| (v[j + 1] - v[j]).abs() < change * v[j].abs();
     (0..periods.len().saturating_sub(1))
         .filter(|&j| periods[j].k >= 1 && periods[j + 1].k == periods[j].k + 1)
-        .find(|&j| (means[j + 1] - means[j]).abs() < change * means[j].abs())
+        .find(|&j| series.iter().all(|v| settles(v, j)))
         .map(|j| periods[j].k)
 }
 
@@ -403,8 +405,12 @@ mod tests {
             assert!((m - a).abs() < 1e-12, "{means:?}");
         }
         // 2 -> 2.1 changes by 5%: spun up after period 0
-        assert_eq!(spinup(&p, &means, 0.1), Some(1));
-        assert_eq!(spinup(&p, &means, 0.01), None);
+        assert_eq!(spinup(&p, &[&means], 0.1), Some(1));
+        assert_eq!(spinup(&p, &[&means], 0.01), None);
+        // a second figure that settles only later, or is missing, holds the spin-up back
+        assert_eq!(spinup(&p, &[&means, &[9.0, 5.0, 5.2]], 0.1), Some(1));
+        assert_eq!(spinup(&p, &[&means, &[9.0, 5.0, 7.0]], 0.1), None);
+        assert_eq!(spinup(&p, &[&means, &[9.0, f64::NAN, 5.0]], 0.1), None);
         // samples from t = T/40 on (a run's first write) still make period 0 whole; one missing end does not
         assert_eq!(whole_periods(&t[1..], period).len(), 3);
         assert_eq!(whole_periods(&t[..80], period).len(), 1);

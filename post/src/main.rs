@@ -230,12 +230,17 @@ struct TransportArgs {
     #[arg(long, value_parser = period_seconds)]
     period: Option<f64>,
     /// periods to skip before measuring; default: the automatic spin-up (the first period k >= 1 whose mean
-    /// q_sf the next period's is within --settle of)
+    /// q_sf, and with --bed-shear whose crest bed shear stress, the next period's are within --settle of)
     #[arg(long)]
     spinup: Option<usize>,
-    /// the relative change of consecutive periods' mean q_sf that ends the automatic spin-up
+    /// the relative change of consecutive periods' figures that ends the automatic spin-up
     #[arg(long, default_value_t = 0.1)]
     settle: f64,
+    /// each whole period's crest bed shear stress (a table with the columns period and crest_bed_shear in Pa, as
+    /// tools/bed-shear.py writes it): the automatic spin-up waits for it to settle too, and
+    /// transport_periods.dat shows it
+    #[arg(long)]
+    bed_shear: Option<PathBuf>,
     #[command(flatten)]
     bed: Bed,
     #[arg(long, default_value = "post")]

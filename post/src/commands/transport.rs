@@ -5,11 +5,12 @@ use super::{bed_area, write_text, Result};
 use crate::TransportArgs;
 use sedipost::series::Series;
 use sedipost::{eulerian, table};
+use std::collections::BTreeMap;
 use std::path::Path;
 
 /// Writes transport.dat, with --period also transport_periods.dat, and transport_summary.txt; prints the summary.
 pub fn run(args: TransportArgs) -> Result<()> {
-    let TransportArgs { files, threshold, period, spinup, settle, bed, out } = args;
+    let TransportArgs { files, threshold, period, spinup, settle, bed_shear, bed, out } = args;
     let s = Series::open(&files.files)?;
     let fl = fluid_snapshots(&s)?;
     let r = reference(&s, &fl, &bed)?;
@@ -47,21 +48,34 @@ pub fn run(args: TransportArgs) -> Result<()> {
         &[&t, &phase, &ys, &y_rel, &q[0], &q[1], &q[2], &q[3]],
     )?;
     if let Some(period) = period {
-        summary.extend(periods(&t, &q, &names, period, spinup, settle, &out)?);
+        let crests = bed_shear.as_deref().map(crest_bed_shear).transpose()?;
+        summary.extend(periods(&t, &q, &names, period, crests.as_ref(), spinup, settle, &out)?);
     }
     out!("{}", summary.join("\n"));
     write_text(&out.join("transport_summary.txt"), &summary)?;
     Ok(())
 }
 
-/// The per-period part of `transport`: each whole period's means of the quantities `q` (named `names`) into
-/// transport_periods.dat, the spin-up (given, or automatic on q_sf = q[0] with relative change `settle`), and the
-/// summary lines: the net rate of each quantity over the measured periods with its standard error.
+/// Each whole period's crest bed shear stress (Pa) from `path`, a table with the columns `period` (k, whole
+/// periods only) and `crest_bed_shear` (tools/bed-shear.py writes it).
+fn crest_bed_shear(path: &Path) -> Result<BTreeMap<usize, f64>> {
+    let t = table::read(path, "--bed-shear")?;
+    let k = t.column("period", "--bed-shear", path)?;
+    let crest = t.column("crest_bed_shear", "--bed-shear", path)?;
+    Ok(k.iter().zip(crest).map(|(&k, &c)| (k.round() as usize, c)).collect())
+}
+
+/// The per-period part of `transport`: each whole period's means of the quantities `q` (named `names`), and with
+/// `crests` each period's crest bed shear stress, into transport_periods.dat; the spin-up (given, or automatic: on
+/// q_sf = q[0], and on the crests where given, with relative change `settle`), and the summary lines: the net rate
+/// of each quantity over the measured periods with its standard error.
+#[allow(clippy::too_many_arguments)]
 fn periods(
     t: &[f64],
     q: &[Vec<f64>],
     names: &[&str],
     period: f64,
+    crests: Option<&BTreeMap<usize, f64>>,
     spinup: Option<usize>,
     settle: f64,
     out: &Path,
@@ -69,20 +83,25 @@ fn periods(
     let whole = eulerian::whole_periods(t, period);
     let means: Vec<Vec<f64>> =
         q.iter().map(|qi| whole.iter().map(|p| eulerian::period_mean(t, qi, p, period)).collect()).collect();
+    let crest: Option<Vec<f64>> =
+        crests.map(|c| whole.iter().map(|p| c.get(&p.k).copied().unwrap_or(f64::NAN)).collect());
     let mut lines = vec![format!("period {period:e}"), format!("whole_periods {}", whole.len())];
+    let settled = if crest.is_some() { "mean q_sf and crest bed shear stress" } else { "mean q_sf" };
     let skip = match spinup {
         Some(n) => {
             lines.push(format!("spinup_periods {n} given"));
             Some(n)
         }
         None => {
-            let found = eulerian::spinup(&whole, &means[0], settle);
+            let mut series: Vec<&[f64]> = vec![&means[0]];
+            series.extend(crest.as_deref());
+            let found = eulerian::spinup(&whole, &series, settle);
             lines.push(match found {
                 Some(n) => {
-                    format!("spinup_periods {n} automatic: period {n} is the first (>= 1) whose mean q_sf the next period's is within {settle} of")
+                    format!("spinup_periods {n} automatic: period {n} is the first (>= 1) whose {settled} the next period's are within {settle} of")
                 }
                 None => format!(
-                    "spinup_periods none automatic: no period >= 1 whose mean q_sf the next period's is within {settle} of ({} whole periods)",
+                    "spinup_periods none automatic: no period >= 1 whose {settled} the next period's are within {settle} of ({} whole periods)",
                     whole.len()
                 ),
             });
@@ -108,8 +127,12 @@ fn periods(
     columns.extend(means.iter().cloned());
     let mut header = vec!["period", "t_start", "t_end", "samples", "measured"];
     header.extend(names);
+    if let Some(c) = crest {
+        columns.push(c);
+        header.push("crest_bed_shear");
+    }
     let refs: Vec<&[f64]> = columns.iter().map(|c| c.as_slice()).collect();
-    let comments = vec![format!("sedi-post transport: the mean of each quantity (m^2/s) over each whole period of {period} s (the rectangle rule on the snapshots); measured: after the spin-up")];
+    let comments = vec![format!("sedi-post transport: the mean of each quantity (m^2/s) over each whole period of {period} s (the rectangle rule on the snapshots); measured: after the spin-up{}", if crests.is_some() { "; crest_bed_shear: the period's largest bed shear stress (Pa, from --bed-shear; nan where it has none)" } else { "" })];
     table::write(&out.join("transport_periods.dat"), &comments, &header, &refs)?;
     Ok(lines)
 }
