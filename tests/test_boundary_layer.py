@@ -104,6 +104,26 @@ def test_bed_shear_tool_gives_the_stokes_layers_wall_shear_and_its_crest_per_per
         assert abs(phase - shear[inside, 0][j] / 5.0) < 0.011
 
 
+def test_bed_shear_periods_are_sedi_posts_whole_periods():
+    """tools/bed-shear.py's whole periods are sedi-post's (post/src/eulerian.rs's test of whole_periods, on the same
+    times): writes every T/40 from 0 over three periods; from T/40 on; to 2 T only; offset by half a write (a run
+    whose CFD step changed), with and without its last write. A crest at t = (k + 1) T is period k's."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("bed_shear", TOP / "tools" / "bed-shear.py")
+    tool = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tool)
+    T = 5.0
+    t = np.arange(121) * T / 40
+    t_off = (np.arange(120) + 0.5) * T / 40
+    assert tool.whole_periods(t, T) == [0, 1, 2] and tool.whole_periods(t[1:], T) == [0, 1, 2]
+    assert tool.whole_periods(t[:81], T) == [0, 1] and tool.whole_periods(t[:80], T) == [0]
+    assert tool.whole_periods(t_off, T) == [0, 1, 2] and tool.whole_periods(t_off[:119], T) == [0, 1]
+    tau = np.where(np.isclose(t, 2 * T), 9.0, np.sin(2 * np.pi * t / T))
+    crests = tool.period_crests(t, t[1:-1], tau[1:-1], T)
+    assert [k for k, _, _ in crests] == [0, 1, 2] and crests[1][1:] == (9.0, 2.0)
+    assert abs(crests[2][1] - 1.0) < 1e-12 and abs(crests[2][2] - 2.25) < 1e-12
+
+
 def test_the_column_is_the_box(tmp_path):
     """The check runs on a column of one cell across: the RANS flow over the bed is horizontally homogeneous, so
     the case's whole box (12 x 180 x 6 cells) gives the same horizontally averaged profiles (here after 100 steps

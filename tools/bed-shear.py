@@ -7,9 +7,11 @@ largest tau_b in k T < t <= (k + 1) T.
 Writes POST/bed_shear.dat (t, tau_b in Pa, at every snapshot but the first and the last: central differences)
 and POST/bed_shear_periods.dat (period, crest_bed_shear in Pa, crest_phase t/T), the table that
 `sedi-post transport --bed-shear` reads so that its automatic spin-up waits for both the period-mean q_sf and the
-crest tau_b to settle (issue 13's rule). A period counts as whole when bed_shear.dat reaches within two and a half
-write intervals of both its ends (a run writes first one interval after its start, and the central differences
-lose one sample at each end of the series).
+crest tau_b to settle (issue 13's rule). The whole periods are sedi-post's (eulerian::whole_periods, on the
+snapshot times): period k holds the samples k T < t <= (k + 1) T (to 1e-6 T), and is whole when its first
+snapshot follows k T by at most 1.5 median write intervals and its last is less than one interval before (k + 1) T
+(or at it). Its crest is the largest tau_b there (the central differences lose the series' first and last
+snapshot). A run of fewer than 3 snapshots has no tau_b: both tables are written with their headers only.
 
 Usage: tools/bed-shear.py POST [--period T] [--u1 U1] [--u2 U2]
   --period, --u1, --u2  the wave (s, m/s): the free stream u1 sin(wt) - u2 cos(2wt) whose acceleration drives the
@@ -39,19 +41,36 @@ def read_layers(path):
     return times, grid("y")[0], grid("dy")[0], grid("eps_f"), grid("U_fx"), y0
 
 
-def period_crests(t, tau, period):
-    """(period k, crest tau_b, its phase t/T) of each whole period of the series tau(t) (module doc)."""
-    if len(t) < 2:
-        return []
-    gap = float(np.median(np.diff(t)))
+def period_index(t, period):
+    """The period k of the times t: k T < t <= (k + 1) T, to 1e-6 T (sedi-post's)."""
+    return (np.ceil(np.asarray(t) / period - 1e-6) - 1).astype(int)
+
+
+def whole_periods(times, period):
+    """The whole periods that the snapshot times cover, as sedi-post's eulerian::whole_periods (module doc)."""
+    times = np.asarray(times, dtype=float)
+    gaps = np.diff(times)
+    gap = float(np.median(np.sort(gaps[gaps > 0]))) * (1 + 1e-6) if np.any(gaps > 0) else 0.0
+    k_of = period_index(times, period)
+    whole = []
+    for k in np.unique(k_of):
+        inside = times[k_of == k]
+        short = (k + 1) * period - inside[-1]
+        ends = short <= 1e-6 * period or short < gap * (1 - 2e-6)
+        if k >= 0 and ends and inside[0] - k * period <= 1.5 * gap:
+            whole.append(int(k))
+    return whole
+
+
+def period_crests(times, t_mid, tau, period):
+    """(period k, crest tau_b, its phase t/T) of each whole period of the snapshot times, tau sampled at t_mid."""
+    k_of = period_index(t_mid, period)
     rows = []
-    for k in range(int(np.floor(t[0] / period + 1e-9)), int(np.ceil(t[-1] / period - 1e-9))):
-        lo, hi = k * period, (k + 1) * period
-        if t[0] > lo + 2.5 * gap or t[-1] < hi - 2.5 * gap:
-            continue
-        inside = np.nonzero((t > lo + 1e-9 * period) & (t <= hi + 1e-9 * period))[0]
-        j = inside[np.argmax(tau[inside])]
-        rows.append((k, float(tau[j]), float(t[j] / period)))
+    for k in whole_periods(times, period):
+        inside = np.nonzero(k_of == k)[0]
+        if len(inside):
+            j = inside[np.argmax(tau[inside])]
+            rows.append((k, float(tau[j]), float(t_mid[j] / period)))
     return rows
 
 
@@ -66,14 +85,16 @@ def main():
     if not os.path.exists(path):
         sys.exit(f"bed-shear: {path} is missing: run sedi-post layers RUN --out {a.post} first")
     times, y, dy, eps_f, u, y0 = read_layers(path)
-    if len(times) < 3:
-        sys.exit(f"bed-shear: {path} has {len(times)} snapshot(s); the bed shear stress needs 3")
-    t_mid, tau = wave_bl.bed_shear(times, y, dy, eps_f, u, y0, u1=a.u1, u2=a.u2, period=a.period)
     source = (f"tools/bed-shear.py {a.post}: tau_b (Pa) by the momentum integral above y0 = {y0:e} m, free stream "
               f"{a.u1:g} sin(wt) - {a.u2:g} cos(2wt) m/s, T = {a.period:g} s")
+    if len(times) < 3:
+        print(f"bed-shear: {path} has {len(times)} snapshot(s); the bed shear stress needs 3: no rows written")
+        t_mid, tau = np.zeros(0), np.zeros(0)
+    else:
+        t_mid, tau = wave_bl.bed_shear(times, y, dy, eps_f, u, y0, u1=a.u1, u2=a.u2, period=a.period)
     np.savetxt(os.path.join(a.post, "bed_shear.dat"), np.column_stack([t_mid, tau]), fmt="%.10e",
                header=f"{source}\nt tau_b", comments="# ")
-    rows = period_crests(t_mid, tau, a.period)
+    rows = period_crests(times, t_mid, tau, a.period)
     np.savetxt(os.path.join(a.post, "bed_shear_periods.dat"), np.array(rows, dtype=float).reshape(-1, 3),
                fmt=["%d", "%.10e", "%.6f"], header=f"{source}; each whole period's crest\nperiod crest_bed_shear "
                "crest_phase", comments="# ")

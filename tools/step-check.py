@@ -27,10 +27,15 @@ TOLERANCE = 0.05
 
 
 def transport(run, period, bed, out, spinup=None):
-    """sedi-post transport of a run folder: (t, q_sf) and the summary's lines."""
+    """sedi-post transport of a run folder: (t, q_sf) and the summary's lines. Where scripts/validate has left the
+    run's crests of the bed shear stress (RUN/post/bed_shear_periods.dat), the automatic spin-up waits for them too,
+    as the run's report's does."""
     cmd = ["sedi-post", "transport", run, "--period", str(period), "--out", out]
     if bed:
         cmd += ["--bed", bed]
+    crests = os.path.join(run, "post", "bed_shear_periods.dat")
+    if os.path.exists(crests):
+        cmd += ["--bed-shear", crests]
     if spinup is not None:
         cmd += ["--spinup", str(spinup)]
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)

@@ -17,7 +17,9 @@ summary.json holds, in the units its keys name (null where the run cannot give a
   grain_flux_at_peak_mm2_s, grain_flux_peak_phase   the grains' own flux at q_sf's peak, and where it peaks
   still_bed_floor_mm2_s                             the still-bed floor at q_sf's peak: the phase-averaged q_sf of
                                                     the run of the bed held still, from OUT/held-still.json
-  crest_bed_shear_pa                                the peak of the phase-averaged bed shear stress (wave_bl)
+  crest_bed_shear_pa                                the peak of the phase-averaged bed shear stress (the
+                                                    momentum integral of tools/wave_bl.py under the run's wave:
+                                                    POST/bed_shear.dat of tools/bed-shear.py)
   bed_shear_phase_lead_deg                          its first harmonic's lead over u1 sin(wt) (whole periods)
   bl_height_mm, bl_height_no_overshoot              the first maximum of U_f,x at t/T = 0.25 above the bed top;
                                                     without an overshoot (no_overshoot true) the lowest height
@@ -213,7 +215,8 @@ def boundary_layer(post, basis, y0, give, values, reasons):
         give("bl_height_mm", None, f"no snapshot at t/T = 0.25 in {basis.text}")
         values["bl_height_no_overshoot"] = False
     lines = ["## Wave boundary layer", "",
-              "The bed shear stress tau_b by the momentum integral above the initial bed top (tools/wave_bl.py), "
+              "The bed shear stress tau_b by the momentum integral above the initial bed top (tools/wave_bl.py "
+              "under the run's wave, constant/driveProperties: bed_shear.dat of tools/bed-shear.py), "
               "phase-averaged over " + basis.text + ".", "",
               "| | gate (issue 13) | this run |", "| --- | --- | --- |"]
     for key, label in [("crest_bed_shear_pa", "crest bed shear stress (Pa)"),
@@ -464,8 +467,11 @@ def main():
               ""]
     if per:
         crest = "crest_bed_shear" in per
+        rule = ("given" if s.get("spinup_periods", "").split()[1:2] == ["given"] else
+                "which waits for two consecutive periods whose mean q_sf" + (" and crest tau_b" if crest else "") +
+                " agree within 10%")
         lines += ["Each whole period's means (mm^2/s) and crest bed shear stress (Pa); measured: after the spin-up, "
-                  "which waits for two consecutive periods whose mean q_sf and crest tau_b agree within 10%:", "",
+                  f"{rule}:", "",
                   "| period | q_sf (Eq. 9) | with U_s,x | grains' own flux | total load | crest tau_b | measured |",
                   "| --- | --- | --- | --- | --- | --- | --- |"]
         for j in range(len(per["period"])):
