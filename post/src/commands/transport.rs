@@ -86,7 +86,11 @@ fn periods(
     let crest: Option<Vec<f64>> =
         crests.map(|c| whole.iter().map(|p| c.get(&p.k).copied().unwrap_or(f64::NAN)).collect());
     let mut lines = vec![format!("period {period:e}"), format!("whole_periods {}", whole.len())];
-    let settled = if crest.is_some() { "mean q_sf and crest bed shear stress" } else { "mean q_sf" };
+    let settled = if crest.is_some() {
+        "mean q_sf and crest bed shear stress the next period's are"
+    } else {
+        "mean q_sf the next period's is"
+    };
     let skip = match spinup {
         Some(n) => {
             lines.push(format!("spinup_periods {n} given"));
@@ -98,10 +102,10 @@ fn periods(
             let found = eulerian::spinup(&whole, &series, settle);
             lines.push(match found {
                 Some(n) => {
-                    format!("spinup_periods {n} automatic: period {n} is the first (>= 1) whose {settled} the next period's are within {settle} of")
+                    format!("spinup_periods {n} automatic: period {n} is the first (>= 1) whose {settled} within {settle} of")
                 }
                 None => format!(
-                    "spinup_periods none automatic: no period >= 1 whose {settled} the next period's are within {settle} of ({} whole periods)",
+                    "spinup_periods none automatic: no period >= 1 whose {settled} within {settle} of ({} whole periods)",
                     whole.len()
                 ),
             });
