@@ -512,7 +512,8 @@ def test_validate_reports_a_restarted_run_from_its_snapshot_files(poured, tmp_pa
     per = np.loadtxt(case / "post" / "transport_periods.dat", ndmin=2)
     assert crests[:, 0].tolist() == per[:, 0].tolist() == [0, 1, 2, 3]
     assert np.array_equal(per[:, names.index("crest_bed_shear")], crests[:, 1])
-    row = next(line for line in (report / "report.md").read_text().splitlines() if line.startswith("| 1 | "))
+    row = next(line for line in (report / "report.md").read_text().splitlines()
+               if line.startswith("| 1 | ") and line.endswith(" | yes |"))  # the period means' row, not the cost's
     assert row.startswith(f"| 1 | {8e3 * a[1]:.1f} |") and row.endswith(f"| {crests[1, 1]:.2f} | yes |"), row
     assert abs(summary["net_transport_mm2_s"] / (8e3 * np.mean(a[1:])) - 1) < 1e-9
     assert abs(summary["net_transport_stderr_mm2_s"] / (8e3 * np.std(a[1:], ddof=1) / math.sqrt(3)) - 1) < 1e-9
