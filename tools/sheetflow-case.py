@@ -162,6 +162,13 @@ STEP_CHECKS = {
         "109.8 against 109.1; before, in the start from rest (q_sf below 30 mm^2/s), they were up to 18 mm^2/s "
         "apart (8.1 against -10.0 at t = 0.05 s)."),
 }
+# The reduced cases' step checks over a whole period after the spin-up (scripts/check-steps), where they have run.
+WHOLE_PERIOD_CHECKS = {
+    "sheetflow-case2-reduced": (
+        "Over a whole period after the spin-up, at half this step (scripts/check-steps from the six-period run's "
+        "write at t = 10 s; docs/validation/sheetflow-case2-reduced/step-check.md), the mean q_sf was 11.00 against "
+        "10.81 mm^2/s (allowed 1.23) and its peak 270.3 against 273.0 (allowed 13.7): passed."),
+}
 
 
 def steps_text(name, c):
@@ -191,9 +198,10 @@ def steps_text(name, c):
         text += (f" The case takes particlePressureGradTheta {c['theta']:g} (the grains' pressure force of "
                  f"(1 - theta) grad(p) of the step's start and theta grad(p) of its end; the fluid's -eps_f grad(p) "
                  f"is the end's), whose bound in the model is {bound[c['theta']][0]:.2e} to "
-                 f"{bound[c['theta']][1]:.2e} s: {STEP_CHECKS[name]} Its effect on the transport over whole periods "
-                 "against half this step is `scripts/check-steps`'s to measure (issue 15): half of it is "
-                 f"{round(dt / 2 / dt_dem)} DEM steps, the whole number that the check needs.")
+                 f"{bound[c['theta']][1]:.2e} s: {STEP_CHECKS[name]} ")
+        text += WHOLE_PERIOD_CHECKS.get(name, "Its effect on the transport over whole periods against half this "
+                                        "step is `scripts/check-steps`'s to measure (issue 15).")
+        text += f" Half of it is {round(dt / 2 / dt_dem)} DEM steps, the whole number that the check needs."
     else:
         text += (" The reduced Case 2 (DEM 5e-6 s) ran 300 steps at 5e-4 s steadily and diverged after about 35 at "
                  "7.5e-4 s, but at 2.5e-4 s it diverged under the wave's crest, at t/T = 0.19 (step 3,767), in the "
