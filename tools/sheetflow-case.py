@@ -653,7 +653,11 @@ pressure gradient; {closure}. End time {c['end']:g} s (t/T = {c['end'] / PERIOD:
   bed held still under the wave (docs/validation/{name}/held-still.md) and the run's report gives beside q_sf; and a smaller
   vertical bandwidth was not stable with the held forces at the paper's CFD step: at 2 d up (by `smoothDirection
   (1 0 0 0 0.25 0 0 0 1)`, or isotropic) the coupled reduced Case 1 diverged within 140 CFD steps (the Courant
-  number 0.04 -> 2 in a two-step oscillation), at 4 d it ran on.
+  number 0.04 -> 2 in a two-step oscillation), at 4 d it ran on. With particlePressureGradTheta 0.8 the reduced
+  Case 2 at 2 d up ran steadily from its poured bed through the first crest (t = 0-1.25 s at 5e-4 s, 2026-12-21):
+  it halved the still-bed floor there (34 against 72 mm^2/s at t = 1.05 s, the bed held still) but lowered the
+  grains' own flux by 18% (141 against 172 mm^2/s) and q_sf's peak from 223 to 158: the bandwidth moves the
+  transport itself, not only Eq. 9's count of it, so the case keeps 4 d until runs over whole periods compare them.
 - **Steps.** {steps_text(name, c)} K_t = 2/7 K_n and gamma_t = gamma_n / 2 (LAMMPS's defaults for
   gran/hooke/history), as the paper's Table 1 where it speaks.
 {LATERAL_CHECKS.get(name, "")}{f"- **Reduced in width only**: the bed depth, the mesh in y and the wave are the full case's. With {lx * 1e3:.3g} x {lz * 1e3:.3g} mm of bed instead of the full width, the horizontal averages are over {ratio:.0f} times fewer grains (their scatter about {math.sqrt(ratio):.1f} times larger) and the periodic box correlates the grains across it: the sheet-flow layer's thickness and the transport rate may move by some tens of percent; the Voronoi fraction, coordination number and contact-force distributions, which are local, much less." if reduced else "- The full case is for a cluster: the bed's pour alone is about 75,000 DEM steps of all grains."}
