@@ -104,24 +104,21 @@ def test_bed_shear_tool_gives_the_stokes_layers_wall_shear_and_its_crest_per_per
         assert abs(phase - shear[inside, 0][j] / 5.0) < 0.011
 
 
-def test_bed_shear_periods_are_sedi_posts_whole_periods():
-    """tools/bed-shear.py's whole periods are sedi-post's (post/src/eulerian.rs's test of whole_periods, on the same
-    times): writes every T/40 from 0 over three periods; from T/40 on; to 2 T only; offset by half a write (a run
-    whose CFD step changed), with and without its last write. A crest at t = (k + 1) T is period k's."""
+def test_bed_shear_crests_fall_in_sedi_posts_periods():
+    """tools/bed-shear.py's crest of period k is the largest tau_b in k T < t <= (k + 1) T (sedi-post's periods, to
+    1e-6 T): a crest at t = (k + 1) T is period k's; a period that holds samples is listed whether or not it is
+    whole (sedi-post transport takes the crests of its whole periods)."""
     import importlib.util
     spec = importlib.util.spec_from_file_location("bed_shear", TOP / "tools" / "bed-shear.py")
     tool = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(tool)
     T = 5.0
     t = np.arange(121) * T / 40
-    t_off = (np.arange(120) + 0.5) * T / 40
-    assert tool.whole_periods(t, T) == [0, 1, 2] and tool.whole_periods(t[1:], T) == [0, 1, 2]
-    assert tool.whole_periods(t[:81], T) == [0, 1] and tool.whole_periods(t[:80], T) == [0]
-    assert tool.whole_periods(t_off, T) == [0, 1, 2] and tool.whole_periods(t_off[:119], T) == [0, 1]
     tau = np.where(np.isclose(t, 2 * T), 9.0, np.sin(2 * np.pi * t / T))
-    crests = tool.period_crests(t, t[1:-1], tau[1:-1], T)
+    crests = tool.period_crests(t[1:-1], tau[1:-1], T)
     assert [k for k, _, _ in crests] == [0, 1, 2] and crests[1][1:] == (9.0, 2.0)
     assert abs(crests[2][1] - 1.0) < 1e-12 and abs(crests[2][2] - 2.25) < 1e-12
+    assert [k for k, _, _ in tool.period_crests(t[1:90], tau[1:90], T)] == [0, 1, 2]
 
 
 def test_the_column_is_the_box(tmp_path):

@@ -171,12 +171,7 @@ def boundary_layer(post, basis, y0, give, values, reasons):
     tools/bed-shear.py), and the
     height of the first maximum of U_f,x at t/T = 0.25. Returns the lines and the phase-averaged bed shear stress
     (phases t/T, Pa), None without 3 snapshots."""
-    lay = columns(os.path.join(post, "layers.dat"))
-    times = np.unique(lay["t"])
-    m = len(lay["t"]) // len(times)
-    grid = lambda c: lay[c].reshape(len(times), m)  # noqa: E731
-    y, dy = grid("y")[0], grid("dy")[0]
-    eps_f, u = grid("eps_f"), grid("U_fx")
+    times, y, _, _, u, _ = wave_bl.read_layers(os.path.join(post, "layers.dat"))
     shear_path = os.path.join(post, "bed_shear.dat")
     if len(times) >= 3:
         if not os.path.exists(shear_path):

@@ -33,6 +33,20 @@ GATES = {"crest_bed_shear_pa": 3.0, "lead_deg": (10.0, 28.0), "bl_height_mm": 8.
 EXPECTED = {"crest_bed_shear_pa": (7.0, 15.0), "thickness_mm": (20.0, 26.0)}
 
 
+def read_layers(path):
+    """sedi-post's layers.dat (every layer's horizontal means at every snapshot) as (times (n,), y, dy (m,),
+    eps_f, U_fx (n, m), y0): y0 the initial bed top the table's y_rel counts from."""
+    lines = open(path).read().splitlines()
+    names = [line[2:] for line in lines if line.startswith("# ")][-1].split()
+    data = np.loadtxt(path, ndmin=2)
+    col = {n: data[:, k] for k, n in enumerate(names)}
+    times = np.unique(col["t"])
+    m = len(col["t"]) // len(times)
+    grid = lambda c: col[c].reshape(len(times), m)  # noqa: E731
+    y0 = float(col["y"][0] - col["y_rel"][0])
+    return times, grid("y")[0], grid("dy")[0], grid("eps_f"), grid("U_fx"), y0
+
+
 def free_stream(t, u1=U1, u2=U2, period=PERIOD):
     """u(t) = u1 sin(wt) - u2 cos(2wt) (m/s), paper Eq. 7."""
     w = 2 * math.pi / period

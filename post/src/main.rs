@@ -236,7 +236,7 @@ struct TransportArgs {
     /// the relative change of consecutive periods' figures that ends the automatic spin-up
     #[arg(long, default_value_t = 0.1)]
     settle: f64,
-    /// each whole period's crest bed shear stress (a table with the columns period and crest_bed_shear in Pa, as
+    /// each period's crest bed shear stress (a table with the columns period and crest_bed_shear in Pa, as
     /// tools/bed-shear.py writes it): the automatic spin-up waits for it to settle too, and
     /// transport_periods.dat shows it
     #[arg(long)]

@@ -56,8 +56,8 @@ pub fn run(args: TransportArgs) -> Result<()> {
     Ok(())
 }
 
-/// Each whole period's crest bed shear stress (Pa) from `path`, a table with the columns `period` (k, whole
-/// periods only) and `crest_bed_shear` (tools/bed-shear.py writes it).
+/// Each period's crest bed shear stress (Pa) from `path`, a table with the columns `period` (k) and
+/// `crest_bed_shear` (tools/bed-shear.py writes it); `periods` takes those of the whole periods.
 fn crest_bed_shear(path: &Path) -> Result<BTreeMap<usize, f64>> {
     let t = table::read(path, "--bed-shear")?;
     let k = t.column("period", "--bed-shear", path)?;
