@@ -5,6 +5,7 @@ ranks."""
 import filecmp
 import glob
 import json
+import os
 import re
 import shutil
 
@@ -177,6 +178,34 @@ def test_restart_reproduces_the_uninterrupted_run(reduced, tmp_path):
             assert err < 1e-8, f"{group}/{name}"
         contacts_a = {tuple(sorted(p)) for p in sa["contacts/ids"][:]}
         assert contacts_a == {tuple(sorted(p)) for p in sb["contacts/ids"][:]}
+
+
+def test_a_run_restored_from_its_record_continues_exactly(reduced, tmp_path):
+    """The reduced Case 1's run stopped after its write at 0.002 s (its snapshot at 0.004 s written, the restart
+    not) and recorded (scripts/record); validate -record restores it into a new folder, as on another machine,
+    runs on to 0.004 s and post-processes the whole run, the snapshot of 0.002 s read from the record's tables:
+    the continuation's snapshot is the uninterrupted run's to the bit, and so are the whole run's tables."""
+    first = tmp_path / "first"
+    shutil.copytree(reduced, first, ignore=shutil.ignore_patterns("log.sediFoamRs"))
+    for later in glob.glob(str(first / "processor*" / "0.004")) + glob.glob(str(first / "lammpsRestart" / "0.004*")):
+        shutil.rmtree(later) if os.path.isdir(later) else os.unlink(later)
+    record = tmp_path / "record"
+    run([str(TOP / "scripts" / "record"), "save", str(first), str(record), "sheetflow-case1-reduced"], tmp_path)
+    assert sorted(p.name for p in (record / "chunks").iterdir()) == ["0.002_0.002"]
+    second = tmp_path / "second"
+    code, out = run([str(TOP / "scripts" / "validate"), "sheetflow-case1-reduced", "-np", "2", "-dir", str(second),
+                     "-record", str(record), "-report", str(tmp_path / "report")], TOP, timeout=1200)
+    assert "restored from" in out and (second / "prior" / "transport.dat").exists()
+    a, b = (h5py.File(p) for p in (reduced / "postProcessing" / "snapshots" / "0" / "snapshots.h5",
+                                   second / "postProcessing" / "snapshots" / "0.002" / "snapshots.h5"))
+    with a, b:
+        sa, sb = a["snapshots/000001"], b["snapshots/000000"]
+        assert sa.attrs["time"] == sb.attrs["time"]
+        for name in ["particles/x", "particles/v", "fluid/U", "fluid/eps_s"]:
+            assert np.array_equal(sa[name][:], sb[name][:]), name
+    for table in ["transport.dat", "layers.dat"]:
+        assert np.array_equal(np.loadtxt(second / "post" / table), np.loadtxt(reduced / "post" / table)), table
+    assert sorted(p.name for p in (record / "chunks").iterdir()) == ["0.002_0.002", "0.004_0.004"]
 
 
 @pytest.mark.parametrize("theta, stable", [(0, False), (0.8, True)])

@@ -401,7 +401,7 @@ def test_restarted_runs_are_read_once_in_time_order_with_their_period_means(tmp_
     automatic spin-up ends after period 0 (2 -> 2.1 is within 10%), and the net rate is the mean of a_1..a_3 with
     its standard error."""
     T, a = 2.0, [4.0, 2.0, 2.1, 2.05]
-    level = lambda t: a[min(int(math.ceil(t / T - 1e-9)) - 1, 3)] - 0.3
+    level = levels(a, T)
     root = tmp_path / "run" / "postProcessing" / "snapshots"
     for start in ("0", "2", "6"):
         (root / start).mkdir(parents=True)
@@ -425,6 +425,48 @@ def test_restarted_runs_are_read_once_in_time_order_with_their_period_means(tmp_
     t2, s2, _ = transport(tmp_path, "run/postProcessing/snapshots/*/snapshots.h5", "--period", T, "--spinup", 2)
     assert np.array_equal(t2["q_sf"], t["q_sf"]) and s2["periods_measured"] == "2"
     assert abs(float(s2["net_q_sf"].split()[0]) / flux - np.mean(a[2:])) < 1e-12
+
+
+def test_a_run_continued_from_its_earlier_tables_is_the_whole_run(tmp_path):
+    """A run in two chunks whose first chunk's snapshot file is gone (a run continued on another machine from its
+    record): the second file starts at the restart's write time 1.25 T, after snapshots of the first chunk that the
+    continuation redid (their flux is off by 100, as a chunk that ran past its last restart leaves them), and
+    --prior gives the first chunk's tables. layers.dat, transport.dat, the period means, the spin-up, the net rate
+    and the phase profiles are the whole run's, to the last bit; a prior that ends more than a write interval
+    before the snapshots, or whose layers are another mesh's, is named."""
+    T, a = 2.0, [4.0, 2.0, 2.1, 2.05]
+    level = levels(a, T)
+    step = T / 40
+    synthetic_run(tmp_path / "whole.h5", times=np.arange(1, 161) * step, offset=level)
+    synthetic_run(tmp_path / "first.h5", times=np.arange(1, 71) * step,
+                  offset=lambda t: level(t) if t < 1.25 * T - 1e-9 else 100.0)
+    synthetic_run(tmp_path / "second.h5", times=np.arange(50, 161) * step, offset=level)
+    for name, files, prior in [("whole", ["whole.h5"], []), ("first", ["first.h5"], []),
+                               ("second", ["second.h5"], ["--prior", "first"])]:
+        run(["sedi-post", "layers", *files, *prior, "--out", name], tmp_path)
+        run(["sedi-post", "transport", *files, "--period", str(T), *prior, "--out", name], tmp_path)
+        run(["sedi-post", "profiles", *files, "--period", str(T), "--phases", "0,0.25", "--spinup", "1", *prior,
+             "--out", name], tmp_path)
+    rows = lambda name, table: np.loadtxt(tmp_path / name / table, ndmin=2)
+    for table in ["layers.dat", "transport.dat", "transport_periods.dat", "profiles_phase_0.00.dat",
+                  "profiles_phase_0.25.dat"]:
+        assert np.array_equal(rows("second", table), rows("whole", table)), table
+    assert np.abs(rows("second", "transport_periods.dat")[:, 5] / (0.5 * 7e-3) - a).max() < 1e-12
+    summary = lambda name: dict(line.split(" ", 1) for line in (tmp_path / name / "transport_summary.txt")
+                                .read_text().splitlines())
+    whole, second = summary("whole"), summary("second")
+    assert second["spinup_periods"] == whole["spinup_periods"] and second["net_q_sf"] == whole["net_q_sf"]
+    assert second["prior"].startswith("49 earlier times from first/transport.dat"), second["prior"]
+    # the first chunk's tables end at 1.75 T; snapshots from 2.5 T on leave a gap of 30 write intervals
+    synthetic_run(tmp_path / "late.h5", times=np.arange(100, 161) * step, offset=level)
+    for command in ["layers", "transport"]:
+        code, out = run(["sedi-post", command, "late.h5", "--prior", "first", "--out", "late"], tmp_path, check=False)
+        assert code != 0 and "first/" in out and "it ends at t = 3.5 s" in out and "are missing" in out, out
+    # another mesh's layers
+    synthetic_run(tmp_path / "coarse.h5", times=np.arange(1, 61) * step, cells_y=10, dy=2e-3)
+    run(["sedi-post", "layers", "coarse.h5", "--out", "coarse"], tmp_path)
+    code, out = run(["sedi-post", "layers", "second.h5", "--prior", "coarse", "--out", "bad"], tmp_path, check=False)
+    assert code != 0 and "coarse/layers.dat" in out and "are not the 20 layers of this run's mesh" in out, out
 
 
 def test_the_automatic_spin_up_waits_for_the_crest_bed_shear_stress(tmp_path):
@@ -452,33 +494,50 @@ def test_the_automatic_spin_up_waits_for_the_crest_bed_shear_stress(tmp_path):
     assert code != 0 and "crests.dat: no column 'crest_bed_shear' (its columns: period crest)" in out, out
 
 
-def test_validate_reports_a_restarted_run_from_its_snapshot_files(poured, tmp_path):
-    """scripts/validate -post-only on a run folder as a restarted run leaves it (two starts), with the poured bed:
-    report.md and summary.json with every figure issue 13 names; the net rate, its standard error and the peak
-    are the synthetic flux's, q_sf = 8e-3 m x u(t) with period means a_k; the cost is the timing files'."""
-    folder, h5 = poured
-    case = tmp_path / "run"
-    (case / "constant").mkdir(parents=True)
+VALIDATE_LEVELS = [4.0, 2.0, 2.1, 2.05]
+
+
+def levels(a, T):
+    """The offset of synthetic_run's fluid velocity that makes its mean a_k in period k (u0 = 0.3), a_0 before."""
+    return lambda t: a[min(max(int(math.ceil(t / T - 1e-9)) - 1, 0), len(a) - 1)] - 0.3
+
+
+def synthetic_case(case, h5, starts, T=5.0, samples=20, a=VALIDATE_LEVELS):
+    """A run folder of the reduced Case 1 as its starts leave it: the poured bed `h5` as bed.h5 and the case's
+    wave, and for each start (its folder name, the first and last write k, at t = k T / samples) a snapshot file of
+    a synthetic flux, q_sf = 8e-3 m x u(t) with period means a_k, and its timing table: a second of fluid and half
+    a second of DEM per write interval, from the start's first write on. Returns the box's lx and lz."""
+    (case / "constant").mkdir(parents=True, exist_ok=True)
     shutil.copy(h5, case / "bed.h5")
     shutil.copy(TOP / "cases" / "sheetflow-case1-reduced" / "constant" / "driveProperties", case / "constant")
     with h5py.File(h5) as f:
         lx, _, lz = f.attrs["box_hi"] - f.attrs["box_lo"]
-    T, a, samples = 5.0, [4.0, 2.0, 2.1, 2.05], 20
-    level = lambda t: a[min(int(math.ceil(t / T - 1e-9)) - 1, 3)] - 0.3
+    level = levels(a, T)
     step = T / samples
-    for start, first, last in [("0", 1, 45), ("11.25", 45, 80)]:
+    for start, first, last in starts:
         (case / "postProcessing" / "snapshots" / start).mkdir(parents=True)
         # the fluid velocity grows from the bed's top to the lid (no overshoot): a layer that fills the column
         synthetic_run(case / "postProcessing" / "snapshots" / start / "snapshots.h5", period=T, bed=16, cells_y=40,
                       times=np.arange(first, last + 1) * step, offset=level, lx=lx, lz=lz,
                       shape=1 + 0.5 * np.clip(np.arange(40) - 15, 0, None) / 40)
-        # a second of fluid and half a second of DEM per write interval, from the start's first write on
         timing = case / "postProcessing" / "timing" / start / "timing.dat"
         timing.parent.mkdir(parents=True)
         k0 = round(float(start) / step)
         rows = [[k * step, k, (k - k0) * 1.0, (k - k0) * 0.5] + [0.0] * 5 for k in range(k0 + 1, last + 1)]
         np.savetxt(timing, rows, header="sedibridge timing\ntime steps cfd dem routing location averaging closures "
                    "fix_exchange", comments="# ")
+    return lx, lz
+
+
+def test_validate_reports_a_restarted_run_from_its_snapshot_files(poured, tmp_path):
+    """scripts/validate -post-only on a run folder as a restarted run leaves it (two starts), with the poured bed:
+    report.md and summary.json with every figure issue 13 names; the net rate, its standard error and the peak
+    are the synthetic flux's, q_sf = 8e-3 m x u(t) with period means a_k; the cost is the timing files'."""
+    folder, h5 = poured
+    case = tmp_path / "run"
+    T, a, samples = 5.0, VALIDATE_LEVELS, 20
+    lx, lz = synthetic_case(case, h5, [("0", 1, 45), ("11.25", 45, 80)])
+    step = T / samples
     # the same bed held still (scripts/validate -held-still) over two periods: q_sf = 8e-3 m x (u0 + u1 sin wt),
     # the grains at rest
     still = tmp_path / "still"
@@ -549,6 +608,52 @@ def test_validate_reports_a_restarted_run_from_its_snapshot_files(poured, tmp_pa
     assert "| net transport rate | 53 mm^2/s | 56 mm^2/s | 16400.0 mm^2/s" in text
     for name in ["transport.png", "pdf.png", "contact_force.png", "profiles.png", "kernel_0.png"]:
         assert (report / name).stat().st_size > 10000, name
+
+
+def test_a_run_recorded_in_chunks_is_reported_as_the_whole_run(poured, tmp_path):
+    """scripts/record and validate -record: the synthetic run of the test above in two chunks, as on two machines.
+    The first chunk's folder wrote to t = 12.5 s, but its last complete write is at 11.25 s (the restart of 12.5 s
+    lacks the bridge's file); it is post-processed and recorded. A new folder restored from the record holds its
+    set-up and the write at 11.25 s byte for byte and the chunk's tables in prior/; given the continuation's
+    snapshot file from 11.25 s on, validate -post-only -record reports the whole run's net rate, standard error,
+    spin-up, crests and phase-averaged peak, and the record lists both chunks."""
+    folder, h5 = poured
+    validate = lambda *args: run([str(TOP / "scripts" / "validate"), "sheetflow-case1-reduced", "-post-only",
+                                  "-spinup", "1", *map(str, args)], tmp_path)
+    synthetic_case(tmp_path / "whole", h5, [("0", 1, 45), ("11.25", 45, 80)])
+    validate("-dir", tmp_path / "whole", "-report", tmp_path / "whole-report")
+    first = tmp_path / "first"
+    synthetic_case(first, h5, [("0", 1, 50)])
+    state = {"bed.data": b"pour", "in.lammps": b"run 0", "system/controlDict": b"endTime 40;",
+             "constant/polyMesh/points": b"mesh", "processor0/constant/polyMesh/points": b"part",
+             "processor0/11.25/U": b"U at 11.25", "lammpsRestart/11.25": b"LAMMPS at 11.25",
+             "lammpsRestart/11.25.sedibridge": b"bridge at 11.25", "processor0/12.5/U": b"U at 12.5",
+             "lammpsRestart/12.5": b"LAMMPS at 12.5", "log.sediFoamRs": b"a long log"}
+    for name, content in state.items():
+        (first / name).parent.mkdir(parents=True, exist_ok=True)
+        (first / name).write_bytes(content)
+    record = tmp_path / "record"
+    validate("-dir", first, "-report", tmp_path / "first-report", "-record", record)
+    assert sorted(p.name for p in (record / "chunks").iterdir()) == ["0.25_11.25"]
+    second = tmp_path / "second"
+    run([str(TOP / "scripts" / "record"), "restore", str(record), str(second)], tmp_path)
+    kept = {n for n in state if n not in ("processor0/12.5/U", "lammpsRestart/12.5", "log.sediFoamRs")}
+    assert all((second / n).read_bytes() == state[n] for n in kept) and not (second / "processor0" / "12.5").exists()
+    assert (second / "bed.h5").read_bytes() == h5.read_bytes()
+    assert (second / "postProcessing" / "timing" / "0" / "timing.dat").exists()
+    assert np.loadtxt(second / "prior" / "transport.dat", ndmin=2)[-1, 0] == 11.25
+    synthetic_case(second, h5, [("11.25", 45, 80)])
+    for name in ["processor0/20/U", "lammpsRestart/20", "lammpsRestart/20.sedibridge"]:
+        (second / name).parent.mkdir(parents=True, exist_ok=True)
+        (second / name).write_bytes(b"the write at 20 s")
+    validate("-dir", second, "-report", tmp_path / "second-report", "-record", record)
+    whole, chunked = (json.loads((tmp_path / r / "summary.json").read_text()) for r in ("whole-report", "second-report"))
+    for key in ["net_transport_mm2_s", "net_transport_stderr_mm2_s", "periods_measured", "spinup_periods",
+                "qsf_peak_mm2_s", "qsf_peak_phase", "crest_bed_shear_pa", "bed_shear_phase_lead_deg", "bl_height_mm"]:
+        assert chunked[key] == whole[key], (key, chunked[key], whole[key])
+    assert abs(chunked["net_transport_mm2_s"] / (8e3 * np.mean(VALIDATE_LEVELS[1:])) - 1) < 1e-9
+    assert sorted(p.name for p in (record / "chunks").iterdir()) == ["0.25_11.25", "11.5_20"]
+    assert "| 0.25 | 11.25 | 45 |" in (record / "README.md").read_text()
 
 
 def test_phase_profiles_average_the_periods(tmp_path):
@@ -639,7 +744,7 @@ def test_step_check_compares_a_period_against_the_run_and_its_standard_errors(tm
     errors of the difference, sqrt(2) x the standard deviation over the measured periods)."""
     T, a, samples, flux = 5.0, levels, 20, 0.5 * 7e-3
     step = T / samples
-    level = lambda t: a[min(int(math.ceil(t / T - 1e-9)) - 1, 3)] - 0.3  # noqa: E731  (u0 = 0.3)
+    level = levels(a, T)
     ref, check = tmp_path / "reference", tmp_path / "check"
     (ref / "postProcessing" / "snapshots" / "0").mkdir(parents=True)
     (check / "postProcessing" / "snapshots" / "10").mkdir(parents=True)

@@ -247,7 +247,7 @@ pub struct Period {
 }
 
 /// The median spacing of the sample times `t` (s).
-fn median_spacing(t: &[f64]) -> f64 {
+pub fn median_spacing(t: &[f64]) -> f64 {
     let mut gaps: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).filter(|g| *g > 0.0).collect();
     if gaps.is_empty() {
         return 0.0;

@@ -97,6 +97,15 @@ struct Bed {
 }
 
 #[derive(Args)]
+struct Prior {
+    /// a folder with the run's earlier tables (layers.dat, and for transport transport.dat, as these commands
+    /// wrote them, e.g. a run record's chunks): their rows before the first snapshot stand for snapshot files that
+    /// are gone (a run continued on another machine); an error if they end more than 1.5 write intervals before it
+    #[arg(long)]
+    prior: Option<PathBuf>,
+}
+
+#[derive(Args)]
 struct Phases {
     /// the wave period T (s)
     #[arg(long, value_parser = period_seconds)]
@@ -199,6 +208,8 @@ struct LayersArgs {
     files: Files,
     #[command(flatten)]
     bed: Bed,
+    #[command(flatten)]
+    prior: Prior,
     #[arg(long, default_value = "post")]
     out: PathBuf,
 }
@@ -215,6 +226,8 @@ struct ProfilesArgs {
     phases: Vec<f64>,
     #[command(flatten)]
     bed: Bed,
+    #[command(flatten)]
+    prior: Prior,
     #[arg(long, default_value = "post")]
     out: PathBuf,
 }
@@ -243,6 +256,8 @@ struct TransportArgs {
     bed_shear: Option<PathBuf>,
     #[command(flatten)]
     bed: Bed,
+    #[command(flatten)]
+    prior: Prior,
     #[arg(long, default_value = "post")]
     out: PathBuf,
 }

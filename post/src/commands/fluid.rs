@@ -1,10 +1,12 @@
-//! The fluid side of a series and the bed at its start, shared by `layers`, `profiles` and `transport`.
+//! The fluid side of a series, the bed at its start and the samples of a run's earlier chunks (`--prior`), shared
+//! by `layers`, `profiles` and `transport`.
 
 use super::{largest_diameter, Result};
-use crate::Bed;
+use crate::{Bed, Prior};
 use sedipost::error::PostError;
-use sedipost::eulerian;
 use sedipost::series::Series;
+use sedipost::{eulerian, table};
+use std::path::Path;
 
 /// The fluid side of a series: its mesh's layers and the snapshots with fluid fields; an error if there are none.
 pub struct Fluid {
@@ -72,4 +74,106 @@ pub fn reference(s: &Series, fl: &Fluid, bed: &Bed) -> Result<Reference> {
         "y0 {y0:e} m: the initial bed top, where {source} falls to half its interior value {interior:.4}; d {d:e} m"
     );
     Ok(Reference { y0, d, comment })
+}
+
+/// The fluid side's samples in time order: the rows of `--prior`'s layers.dat before the series' first snapshot
+/// with fluid fields (snapshot files that are gone, as a run record keeps them), then the snapshots'.
+pub struct Timeline {
+    pub times: Vec<f64>,
+    prior: Vec<eulerian::Layers>,
+    snapshots: Vec<usize>,
+}
+
+impl Timeline {
+    /// The samples of `s` (of fluid side `fl`), after the earlier layers of `prior` (a folder with layers.dat).
+    pub fn new(s: &Series, fl: &Fluid, prior: &Prior) -> Result<Self> {
+        let snapshot_times: Vec<f64> = fl.with.iter().map(|&i| s.times()[i]).collect();
+        let (mut times, mut layers) = (Vec::new(), Vec::new());
+        if let Some(dir) = &prior.prior {
+            let path = dir.join("layers.dat");
+            let t = table::read(&path, "--prior")?;
+            let template = layers_at(s, fl, fl.with[0])?;
+            let col = |name| t.column(name, "--prior", &path);
+            let (tt, y) = (col("t")?, col("y")?);
+            let n = template.y.len();
+            let distinct: Vec<f64> = tt.chunk_by(|a, b| a == b).map(|c| c[0]).collect();
+            let keep = earlier(&distinct, &snapshot_times, &path)?;
+            let tol = 1e-9 * template.y.iter().fold(0.0, |m: f64, y| m.max(y.abs()));
+            for (j, &tj) in distinct[..keep].iter().enumerate() {
+                let rows = j * n..(j + 1) * n;
+                let same = tt.len() >= rows.end
+                    && tt[rows.clone()].iter().all(|&x| x == tj)
+                    && y[rows.clone()].iter().zip(&template.y).all(|(a, b)| (a - b).abs() <= tol);
+                if !same {
+                    return Err(PostError::Input {
+                        option: "--prior".into(),
+                        what: Some(path.display().to_string()),
+                        message: format!("its rows at t = {tj} s are not the {n} layers of this run's mesh"),
+                    });
+                }
+                let part = |name| col(name).map(|c| c[rows.clone()].to_vec());
+                times.push(tj);
+                layers.push(eulerian::Layers {
+                    eps_s: part("eps_s")?,
+                    u_f: part("U_fx")?,
+                    u_s: part("U_sx")?,
+                    flux: part("phi")?,
+                    ..template.clone()
+                });
+            }
+        }
+        times.extend(snapshot_times);
+        Ok(Timeline { times, prior: layers, snapshots: fl.with.clone() })
+    }
+
+    /// How many of the samples come from `--prior`.
+    pub fn prior_len(&self) -> usize {
+        self.prior.len()
+    }
+
+    /// The layers of sample `j`.
+    pub fn layers(&self, s: &Series, fl: &Fluid, j: usize) -> Result<eulerian::Layers> {
+        match self.prior.get(j) {
+            Some(l) => Ok(l.clone()),
+            None => layers_at(s, fl, self.snapshots[j - self.prior.len()]),
+        }
+    }
+}
+
+/// How many of the leading `prior` times (increasing, s; of the table at `path`) come before the first of
+/// `snapshots`, the times of the series: those more than 1e-9 s before it. An error if the table's times do not
+/// increase, or if its last time taken falls short of the first snapshot by more than 1.5 write intervals (the
+/// median spacing of the times taken and the snapshots'): the samples between, a chunk of the run, are missing.
+pub fn earlier(prior: &[f64], snapshots: &[f64], path: &Path) -> Result<usize> {
+    let bad = |message: String| PostError::Input {
+        option: "--prior".into(),
+        what: Some(path.display().to_string()),
+        message,
+    };
+    if let Some(w) = prior.windows(2).find(|w| w[1] <= w[0]) {
+        return Err(bad(format!("its times do not increase ({} s, then {} s)", w[0], w[1])));
+    }
+    let first = snapshots[0];
+    let keep = prior.partition_point(|&t| t < first - 1e-9);
+    if keep > 0 {
+        let joined: Vec<f64> = prior[..keep].iter().chain(snapshots).copied().collect();
+        let spacing = eulerian::median_spacing(&joined);
+        let last = prior[keep - 1];
+        if first - last > 1.5 * spacing * (1.0 + 1e-6) {
+            return Err(bad(format!(
+                "it ends at t = {last} s and the snapshots begin at t = {first} s, {:.3} write intervals later: the \
+                 samples between (a chunk of the run) are missing",
+                (first - last) / spacing
+            )));
+        }
+    }
+    Ok(keep)
+}
+
+/// ", after N earlier times from DIR" for the headers of tables with prior samples; nothing without.
+pub fn prior_note(line: &Timeline, prior: &Prior) -> String {
+    match &prior.prior {
+        Some(dir) => format!(", after {} earlier times from {}", line.prior_len(), dir.display()),
+        None => String::new(),
+    }
 }

@@ -1,6 +1,6 @@
 //! `sedi-post layers`: every layer's horizontal means at every snapshot with fluid fields.
 
-use super::fluid::{fluid_snapshots, layers_at, reference};
+use super::fluid::{fluid_snapshots, prior_note, reference, Timeline};
 use super::Result;
 use crate::LayersArgs;
 use sedipost::series::Series;
@@ -8,25 +8,16 @@ use sedipost::table;
 
 /// Writes layers.dat and prints its header.
 pub fn run(args: LayersArgs) -> Result<()> {
-    let LayersArgs { files, bed, out } = args;
+    let LayersArgs { files, bed, prior, out } = args;
     let s = Series::open(&files.files)?;
     let fl = fluid_snapshots(&s)?;
     let r = reference(&s, &fl, &bed)?;
+    let line = Timeline::new(&s, &fl, &prior)?;
     let mut cols: [Vec<f64>; 9] = Default::default();
-    for &i in &fl.with {
-        let l = layers_at(&s, &fl, i)?;
+    for (j, &t) in line.times.iter().enumerate() {
+        let l = line.layers(&s, &fl, j)?;
         for k in 0..l.y.len() {
-            let row = [
-                s.times()[i],
-                l.y[k],
-                l.y[k] - r.y0,
-                l.dy[k],
-                l.eps_s[k],
-                1.0 - l.eps_s[k],
-                l.u_f[k],
-                l.u_s[k],
-                l.flux[k],
-            ];
+            let row = [t, l.y[k], l.y[k] - r.y0, l.dy[k], l.eps_s[k], 1.0 - l.eps_s[k], l.u_f[k], l.u_s[k], l.flux[k]];
             for (c, v) in cols.iter_mut().zip(row) {
                 c.push(v);
             }
@@ -34,9 +25,10 @@ pub fn run(args: LayersArgs) -> Result<()> {
     }
     let comments = vec![
         format!(
-            "sedi-post layers {}: {} snapshots of {} layers, volume-weighted horizontal means; eps_f = 1 - eps_s",
+            "sedi-post layers {}: {} snapshots{} of {} layers, volume-weighted horizontal means; eps_f = 1 - eps_s",
             s.label(),
             fl.with.len(),
+            prior_note(&line, &prior),
             fl.layers.len()
         ),
         r.comment.clone(),

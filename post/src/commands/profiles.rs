@@ -1,6 +1,6 @@
 //! `sedi-post profiles`: the horizontally averaged profiles at given wave phases.
 
-use super::fluid::{fluid_snapshots, layers_at, reference};
+use super::fluid::{fluid_snapshots, reference, Timeline};
 use super::{after_spinup, phase_name, Result};
 use crate::ProfilesArgs;
 use sedipost::series::Series;
@@ -8,20 +8,17 @@ use sedipost::{eulerian, table};
 
 /// Writes profiles_phase_<phase>.dat for each phase: the mean over the periods from the spin-up on.
 pub fn run(args: ProfilesArgs) -> Result<()> {
-    let ProfilesArgs { files, timing, phases, bed, out } = args;
+    let ProfilesArgs { files, timing, phases, bed, prior, out } = args;
     let s = Series::open(&files.files)?;
     let fl = fluid_snapshots(&s)?;
     let r = reference(&s, &fl, &bed)?;
-    let with: Vec<usize> =
-        after_spinup(&fl.with.iter().map(|&i| s.times()[i]).collect::<Vec<_>>(), timing.period, timing.spinup)
-            .into_iter()
-            .map(|k| fl.with[k])
-            .collect();
-    let times: Vec<f64> = with.iter().map(|&i| s.times()[i]).collect();
+    let line = Timeline::new(&s, &fl, &prior)?;
+    let with = after_spinup(&line.times, timing.period, timing.spinup);
+    let times: Vec<f64> = with.iter().map(|&j| line.times[j]).collect();
     let tol = timing.tolerance.unwrap_or_else(|| eulerian::default_tolerance(&times, timing.period));
     for &ph in &phases {
         let hits = eulerian::at_phase(&times, timing.period, ph, tol).map_err(|e| e.at(s.label()))?;
-        let at_phase = hits.iter().map(|&h| layers_at(&s, &fl, with[h])).collect::<Result<Vec<_>>>()?;
+        let at_phase = hits.iter().map(|&h| line.layers(&s, &fl, with[h])).collect::<Result<Vec<_>>>()?;
         let m = eulerian::mean_of(&at_phase);
         let y_rel: Vec<f64> = m.y.iter().map(|y| y - r.y0).collect();
         let comments = vec![

@@ -1,6 +1,6 @@
 //! `sedi-post transport`: the transport rate q_sf(t), the fluxes beside it and their means over whole periods.
 
-use super::fluid::{fluid_snapshots, layers_at, reference};
+use super::fluid::{earlier, fluid_snapshots, layers_at, reference};
 use super::{bed_area, write_text, Result};
 use crate::TransportArgs;
 use sedipost::series::Series;
@@ -10,13 +10,27 @@ use std::path::Path;
 
 /// Writes transport.dat, with --period also transport_periods.dat, and transport_summary.txt; prints the summary.
 pub fn run(args: TransportArgs) -> Result<()> {
-    let TransportArgs { files, threshold, period, spinup, settle, bed_shear, bed, out } = args;
+    let TransportArgs { files, threshold, period, spinup, settle, bed_shear, bed, prior, out } = args;
     let s = Series::open(&files.files)?;
     let fl = fluid_snapshots(&s)?;
     let r = reference(&s, &fl, &bed)?;
     let area = bed_area(&s);
     let names = ["q_sf", "q_sf_grain_velocity", "grain_flux", "total_load"];
     let (mut t, mut ys, mut q): (Vec<f64>, Vec<f64>, [Vec<f64>; 4]) = Default::default();
+    let mut summary_prior = None;
+    if let Some(dir) = &prior.prior {
+        let path = dir.join("transport.dat");
+        let table = table::read(&path, "--prior")?;
+        let col = |name| table.column(name, "--prior", &path);
+        let snapshot_times: Vec<f64> = fl.with.iter().map(|&i| s.times()[i]).collect();
+        let keep = earlier(col("t")?, &snapshot_times, &path)?;
+        t.extend_from_slice(&col("t")?[..keep]);
+        ys.extend_from_slice(&col("y_s")?[..keep]);
+        for (c, name) in q.iter_mut().zip(names) {
+            c.extend_from_slice(&col(name)?[..keep]);
+        }
+        summary_prior = Some(format!("prior {keep} earlier times from {}", path.display()));
+    }
     for &i in &fl.with {
         let f = eulerian::fluxes(&layers_at(&s, &fl, i)?, threshold);
         let g = eulerian::grain_flux(&s.particles(i)?, area);
@@ -29,13 +43,14 @@ pub fn run(args: TransportArgs) -> Result<()> {
     let mut summary = vec![
         format!("source {}", s.label()),
         format!("files {}", s.files().len()),
-        format!("snapshots {}", t.len()),
+        format!("snapshots {}", fl.with.len()),
         format!("threshold {threshold}"),
         format!("y0 {:e}", r.y0),
         format!("d {:e}", r.d),
     ];
+    summary.extend(summary_prior.clone());
     let comments = vec![
-        format!("sedi-post transport {}: fluxes in m^2/s", s.label()),
+        format!("sedi-post transport {}{}: fluxes in m^2/s", s.label(), summary_prior.as_ref().map_or(String::new(), |p| format!(" ({p})"))),
         format!("q_sf: Eq. 9, eps_s U_f,x from the bottom to y_s, the first height where eps_s < {threshold}; q_sf_grain_velocity: eps_s U_s,x to y_s; grain_flux: sum of V_p u_x / bed area ({area:e} m^2); total_load: eps_s U_f,x over the whole column"),
         r.comment.clone(),
     ];
