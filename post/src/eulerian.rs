@@ -283,7 +283,7 @@ pub fn whole_periods(t: &[f64], period: f64) -> Vec<Period> {
 /// sample before, in this period or the last one, or one median spacing where there is none): exact for a
 /// periodic signal sampled uniformly, a trigonometric polynomial of lower degree than the samples per period,
 /// whether the samples fall on the period's ends or are offset from them.
-pub fn period_mean(t: &[f64], q: &[f64], p: &Period, _period: f64) -> f64 {
+pub fn period_mean(t: &[f64], q: &[f64], p: &Period) -> f64 {
     let gap = median_spacing(t);
     let first = p.samples.start;
     let before_first = if first > 0 && t[first] - t[first - 1] <= 1.5 * gap { t[first - 1] } else { t[first] - gap };
@@ -400,7 +400,7 @@ mod tests {
         let p = whole_periods(&t, period);
         assert_eq!(p.iter().map(|p| p.k).collect::<Vec<_>>(), vec![0, 1, 2]);
         assert_eq!(p[0].samples, 1..41);
-        let means: Vec<f64> = p.iter().map(|p| period_mean(&t, &q, p, period)).collect();
+        let means: Vec<f64> = p.iter().map(|p| period_mean(&t, &q, p)).collect();
         for (m, a) in means.iter().zip(a) {
             assert!((m - a).abs() < 1e-12, "{means:?}");
         }
@@ -421,7 +421,7 @@ mod tests {
         let p_off = whole_periods(&t_off, period);
         assert_eq!(p_off.iter().map(|p| p.k).collect::<Vec<_>>(), vec![0, 1, 2]);
         for (p, a) in p_off.iter().zip(a) {
-            assert!((period_mean(&t_off, &q_off, p, period) - a).abs() < 1e-12);
+            assert!((period_mean(&t_off, &q_off, p) - a).abs() < 1e-12);
         }
         assert_eq!(whole_periods(&t_off[..119], period).len(), 2);
         let (m, e) = mean_and_stderr(&[1.0, 2.0, 3.0]);

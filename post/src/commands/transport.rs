@@ -97,7 +97,7 @@ fn periods(
 ) -> Result<Vec<String>> {
     let whole = eulerian::whole_periods(t, period);
     let means: Vec<Vec<f64>> =
-        q.iter().map(|qi| whole.iter().map(|p| eulerian::period_mean(t, qi, p, period)).collect()).collect();
+        q.iter().map(|qi| whole.iter().map(|p| eulerian::period_mean(t, qi, p)).collect()).collect();
     let crest: Option<Vec<f64>> =
         crests.map(|c| whole.iter().map(|p| c.get(&p.k).copied().unwrap_or(f64::NAN)).collect());
     let mut lines = vec![format!("period {period:e}"), format!("whole_periods {}", whole.len())];

@@ -1,7 +1,9 @@
-# The lateral slab of the paper's Case 1 that scripts/bench-coupling and scripts/bench-scaling run; sourced by them.
-# slab_case DIR W NP STEPS: 80 sqrt(3) d x 278 d x 16 W d (d = 0.27 mm), 80 x 180 x 8 W cells graded toward the bed,
-# 51,200 W grains in 20 hexagonal layers (tools/hexbed.py, the lowest 3 frozen), kEqn LES under the wave, CFD step
-# 1e-4 s, M = 50; STEPS CFD steps, written every 2; OpenFOAM decomposed (NP 1 1), LAMMPS processors NP 1 1.
+# The benchmarks' cases, sourced by scripts/bench-coupling, bench-scaling, bench-parts and bench-model.
+# slab_case DIR W NP STEPS: the lateral slab of the paper's Case 1: 80 sqrt(3) d x 278 d x 16 W d (d = 0.27 mm),
+# 80 x 180 x 8 W cells graded toward the bed, 51,200 W grains in 20 hexagonal layers (tools/hexbed.py, the lowest 3
+# frozen), kEqn LES under the wave, CFD step 1e-4 s, M = 50; STEPS CFD steps, written every 2; OpenFOAM decomposed
+# (NP 1 1), LAMMPS processors NP 1 1.
+# case_at_start NAME DIR NP BED [ALLRUN_OPTIONS]: a shipped case ready to run from t = 0.
 # Needs $top (the checkout) and scripts/env.sh sourced.
 header() { printf 'FoamFile { version 2.0; format ascii; class %s; object %s; }\n' "$1" "$2"; }
 
@@ -89,3 +91,19 @@ thermo          1000
 EOF
 }
 
+
+# case_at_start NAME DIR NP BED [ALLRUN_OPTIONS]: cases/NAME copied to DIR and made ready to run from t = 0 by its
+# own Allrun on NP ranks with endTime 0 (the mesh, the bed: BED's bed.data if BED is not empty, else its Allrun.pre
+# with ALLRUN_OPTIONS, e.g. -layered; decomposed on NP > 1; the full case's perturbed start); what that run wrote
+# besides t = 0 removed.
+case_at_start() {
+    local name=$1 c=$2 np=$3 bed=$4
+    shift 4
+    cp -r "$top/cases/$name" "$c"
+    [ -z "$bed" ] || cp "$bed" "$c/bed.data"
+    foamDictionary -entry endTime -set 0 "$c/system/controlDict" > /dev/null
+    # (Allrun's last line greps the progress report, which a run of no steps does not print)
+    (cd "$c" && ./Allrun -np "$np" "$@" > log.Allrun 2>&1) || grep -q '^End' "$c/log.sediFoamRs" \
+        || { tail -20 "$c/log.Allrun"; exit 1; }
+    rm -rf "$c"/0.* "$c"/processor*/0.* "$c/postProcessing" "$c/lammpsRestart" "$c/log.sediFoamRs"
+}
