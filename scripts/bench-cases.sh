@@ -94,12 +94,13 @@ EOF
 
 # case_at_start NAME DIR NP BED [ALLRUN_OPTIONS]: cases/NAME copied to DIR and made ready to run from t = 0 by its
 # own Allrun on NP ranks with endTime 0 (the mesh, the bed: BED's bed.data if BED is not empty, else its Allrun.pre
-# with ALLRUN_OPTIONS, e.g. -layered; decomposed on NP > 1; the full case's perturbed start); what that run wrote
-# besides t = 0 removed.
+# with ALLRUN_OPTIONS, e.g. -layered; decomposed on NP > 1; the full case's perturbed start), after the case's
+# Allclean (what a run in the checkout's case folder left); what that run wrote besides t = 0 removed.
 case_at_start() {
     local name=$1 c=$2 np=$3 bed=$4
     shift 4
     cp -r "$top/cases/$name" "$c"
+    "$c/Allclean" > /dev/null  # what a run in the checkout's own case folder left there
     [ -z "$bed" ] || cp "$bed" "$c/bed.data"
     foamDictionary -entry endTime -set 0 "$c/system/controlDict" > /dev/null
     # (Allrun's last line greps the progress report, which a run of no steps does not print)

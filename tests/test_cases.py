@@ -190,7 +190,8 @@ def test_a_run_restored_from_its_record_continues_exactly(reduced, tmp_path):
     for later in glob.glob(str(first / "processor*" / "0.004")) + glob.glob(str(first / "lammpsRestart" / "0.004*")):
         shutil.rmtree(later) if os.path.isdir(later) else os.unlink(later)
     record = tmp_path / "record"
-    run([str(TOP / "scripts" / "record"), "save", str(first), str(record), "sheetflow-case1-reduced"], tmp_path)
+    run([str(TOP / "scripts" / "record"), "save", str(first), str(record), "sheetflow-case1-reduced", "0"],
+        tmp_path)
     assert sorted(p.name for p in (record / "chunks").iterdir()) == ["0.002_0.002"]
     second = tmp_path / "second"
     code, out = run([str(TOP / "scripts" / "validate"), "sheetflow-case1-reduced", "-np", "2", "-dir", str(second),

@@ -401,7 +401,7 @@ def test_restarted_runs_are_read_once_in_time_order_with_their_period_means(tmp_
     automatic spin-up ends after period 0 (2 -> 2.1 is within 10%), and the net rate is the mean of a_1..a_3 with
     its standard error."""
     T, a = 2.0, [4.0, 2.0, 2.1, 2.05]
-    level = levels(a, T)
+    level = level_offset(a, T)
     root = tmp_path / "run" / "postProcessing" / "snapshots"
     for start in ("0", "2", "6"):
         (root / start).mkdir(parents=True)
@@ -429,18 +429,19 @@ def test_restarted_runs_are_read_once_in_time_order_with_their_period_means(tmp_
 
 def test_a_run_continued_from_its_earlier_tables_is_the_whole_run(tmp_path):
     """A run in two chunks whose first chunk's snapshot file is gone (a run continued on another machine from its
-    record): the second file starts at the restart's write time 1.25 T, after snapshots of the first chunk that the
-    continuation redid (their flux is off by 100, as a chunk that ran past its last restart leaves them), and
-    --prior gives the first chunk's tables. layers.dat, transport.dat, the period means, the spin-up, the net rate
+    record): the second file starts a write after the restart's write time 1.25 T, as the solver writes it, after
+    snapshots of the first chunk that the continuation redid (their flux is off by 100, as a chunk that ran past
+    its last complete write leaves them), and --prior gives the first chunk's tables. layers.dat, transport.dat, the period means, the spin-up, the net rate
     and the phase profiles are the whole run's, to the last bit; a prior that ends more than a write interval
-    before the snapshots, or whose layers are another mesh's, is named."""
+    before the snapshots, or whose heights are above another bed top, or whose layers are another mesh's, is
+    named."""
     T, a = 2.0, [4.0, 2.0, 2.1, 2.05]
-    level = levels(a, T)
+    level = level_offset(a, T)
     step = T / 40
     synthetic_run(tmp_path / "whole.h5", times=np.arange(1, 161) * step, offset=level)
     synthetic_run(tmp_path / "first.h5", times=np.arange(1, 71) * step,
-                  offset=lambda t: level(t) if t < 1.25 * T - 1e-9 else 100.0)
-    synthetic_run(tmp_path / "second.h5", times=np.arange(50, 161) * step, offset=level)
+                  offset=lambda t: level(t) if t < 1.25 * T + 1e-9 else 100.0)
+    synthetic_run(tmp_path / "second.h5", times=np.arange(51, 161) * step, offset=level)
     for name, files, prior in [("whole", ["whole.h5"], []), ("first", ["first.h5"], []),
                                ("second", ["second.h5"], ["--prior", "first"])]:
         run(["sedi-post", "layers", *files, *prior, "--out", name], tmp_path)
@@ -456,12 +457,24 @@ def test_a_run_continued_from_its_earlier_tables_is_the_whole_run(tmp_path):
                                 .read_text().splitlines())
     whole, second = summary("whole"), summary("second")
     assert second["spinup_periods"] == whole["spinup_periods"] and second["net_q_sf"] == whole["net_q_sf"]
-    assert second["prior"].startswith("49 earlier times from first/transport.dat"), second["prior"]
+    assert second["prior"].startswith("50 earlier times from first/transport.dat"), second["prior"]
     # the first chunk's tables end at 1.75 T; snapshots from 2.5 T on leave a gap of 30 write intervals
     synthetic_run(tmp_path / "late.h5", times=np.arange(100, 161) * step, offset=level)
     for command in ["layers", "transport"]:
         code, out = run(["sedi-post", command, "late.h5", "--prior", "first", "--out", "late"], tmp_path, check=False)
         assert code != 0 and "first/" in out and "it ends at t = 3.5 s" in out and "are missing" in out, out
+    # tables of another bed top (y0 1 mm lower)
+    (tmp_path / "shifted").mkdir()
+    for table, column in [("layers.dat", 2), ("transport.dat", 3)]:
+        lines = (tmp_path / "first" / table).read_text().splitlines()
+        rows = np.loadtxt(tmp_path / "first" / table, ndmin=2)
+        rows[:, column] += 1e-3
+        np.savetxt(tmp_path / "shifted" / table, rows, header="\n".join(l[2:] for l in lines if l.startswith("#")),
+                   comments="# ")
+    for command in ["layers", "transport"]:
+        code, out = run(["sedi-post", command, "second.h5", "--prior", "shifted", "--out", "bad"], tmp_path,
+                        check=False)
+        assert code != 0 and f"shifted/{command}.dat" in out and "above the bed top y0 = 6e-3 m" in out, out
     # another mesh's layers
     synthetic_run(tmp_path / "coarse.h5", times=np.arange(1, 61) * step, cells_y=10, dy=2e-3)
     run(["sedi-post", "layers", "coarse.h5", "--out", "coarse"], tmp_path)
@@ -497,7 +510,7 @@ def test_the_automatic_spin_up_waits_for_the_crest_bed_shear_stress(tmp_path):
 VALIDATE_LEVELS = [4.0, 2.0, 2.1, 2.05]
 
 
-def levels(a, T):
+def level_offset(a, T):
     """The offset of synthetic_run's fluid velocity that makes its mean a_k in period k (u0 = 0.3), a_0 before."""
     return lambda t: a[min(max(int(math.ceil(t / T - 1e-9)) - 1, 0), len(a) - 1)] - 0.3
 
@@ -512,7 +525,7 @@ def synthetic_case(case, h5, starts, T=5.0, samples=20, a=VALIDATE_LEVELS):
     shutil.copy(TOP / "cases" / "sheetflow-case1-reduced" / "constant" / "driveProperties", case / "constant")
     with h5py.File(h5) as f:
         lx, _, lz = f.attrs["box_hi"] - f.attrs["box_lo"]
-    level = levels(a, T)
+    level = level_offset(a, T)
     step = T / samples
     for start, first, last in starts:
         (case / "postProcessing" / "snapshots" / start).mkdir(parents=True)
@@ -615,8 +628,9 @@ def test_a_run_recorded_in_chunks_is_reported_as_the_whole_run(poured, tmp_path)
     The first chunk's folder wrote to t = 12.5 s, but its last complete write is at 11.25 s (the restart of 12.5 s
     lacks the bridge's file); it is post-processed and recorded. A new folder restored from the record holds its
     set-up and the write at 11.25 s byte for byte and the chunk's tables in prior/; given the continuation's
-    snapshot file from 11.25 s on, validate -post-only -record reports the whole run's net rate, standard error,
-    spin-up, crests and phase-averaged peak, and the record lists both chunks."""
+    snapshot file from the next write on (11.5 s) and a write at 20 s, validate -post-only -record reports the
+    whole run's net rate, standard error, spin-up, crests and phase-averaged peak, and the record lists both
+    chunks. The first folder, older than the record now, and another case are refused."""
     folder, h5 = poured
     validate = lambda *args: run([str(TOP / "scripts" / "validate"), "sheetflow-case1-reduced", "-post-only",
                                   "-spinup", "1", *map(str, args)], tmp_path)
@@ -642,7 +656,7 @@ def test_a_run_recorded_in_chunks_is_reported_as_the_whole_run(poured, tmp_path)
     assert (second / "bed.h5").read_bytes() == h5.read_bytes()
     assert (second / "postProcessing" / "timing" / "0" / "timing.dat").exists()
     assert np.loadtxt(second / "prior" / "transport.dat", ndmin=2)[-1, 0] == 11.25
-    synthetic_case(second, h5, [("11.25", 45, 80)])
+    synthetic_case(second, h5, [("11.25", 46, 80)])
     for name in ["processor0/20/U", "lammpsRestart/20", "lammpsRestart/20.sedibridge"]:
         (second / name).parent.mkdir(parents=True, exist_ok=True)
         (second / name).write_bytes(b"the write at 20 s")
@@ -654,6 +668,11 @@ def test_a_run_recorded_in_chunks_is_reported_as_the_whole_run(poured, tmp_path)
     assert abs(chunked["net_transport_mm2_s"] / (8e3 * np.mean(VALIDATE_LEVELS[1:])) - 1) < 1e-9
     assert sorted(p.name for p in (record / "chunks").iterdir()) == ["0.25_11.25", "11.5_20"]
     assert "| 0.25 | 11.25 | 45 |" in (record / "README.md").read_text()
+    save = [str(TOP / "scripts" / "record"), "save"]
+    code, out = run([*save, str(first), str(record), "sheetflow-case1-reduced", "0"], tmp_path, check=False)
+    assert code != 0 and "an older folder of the run" in out, out
+    code, out = run([*save, str(second), str(record), "sheetflow-case2-reduced", "0"], tmp_path, check=False)
+    assert code != 0 and "the record of another run: its case is sheetflow-case1-reduced" in out, out
 
 
 def test_phase_profiles_average_the_periods(tmp_path):
@@ -744,7 +763,7 @@ def test_step_check_compares_a_period_against_the_run_and_its_standard_errors(tm
     errors of the difference, sqrt(2) x the standard deviation over the measured periods)."""
     T, a, samples, flux = 5.0, levels, 20, 0.5 * 7e-3
     step = T / samples
-    level = levels(a, T)
+    level = level_offset(a, T)
     ref, check = tmp_path / "reference", tmp_path / "check"
     (ref / "postProcessing" / "snapshots" / "0").mkdir(parents=True)
     (check / "postProcessing" / "snapshots" / "10").mkdir(parents=True)

@@ -98,9 +98,10 @@ struct Bed {
 
 #[derive(Args)]
 struct Prior {
-    /// a folder with the run's earlier tables (layers.dat, and for transport transport.dat, as these commands
-    /// wrote them, e.g. a run record's chunks): their rows before the first snapshot stand for snapshot files that
-    /// are gone (a run continued on another machine); an error if they end more than 1.5 write intervals before it
+    /// a folder with the run's earlier tables, as these commands wrote them of the same bed top (e.g. a run
+    /// record's chunks): layers.dat for layers and profiles, transport.dat for transport; their rows before the
+    /// first snapshot stand for snapshot files that are gone (a run continued on another machine); an error if
+    /// they end more than 1.5 write intervals before it
     #[arg(long)]
     prior: Option<PathBuf>,
 }

@@ -85,8 +85,9 @@ pub struct Timeline {
 }
 
 impl Timeline {
-    /// The samples of `s` (of fluid side `fl`), after the earlier layers of `prior` (a folder with layers.dat).
-    pub fn new(s: &Series, fl: &Fluid, prior: &Prior) -> Result<Self> {
+    /// The samples of `s` (of fluid side `fl`, bed top `y0`, m), after the earlier layers of `prior` (a folder
+    /// with layers.dat, of the same bed top).
+    pub fn new(s: &Series, fl: &Fluid, y0: f64, prior: &Prior) -> Result<Self> {
         let snapshot_times: Vec<f64> = fl.with.iter().map(|&i| s.times()[i]).collect();
         let (mut times, mut layers) = (Vec::new(), Vec::new());
         if let Some(dir) = &prior.prior {
@@ -121,6 +122,7 @@ impl Timeline {
                     ..template.clone()
                 });
             }
+            same_bed_top(y, col("y_rel")?, keep.min(1), y0, &path)?;
         }
         times.extend(snapshot_times);
         Ok(Timeline { times, prior: layers, snapshots: fl.with.clone() })
@@ -137,6 +139,25 @@ impl Timeline {
             Some(l) => Ok(l.clone()),
             None => layers_at(s, fl, self.snapshots[j - self.prior.len()]),
         }
+    }
+}
+
+/// An error unless the first `rows` rows of the table at `path` (heights `y` and `y_rel`, m) measure their
+/// heights above the bed top `y0` (m) of this series: tables of another bed top (the first snapshot's averaged
+/// bed, which a later chunk does not share, instead of the poured bed of `--bed`) would move every y_rel.
+pub fn same_bed_top(y: &[f64], y_rel: &[f64], rows: usize, y0: f64, path: &Path) -> Result<()> {
+    let scale = y.iter().fold(y0.abs(), |m, v| m.max(v.abs()));
+    match (0..rows).find(|&i| (y[i] - y_rel[i] - y0).abs() > 1e-9 * scale) {
+        Some(i) => Err(PostError::Input {
+            option: "--prior".into(),
+            what: Some(path.display().to_string()),
+            message: format!(
+                "its heights are above the bed top y0 = {:e} m, this series' is {y0:e} m: give the run's poured bed \
+                 (--bed) to both",
+                y[i] - y_rel[i]
+            ),
+        }),
+        None => Ok(()),
     }
 }
 

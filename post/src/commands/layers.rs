@@ -12,7 +12,7 @@ pub fn run(args: LayersArgs) -> Result<()> {
     let s = Series::open(&files.files)?;
     let fl = fluid_snapshots(&s)?;
     let r = reference(&s, &fl, &bed)?;
-    let line = Timeline::new(&s, &fl, &prior)?;
+    let line = Timeline::new(&s, &fl, r.y0, &prior)?;
     let mut cols: [Vec<f64>; 9] = Default::default();
     for (j, &t) in line.times.iter().enumerate() {
         let l = line.layers(&s, &fl, j)?;
@@ -25,11 +25,11 @@ pub fn run(args: LayersArgs) -> Result<()> {
     }
     let comments = vec![
         format!(
-            "sedi-post layers {}: {} snapshots{} of {} layers, volume-weighted horizontal means; eps_f = 1 - eps_s",
+            "sedi-post layers {}: {} snapshots of {} layers{}, volume-weighted horizontal means; eps_f = 1 - eps_s",
             s.label(),
             fl.with.len(),
-            prior_note(&line, &prior),
-            fl.layers.len()
+            fl.layers.len(),
+            prior_note(&line, &prior)
         ),
         r.comment.clone(),
     ];

@@ -1,6 +1,6 @@
 //! `sedi-post profiles`: the horizontally averaged profiles at given wave phases.
 
-use super::fluid::{fluid_snapshots, reference, Timeline};
+use super::fluid::{fluid_snapshots, prior_note, reference, Timeline};
 use super::{after_spinup, phase_name, Result};
 use crate::ProfilesArgs;
 use sedipost::series::Series;
@@ -12,7 +12,7 @@ pub fn run(args: ProfilesArgs) -> Result<()> {
     let s = Series::open(&files.files)?;
     let fl = fluid_snapshots(&s)?;
     let r = reference(&s, &fl, &bed)?;
-    let line = Timeline::new(&s, &fl, &prior)?;
+    let line = Timeline::new(&s, &fl, r.y0, &prior)?;
     let with = after_spinup(&line.times, timing.period, timing.spinup);
     let times: Vec<f64> = with.iter().map(|&j| line.times[j]).collect();
     let tol = timing.tolerance.unwrap_or_else(|| eulerian::default_tolerance(&times, timing.period));
@@ -23,8 +23,9 @@ pub fn run(args: ProfilesArgs) -> Result<()> {
         let y_rel: Vec<f64> = m.y.iter().map(|y| y - r.y0).collect();
         let comments = vec![
             format!(
-                "sedi-post profiles {}: phase t/T = {ph} (period {} s), mean of {} snapshots at t = {:?} s",
+                "sedi-post profiles {}{}: phase t/T = {ph} (period {} s), mean of {} snapshots at t = {:?} s",
                 s.label(),
+                prior_note(&line, &prior),
                 timing.period,
                 hits.len(),
                 hits.iter().map(|&h| times[h]).collect::<Vec<_>>()

@@ -1,6 +1,6 @@
 //! `sedi-post transport`: the transport rate q_sf(t), the fluxes beside it and their means over whole periods.
 
-use super::fluid::{earlier, fluid_snapshots, layers_at, reference};
+use super::fluid::{earlier, fluid_snapshots, layers_at, reference, same_bed_top};
 use super::{bed_area, write_text, Result};
 use crate::TransportArgs;
 use sedipost::series::Series;
@@ -24,6 +24,7 @@ pub fn run(args: TransportArgs) -> Result<()> {
         let col = |name| table.column(name, "--prior", &path);
         let snapshot_times: Vec<f64> = fl.with.iter().map(|&i| s.times()[i]).collect();
         let keep = earlier(col("t")?, &snapshot_times, &path)?;
+        same_bed_top(col("y_s")?, col("y_s_rel")?, keep, r.y0, &path)?;
         t.extend_from_slice(&col("t")?[..keep]);
         ys.extend_from_slice(&col("y_s")?[..keep]);
         for (c, name) in q.iter_mut().zip(names) {
@@ -49,8 +50,9 @@ pub fn run(args: TransportArgs) -> Result<()> {
         format!("d {:e}", r.d),
     ];
     summary.extend(summary_prior.clone());
+    let source = summary_prior.as_ref().map_or(s.label(), |p| format!("{} ({p})", s.label()));
     let comments = vec![
-        format!("sedi-post transport {}{}: fluxes in m^2/s", s.label(), summary_prior.as_ref().map_or(String::new(), |p| format!(" ({p})"))),
+        format!("sedi-post transport {source}: fluxes in m^2/s"),
         format!("q_sf: Eq. 9, eps_s U_f,x from the bottom to y_s, the first height where eps_s < {threshold}; q_sf_grain_velocity: eps_s U_s,x to y_s; grain_flux: sum of V_p u_x / bed area ({area:e} m^2); total_load: eps_s U_f,x over the whole column"),
         r.comment.clone(),
     ];
