@@ -630,7 +630,8 @@ def test_a_run_recorded_in_chunks_is_reported_as_the_whole_run(poured, tmp_path)
     set-up and the write at 11.25 s byte for byte and the chunk's tables in prior/; given the continuation's
     snapshot file from the next write on (11.5 s) and a write at 20 s, validate -post-only -record reports the
     whole run's net rate, standard error, spin-up, crests and phase-averaged peak, and the record lists both
-    chunks. The first folder, older than the record now, and another case are refused."""
+    chunks. The first folder, older than the record now, and another case are refused, and a record that lost a
+    chunk is not restored."""
     folder, h5 = poured
     validate = lambda *args: run([str(TOP / "scripts" / "validate"), "sheetflow-case1-reduced", "-post-only",
                                   "-spinup", "1", *map(str, args)], tmp_path)
@@ -673,6 +674,17 @@ def test_a_run_recorded_in_chunks_is_reported_as_the_whole_run(poured, tmp_path)
     assert code != 0 and "an older folder of the run" in out, out
     code, out = run([*save, str(second), str(record), "sheetflow-case2-reduced", "0"], tmp_path, check=False)
     assert code != 0 and "the record of another run: its case is sheetflow-case1-reduced" in out, out
+    code, out = run([str(TOP / "scripts" / "validate"), "sheetflow-case1-reduced", "-continue", "-dir", str(first),
+                     "-record", str(record)], tmp_path, check=False)
+    assert code != 0 and "is older than" in out and "restore it from the record" in out, out
+    # a record that lost a chunk is not restored
+    for lost, message in [("0.25_11.25", "the first chunk is missing"), ("11.5_20", "its write is at t = 20 s")]:
+        damaged = tmp_path / f"damaged-{lost}"
+        shutil.copytree(record, damaged)
+        shutil.rmtree(damaged / "chunks" / lost)
+        code, out = run([str(TOP / "scripts" / "record"), "restore", str(damaged), str(tmp_path / "third")], tmp_path,
+                        check=False)
+        assert code != 0 and message in out, out
 
 
 def test_phase_profiles_average_the_periods(tmp_path):
