@@ -81,7 +81,6 @@ pub fn reference(s: &Series, fl: &Fluid, bed: &Bed) -> Result<Reference> {
 pub struct Timeline {
     pub times: Vec<f64>,
     prior: Vec<eulerian::Layers>,
-    snapshots: Vec<usize>,
 }
 
 impl Timeline {
@@ -125,7 +124,7 @@ impl Timeline {
             same_bed_top(y, col("y_rel")?, keep.min(1), y0, &path)?;
         }
         times.extend(snapshot_times);
-        Ok(Timeline { times, prior: layers, snapshots: fl.with.clone() })
+        Ok(Timeline { times, prior: layers })
     }
 
     /// How many of the samples come from `--prior`.
@@ -133,11 +132,11 @@ impl Timeline {
         self.prior.len()
     }
 
-    /// The layers of sample `j`.
+    /// The layers of sample `j` (of the series and fluid side it was made of).
     pub fn layers(&self, s: &Series, fl: &Fluid, j: usize) -> Result<eulerian::Layers> {
         match self.prior.get(j) {
             Some(l) => Ok(l.clone()),
-            None => layers_at(s, fl, self.snapshots[j - self.prior.len()]),
+            None => layers_at(s, fl, fl.with[j - self.prior.len()]),
         }
     }
 }
