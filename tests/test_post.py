@@ -616,6 +616,14 @@ def test_validate_reports_a_restarted_run_from_its_snapshot_files(poured, tmp_pa
     q = scale * np.maximum(np.abs(shields) - 0.05, 0) ** 1.65 * np.sign(shields)
     assert abs(summary["law_wave_friction_net_mm2_s"] / (q.mean() * 1e6) - 1) < 1e-9
     assert summary["law_from_bed_shear_net_mm2_s"] is not None  # the measured periods cover every phase
+    # the offshore crests: Swart's stress at the free stream's trough, and the least of the phase averages of
+    # tools/bed-shear.py's tau_b over the measured periods 1-3 (t = 5-20 s)
+    assert abs(summary["wave_friction_trough_pa"] / (0.5 * 1000 * fw * (u * np.abs(u)).min()) - 1) < 1e-9
+    shear = np.loadtxt(case / "post" / "bed_shear.dat", ndmin=2)
+    kept = shear[(shear[:, 0] > T + 1e-6) & (shear[:, 0] <= 4 * T + 1e-6)]
+    phase = np.round(kept[:, 0] % T / step).astype(int) % samples
+    trough = min(kept[phase == k, 1].mean() for k in np.unique(phase))
+    assert trough < 0 and abs(summary["trough_bed_shear_pa"] / trough - 1) < 1e-9
     assert abs(summary["wall_s_per_period"] - 1.5 * samples) < 1e-9 and abs(summary["wall_split"]["cfd"] - 2 / 3) < 1e-9
     text = (report / "report.md").read_text()
     assert "| net transport rate | 53 mm^2/s | 56 mm^2/s | 16400.0 mm^2/s" in text

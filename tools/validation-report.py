@@ -33,6 +33,8 @@ summary.json holds, in the units its keys name (null where the run cannot give a
                                                     (tools/transport_law.py): the experiments' conditions
   law_from_bed_shear_{peak,net}_mm2_s               the same law under the run's phase-averaged tau_b(t)
   law_shields_of_qsf_peak                           the Shields number at which the law gives the run's peak
+  trough_bed_shear_pa, wave_friction_trough_pa      the offshore crest (the minimum, Pa) of the run's
+                                                    phase-averaged tau_b (whole periods) and of Swart's stress
   cubic_net_from_qsf_peak_mm2_s                     the net rate of a q_sf(t) that follows u|u|^2 from the peak
   wall_s_per_period, wall_split                     the run's cost: wall seconds per simulated period, and the
                                                     fractions of its parts
@@ -248,15 +250,21 @@ def transport_estimates(tau_phase, d, basis, give, values, reasons):
     crest_wave, wave_peak, wave_net = wave_friction_estimate(d)
     give("law_wave_friction_net_mm2_s", wave_net * 1e6)
     give("law_wave_friction_peak_mm2_s", wave_peak * 1e6)
+    trough_wave = float(transport_law.wave_friction_stress(WAVE, transport_law.KS_OVER_D * d, wave_bl.U1,
+                                                           PERIOD).min())
+    give("wave_friction_trough_pa", trough_wave)
     if tau_phase is None:
-        for key in ("law_from_bed_shear_net_mm2_s", "law_from_bed_shear_peak_mm2_s"):
+        for key in ("law_from_bed_shear_net_mm2_s", "law_from_bed_shear_peak_mm2_s", "trough_bed_shear_pa"):
             give(key, None, reasons["crest_bed_shear_pa"])
     else:
         own_peak, own_net = transport_law.period_estimate(tau_phase[1], d)
         give("law_from_bed_shear_peak_mm2_s", own_peak * 1e6)
         whole = len(tau_phase[0]) == basis.bins
-        give("law_from_bed_shear_net_mm2_s", own_net * 1e6 if whole else None,
-             f"the bed shear stress covers {len(tau_phase[0])} of the period's {basis.bins} phases")
+        partial = f"the bed shear stress covers {len(tau_phase[0])} of the period's {basis.bins} phases"
+        give("law_from_bed_shear_net_mm2_s", own_net * 1e6 if whole else None, partial)
+        # the offshore crest: the law's net rate is the difference of its onshore and offshore halves, so the
+        # stress's asymmetry (crest over |trough|) sets it as much as the crest does
+        give("trough_bed_shear_pa", float(tau_phase[1].min()) if whole else None, partial)
     peak = values["qsf_peak_mm2_s"] * 1e-6
     give("law_shields_of_qsf_peak", transport_law.shields_of_rate(peak, d))
     give("cubic_net_from_qsf_peak_mm2_s", transport_law.cubic_net_over_peak(WAVE) * peak * 1e6)
@@ -266,6 +274,12 @@ def transport_estimates(tau_phase, d, basis, give, values, reasons):
     crest = values["crest_bed_shear_pa"]
     cases = "; ".join(f"Case {k} {wave_friction_estimate(p['d'])[2] * 1e6:.0f} mm^2/s against the measured "
                       f"{p['experiment']:g}" for k, p in sorted(PAPER.items()))
+    trough = values["trough_bed_shear_pa"]
+    crest_shown = f"{crest:.2f}" if crest is not None else "not available"
+    if trough is None:
+        trough_shown = f"not available: {reasons['trough_bed_shear_pa']} |"
+    else:
+        trough_shown = f"{trough:.2f} | " + (f"{crest / -trough:.2f}" if crest is not None and trough < 0 else "")
     scale = (transport_law.RHO_S - transport_law.RHO_F) * transport_law.G * d
     lines = ["## Independent estimates", "",
              "Ribberink's (1998) quasi-steady law for oscillatory sheet flow, q = 11 sqrt((s - 1) g d^3) "
@@ -288,6 +302,15 @@ def transport_estimates(tau_phase, d, basis, give, values, reasons):
              f"| this run (Eq. 9) | {values['qsf_peak_mm2_s']:.1f} mm^2/s | "
              + (f"{net:.1f} mm^2/s" if net is not None else f"not available: {reasons['net_transport_mm2_s']}")
              + " |", "",
+             "The law's net rate is what is left of its onshore half after its offshore half, so it follows the "
+             "stress's asymmetry: the onshore crest over the offshore one, crest / |trough|. A quasi-steady stress "
+             "(wave friction, u|u|) squares the free stream's asymmetry; a stress linear in u (a laminar layer, or "
+             "an eddy viscosity steady over the period) keeps about the free stream's own.", "",
+             "| bed shear stress | crest (Pa) | trough (Pa) | crest / \\|trough\\| |", "| --- | --- | --- | --- |",
+             f"| wave friction | {crest_wave:.2f} | {trough_wave:.2f} | {crest_wave / -trough_wave:.2f} |",
+             f"| this run | {crest_shown} | {trough_shown} |",
+             f"| for scale: the free stream u (m/s), which a stress linear in u follows | {WAVE.max():.2f} | "
+             f"{WAVE.min():.2f} | {WAVE.max() / -WAVE.min():.2f} |", "",
              f"The law gives this run's q_sf peak at theta = {values['law_shields_of_qsf_peak']:.2f} "
              f"(tau_b = {values['law_shields_of_qsf_peak'] * scale:.1f} Pa)"
              + (f", against the run's crest theta of {transport_law.shields(crest, d):.2f}" if crest is not None
