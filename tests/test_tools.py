@@ -1,7 +1,9 @@
-"""tools/hexbed.py, the bed of the paper's cases: hexagonal close-packed layers that tile the periodic box."""
+"""tools/hexbed.py, the bed of the paper's cases: hexagonal close-packed layers that tile the periodic box; and
+tools/layer-field.py, the layer means of a decomposed run's OpenFOAM fields."""
 import math
 import subprocess
 
+import h5py
 import numpy as np
 
 from conftest import TOP
@@ -29,3 +31,61 @@ def test_hexagonal_bed_is_close_packed_and_periodic(tmp_path):
     layer = np.round((x[:, 1] / d - 0.5) / math.sqrt(2 / 3)).astype(int)
     assert np.all(contacts[(layer > 0) & (layer < layers - 1)] == 12), "close packing: 12 touching neighbours"
     assert np.all(contacts[layer == 0] == 9), "6 in the layer and 3 above"
+
+
+FOAM_HEADER = """FoamFile
+{{
+    version     2.0;
+    format      {fmt};
+    class       volScalarField;
+    arch        "LSB;label=32;scalar=64";
+    location    "{time}";
+    object      nut;
+}}
+
+dimensions      [0 2 -1 0 0 0 0];
+
+internalField   nonuniform List<scalar>
+{n}
+("""
+
+
+def write_nut(path, values, binary):
+    """An OpenFOAM volScalarField as OpenFOAM writes it, binary or ascii."""
+    head = FOAM_HEADER.format(fmt="binary" if binary else "ascii", time=path.parent.name, n=len(values)).encode()
+    body = values.astype("<f8").tobytes() if binary else "\n".join(f"{v:.17g}" for v in values).encode() + b"\n"
+    tail = b")\n;\n\nboundaryField\n{\n    bottom { type zeroGradient; }\n}\n"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_bytes(head + body + tail)
+
+
+def test_layer_field_averages_a_decomposed_runs_field_by_layer(tmp_path):
+    """Two ranks' cells (rank 0 the lower half, its cells in a shuffled order), nut = (1 + y / 1 mm) (c + s sin
+    wt) (1 + 0.1 (v / 1 mm^3 - 3)) with the cell volumes v of 1-4 mm^3 across a layer: every layer's volume-weighted mean is the closed form, from a
+    binary rank and an ascii one, and the ratio at the crests t/T = 0.25 and 0.75 is (c + s) / (c - s)."""
+    T, layers, across, c, s = 5.0, 6, 4, 2.0, 0.5
+    y = np.repeat((np.arange(layers) + 0.5) * 1e-3, across)
+    volume = np.tile([1.0, 2.0, 3.0, 4.0], layers) * 1e-9
+    order = [np.random.default_rng(1).permutation(12), 12 + np.arange(12)]  # rank 0's cells, rank 1's
+    snapshots = tmp_path / "postProcessing" / "snapshots" / "0"
+    snapshots.mkdir(parents=True)
+    with h5py.File(snapshots / "snapshots.h5", "w") as f:
+        cells = np.concatenate(order)
+        f["mesh/centre"] = np.column_stack([np.zeros(24), y[cells], np.zeros(24)])
+        f["mesh/volume"] = volume[cells]
+    times = np.arange(1, 41) * T / 20  # two periods, 20 writes each
+    for t in times:
+        for rank, cells in enumerate(order):
+            # across each layer a factor 1 + 0.1 (v - 3) whose volume-weighted mean is 1 (its plain mean 0.95)
+            v = volume[cells] / 1e-9
+            nut = (1 + y[cells] / 1e-3) * (c + s * math.sin(2 * math.pi * t / T)) * (1 + 0.1 * (v - 3))
+            write_nut(tmp_path / f"processor{rank}" / f"{t:g}" / "nut", nut, binary=rank == 0)
+    out = tmp_path / "nut.dat"
+    run = subprocess.run(["/usr/bin/python3", str(TOP / "tools" / "layer-field.py"), str(tmp_path), "nut", "--y0",
+                          "0", "--out", str(out), "--heights", "0.5,3.5"], check=True, capture_output=True, text=True)
+    table = np.loadtxt(out)
+    assert table.shape == (len(times) * layers, 4)
+    t, height, mean = table[:, 0], table[:, 1], table[:, 3]
+    assert np.allclose(mean, (1 + height / 1e-3) * (c + s * np.sin(2 * np.pi * t / T)), rtol=1e-9, atol=0)  # %.10e
+    ratios = [float(line.rsplit("ratio ", 1)[1]) for line in run.stdout.splitlines() if "ratio" in line]
+    assert len(ratios) == 2 and np.allclose(ratios, (c + s) / (c - s), rtol=1e-3)  # printed to 3 decimals

@@ -19,7 +19,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import wave_bl  # noqa: E402
-from foam_ascii import read_field, read_points  # noqa: E402
+from foam_files import read_field, read_points  # noqa: E402
 
 PERIOD = wave_bl.PERIOD
 GATES = wave_bl.GATES

@@ -24,7 +24,7 @@ import sys
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from foam_ascii import read_field  # noqa: E402
+from foam_files import read_field  # noqa: E402
 
 
 def main():
