@@ -624,6 +624,9 @@ def test_validate_reports_a_restarted_run_from_its_snapshot_files(poured, tmp_pa
     phase = np.round(kept[:, 0] % T / step).astype(int) % samples
     trough = min(kept[phase == k, 1].mean() for k in np.unique(phase))
     assert trough < 0 and abs(summary["trough_bed_shear_pa"] / trough - 1) < 1e-9
+    crest = summary["crest_bed_shear_pa"]
+    assert (f"| this run | {crest:.2f} | {trough:.2f} | {crest / -trough:.2f} |"
+            in (report / "report.md").read_text())
     assert abs(summary["wall_s_per_period"] - 1.5 * samples) < 1e-9 and abs(summary["wall_split"]["cfd"] - 2 / 3) < 1e-9
     text = (report / "report.md").read_text()
     assert "| net transport rate | 53 mm^2/s | 56 mm^2/s | 16400.0 mm^2/s" in text

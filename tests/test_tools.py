@@ -60,10 +60,12 @@ def write_nut(path, values, binary):
 
 
 def test_layer_field_averages_a_decomposed_runs_field_by_layer(tmp_path):
-    """Two ranks' cells (rank 0 the lower half, its cells in a shuffled order), nut = (1 + y / 1 mm) (c + s sin
-    wt) (1 + 0.1 (v / 1 mm^3 - 3)) with the cell volumes v of 1-4 mm^3 across a layer: every layer's volume-weighted mean is the closed form, from a
-    binary rank and an ascii one, and the ratio at the crests t/T = 0.25 and 0.75 is (c + s) / (c - s)."""
-    T, layers, across, c, s = 5.0, 6, 4, 2.0, 0.5
+    """Two ranks' cells (rank 0 the lower half, its cells shuffled; a binary rank and an ascii one; both uniform
+    at t = 0, as OpenFOAM writes its initial fields), nut = (1 + y / 1 mm) (c + s_k (y / 1 mm) sin wt) (1 + 0.1
+    (v / 1 mm^3 - 3)) over periods k = 0-2 with s_k = 0.1 (1 + k) and cell volumes v of 1-4 mm^3 across a layer:
+    every layer's volume-weighted mean is the closed form, and over periods 1-2 the ratio at the crests t/T = 0.25
+    and 0.75 at height y is (c + s y) / (c - s y), s = 0.25, the mean of s_1 and s_2."""
+    T, layers, across, c = 5.0, 6, 4, 2.0
     y = np.repeat((np.arange(layers) + 0.5) * 1e-3, across)
     volume = np.tile([1.0, 2.0, 3.0, 4.0], layers) * 1e-9
     order = [np.random.default_rng(1).permutation(12), 12 + np.arange(12)]  # rank 0's cells, rank 1's
@@ -73,19 +75,36 @@ def test_layer_field_averages_a_decomposed_runs_field_by_layer(tmp_path):
         cells = np.concatenate(order)
         f["mesh/centre"] = np.column_stack([np.zeros(24), y[cells], np.zeros(24)])
         f["mesh/volume"] = volume[cells]
-    times = np.arange(1, 41) * T / 20  # two periods, 20 writes each
+    for rank, cells in enumerate(order):
+        owner = tmp_path / f"processor{rank}" / "constant" / "polyMesh" / "owner"
+        owner.parent.mkdir(parents=True)
+        owner.write_text(f'FoamFile\n{{\n    class labelList;\n    note "nPoints:0 nCells:{len(cells)} nFaces:0";\n}}\n')
+        zero = tmp_path / f"processor{rank}" / "0" / "nut"
+        zero.parent.mkdir(parents=True)
+        zero.write_text(FOAM_HEADER.format(fmt="ascii", time="0", n=0).split("internalField")[0]
+                        + "internalField   uniform 2;\n\nboundaryField\n{\n}\n")
+    amplitude = lambda t: 0.1 * (1 + np.ceil(t / T - 1e-6) - 1)  # noqa: E731  s_k of t's period k
+    times = np.arange(1, 61) * T / 20  # three periods, 20 writes each
     for t in times:
         for rank, cells in enumerate(order):
-            # across each layer a factor 1 + 0.1 (v - 3) whose volume-weighted mean is 1 (its plain mean 0.95)
-            v = volume[cells] / 1e-9
-            nut = (1 + y[cells] / 1e-3) * (c + s * math.sin(2 * math.pi * t / T)) * (1 + 0.1 * (v - 3))
+            v, h = volume[cells] / 1e-9, y[cells] / 1e-3
+            nut = (1 + h) * (c + amplitude(t) * h * math.sin(2 * math.pi * t / T)) * (1 + 0.1 * (v - 3))
             write_nut(tmp_path / f"processor{rank}" / f"{t:g}" / "nut", nut, binary=rank == 0)
     out = tmp_path / "nut.dat"
     run = subprocess.run(["/usr/bin/python3", str(TOP / "tools" / "layer-field.py"), str(tmp_path), "nut", "--y0",
-                          "0", "--out", str(out), "--heights", "0.5,3.5"], check=True, capture_output=True, text=True)
+                          "1e-3", "--out", str(out), "--from", "0", "--to", "15"], check=True, capture_output=True,
+                         text=True)
     table = np.loadtxt(out)
-    assert table.shape == (len(times) * layers, 4)
-    t, height, mean = table[:, 0], table[:, 1], table[:, 3]
-    assert np.allclose(mean, (1 + height / 1e-3) * (c + s * np.sin(2 * np.pi * t / T)), rtol=1e-9, atol=0)  # %.10e
+    assert table.shape == ((len(times) + 1) * layers, 4)
+    t, height, above, mean = table.T
+    assert np.allclose(above, height - 1e-3, rtol=0, atol=1e-15)
+    h = height / 1e-3
+    expected = np.where(t == 0, 2.0, (1 + h) * (c + amplitude(t) * h * np.sin(2 * np.pi * t / T)))
+    assert np.allclose(mean, expected, rtol=1e-9, atol=0)  # %.10e; the plain means would be 5% lower
+    run = subprocess.run(["/usr/bin/python3", str(TOP / "tools" / "layer-field.py"), str(tmp_path), "nut", "--y0",
+                          "1e-3", "--out", str(out), "--from", "4.75", "--to", "15", "--heights=-0.5,3.5"],
+                         check=True, capture_output=True, text=True)
+    assert "over periods 1-2 (t = 5-15 s) at y - y0 (mm): -0.50 3.50" in run.stdout, run.stdout
     ratios = [float(line.rsplit("ratio ", 1)[1]) for line in run.stdout.splitlines() if "ratio" in line]
-    assert len(ratios) == 2 and np.allclose(ratios, (c + s) / (c - s), rtol=1e-3)  # printed to 3 decimals
+    s = 0.25
+    assert np.allclose(ratios, [(c + s * 0.5) / (c - s * 0.5), (c + s * 4.5) / (c - s * 4.5)], rtol=1e-3)

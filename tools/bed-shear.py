@@ -27,14 +27,9 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import wave_bl  # noqa: E402
 
 
-def period_index(t, period):
-    """The period k of the times t: k T < t <= (k + 1) T, to 1e-6 T (sedi-post's)."""
-    return (np.ceil(np.asarray(t) / period - 1e-6) - 1).astype(int)
-
-
 def period_crests(t_mid, tau, period):
     """(period k, crest tau_b, its phase t/T) of each period k >= 0 that holds samples of tau (at t_mid)."""
-    k_of = period_index(t_mid, period)
+    k_of = wave_bl.period_index(t_mid, period)
     rows = []
     for k in np.unique(k_of[k_of >= 0]):
         inside = np.nonzero(k_of == k)[0]

@@ -117,7 +117,7 @@ class Basis:
         return (t > lo + tol) & (t <= hi + tol) if np.isfinite(lo) else np.ones(len(t), bool)
 
     def bin_of(self, t):
-        return np.round((np.asarray(t) % PERIOD) / PERIOD * self.bins).astype(int) % self.bins
+        return wave_bl.phase_bin(t, self.bins, PERIOD)
 
     def average(self, t, values):
         """The phase average of values (n, ...) sampled at t: (phases t/T, means) of the bins that hold samples."""
@@ -236,9 +236,9 @@ WAVE = wave_bl.free_stream(np.arange(1000) / 1000 * PERIOD)
 
 def wave_friction_estimate(d):
     """Ribberink's law under Swart's wave-friction stress of the paper's free stream (k_s = KS_OVER_D d) for grains
-    of d (m): (the crest stress (Pa), the peak and the net rate (m^2/s))."""
+    of d (m): (the stress's crest and trough (Pa), the peak and the net rate (m^2/s))."""
     tau = transport_law.wave_friction_stress(WAVE, transport_law.KS_OVER_D * d, wave_bl.U1, PERIOD)
-    return (float(tau.max()), *transport_law.period_estimate(tau, d))
+    return (float(tau.max()), float(tau.min()), *transport_law.period_estimate(tau, d))
 
 
 def transport_estimates(tau_phase, d, basis, give, values, reasons):
@@ -247,11 +247,9 @@ def transport_estimates(tau_phase, d, basis, give, values, reasons):
     period of phases only: a net rate over part of one is no net rate), the same law under Swart's wave-friction
     stress of the case's free stream (the experiments' conditions), the Shields number at which the law gives the
     run's own q_sf peak, and the net rate that the run's peak implies if q_sf followed u|u|^2 (= u^3)."""
-    crest_wave, wave_peak, wave_net = wave_friction_estimate(d)
+    crest_wave, trough_wave, wave_peak, wave_net = wave_friction_estimate(d)
     give("law_wave_friction_net_mm2_s", wave_net * 1e6)
     give("law_wave_friction_peak_mm2_s", wave_peak * 1e6)
-    trough_wave = float(transport_law.wave_friction_stress(WAVE, transport_law.KS_OVER_D * d, wave_bl.U1,
-                                                           PERIOD).min())
     give("wave_friction_trough_pa", trough_wave)
     if tau_phase is None:
         for key in ("law_from_bed_shear_net_mm2_s", "law_from_bed_shear_peak_mm2_s", "trough_bed_shear_pa"):
@@ -259,12 +257,18 @@ def transport_estimates(tau_phase, d, basis, give, values, reasons):
     else:
         own_peak, own_net = transport_law.period_estimate(tau_phase[1], d)
         give("law_from_bed_shear_peak_mm2_s", own_peak * 1e6)
-        whole = len(tau_phase[0]) == basis.bins
-        partial = f"the bed shear stress covers {len(tau_phase[0])} of the period's {basis.bins} phases"
-        give("law_from_bed_shear_net_mm2_s", own_net * 1e6 if whole else None, partial)
+        # a net rate, and the offshore crest, of whole measured periods only: without them the phase averages
+        # mix the spin-up's periods with the last one's part
+        if not basis.periods:
+            partial = "no measured period: the phase averages over all snapshots mix the spin-up and part periods"
+        elif len(tau_phase[0]) != basis.bins:
+            partial = f"the bed shear stress covers {len(tau_phase[0])} of the period's {basis.bins} phases"
+        else:
+            partial = None
+        give("law_from_bed_shear_net_mm2_s", own_net * 1e6 if partial is None else None, partial)
         # the offshore crest: the law's net rate is the difference of its onshore and offshore halves, so the
         # stress's asymmetry (crest over |trough|) sets it as much as the crest does
-        give("trough_bed_shear_pa", float(tau_phase[1].min()) if whole else None, partial)
+        give("trough_bed_shear_pa", float(tau_phase[1].min()) if partial is None else None, partial)
     peak = values["qsf_peak_mm2_s"] * 1e-6
     give("law_shields_of_qsf_peak", transport_law.shields_of_rate(peak, d))
     give("cubic_net_from_qsf_peak_mm2_s", transport_law.cubic_net_over_peak(WAVE) * peak * 1e6)
@@ -272,10 +276,10 @@ def transport_estimates(tau_phase, d, basis, give, values, reasons):
                          else f"not available: {reasons[key]}")
     net = values["net_transport_mm2_s"]
     crest = values["crest_bed_shear_pa"]
-    cases = "; ".join(f"Case {k} {wave_friction_estimate(p['d'])[2] * 1e6:.0f} mm^2/s against the measured "
+    cases = "; ".join(f"Case {k} {wave_friction_estimate(p['d'])[3] * 1e6:.0f} mm^2/s against the measured "
                       f"{p['experiment']:g}" for k, p in sorted(PAPER.items()))
     trough = values["trough_bed_shear_pa"]
-    crest_shown = f"{crest:.2f}" if crest is not None else "not available"
+    crest_shown = f"{crest:.2f}" if crest is not None else f"not available: {reasons['crest_bed_shear_pa']}"
     if trough is None:
         trough_shown = f"not available: {reasons['trough_bed_shear_pa']} |"
     else:

@@ -47,6 +47,16 @@ def read_layers(path):
     return times, grid("y")[0], grid("dy")[0], grid("eps_f"), grid("U_fx"), y0
 
 
+def period_index(t, period=PERIOD):
+    """The period k of the times t: k T < t <= (k + 1) T, to 1e-6 T (sedi-post's)."""
+    return (np.ceil(np.asarray(t) / period - 1e-6) - 1).astype(int)
+
+
+def phase_bin(t, bins, period=PERIOD):
+    """The phase bin of the times t, one of `bins` per period: t/T rounded to the nearest 1/bins, modulo 1."""
+    return np.round((np.asarray(t) % period) / period * bins).astype(int) % bins
+
+
 def free_stream(t, u1=U1, u2=U2, period=PERIOD):
     """u(t) = u1 sin(wt) - u2 cos(2wt) (m/s), paper Eq. 7."""
     w = 2 * math.pi / period
