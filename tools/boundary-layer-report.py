@@ -23,6 +23,10 @@ from foam_files import read_field, read_points  # noqa: E402
 
 PERIOD = wave_bl.PERIOD
 GATES = wave_bl.GATES
+# crest / |trough| of the paper's free stream, and of a quasi-steady stress u|u| of it (its square)
+FREE_STREAM = wave_bl.free_stream(np.arange(1000) / 1000 * PERIOD)
+FREE_ASYMMETRY = float(FREE_STREAM.max() / -FREE_STREAM.min())
+SWART_ASYMMETRY = FREE_ASYMMETRY**2
 
 
 def mesh_height(run):
@@ -78,6 +82,9 @@ def figures(run):
             "period": k + 1,
             "crest_bed_shear_pa": float(tau[inside].max()),
             "crest_phase": float((t_mid[inside][np.argmax(tau[inside])] / PERIOD) % 1),
+            # the offshore crest: a stress linear in u keeps about the free stream's crest / |trough|, a
+            # quasi-steady one (u|u|) squares it; Ribberink's net rate follows that asymmetry
+            "trough_bed_shear_pa": float(tau[inside].min()),
             "lead_deg": wave_bl.harmonic_lead_deg(t_mid[inside], tau[inside]),
             "bl_height_mm": mm(wave_bl.bl_height(y, u[quarter], y_bed)),
             # how far the top's velocity is from the free stream u(t): the layer's reach to the lid
@@ -99,6 +106,7 @@ def stokes_figures():
     y = np.linspace(0, 0.02, 20001)
     u = wave_bl.stokes_layer(y, [0.25 * PERIOD])[0]
     return {"crest_bed_shear_pa": float(tau.max()), "crest_phase": float(t[np.argmax(tau)] / PERIOD),
+            "trough_bed_shear_pa": float(tau.min()),
             "lead_deg": wave_bl.harmonic_lead_deg(t, tau), "bl_height_mm": mm(wave_bl.bl_height(y, u, 0.0))}
 
 
@@ -167,6 +175,7 @@ def draw(out, turb, lam):
 def write_report(a, s, turb):
     tl, ll, st = s["turbulent"], s["laminar"], s["stokes"]
     ok = lambda b: "yes" if b else "**no**"  # noqa: E731
+    asym = lambda f: f"{f['crest_bed_shear_pa'] / -f['trough_bed_shear_pa']:.2f}"  # noqa: E731
     h = lambda v: "none (no overshoot)" if v is None else f"{v:.2f}"  # noqa: E731
     rows = "\n".join(
         f"| {p['period']} | {p['crest_bed_shear_pa']:.2f} at t/T = {p['crest_phase']:.3f} | {p['lead_deg']:.1f} | "
@@ -185,10 +194,9 @@ def write_report(a, s, turb):
         judged.append(f"the velocity at the lid departs from u(t) by up to {100 * tl['top_departure']:.0f}% of u1: the "
                       "layer reaches the top of the 75 mm domain")
     verdict = ("It is turbulent by the gates, and within what is known of the real layer." if not judged else
-               "It is turbulent by the gates, but not the real layer's: " + "; ".join(judged) + ". Over a porous "
-               "bed nothing damps the model's turbulence in the bed (no drag sink for k and omega), and SST's "
-               "wall distance counts from the mesh's bottom under the bed: the layer is rougher and thicker than "
-               "the measured one.")
+               "It is turbulent by the gates, but not the real layer's: " + "; ".join(judged) + ". Over the "
+               "porous bed the model's wall distance counts from the mesh's bottom under the bed: the layer is "
+               "rougher and thicker than the measured one.")
     text = f"""# The wave boundary layer of {a.case}, fluid only
 
 Written by `tools/boundary-layer-report.py`; rerun: `{a.command}`.
@@ -205,6 +213,7 @@ Stokes layer's, and an overshoot as much lower.
 | | turbulent ({a.closure}) | laminar run | Stokes layer (closed form) | gate (turbulent) | passed |
 | --- | --- | --- | --- | --- | --- |
 | crest tau_b (Pa) | {crest:.2f} at t/T = {tl['crest_phase']:.3f} | {ll['crest_bed_shear_pa']:.2f} at t/T = {ll['crest_phase']:.3f} | {st['crest_bed_shear_pa']:.2f} at t/T = {st['crest_phase']:.3f} | >= 3 | {ok(s['passed']['crest_bed_shear_pa'])} |
+| crest / \\|trough\\| of tau_b (Swart's quasi-steady u\\|u\\|: {SWART_ASYMMETRY:.2f}; the free stream's own {FREE_ASYMMETRY:.2f}) | {asym(tl)} | {asym(ll)} | {asym(st)} | | |
 | lead of tau_b's first harmonic over u1 sin(wt) (degrees) | {tl['lead_deg']:.1f} | {ll['lead_deg']:.1f} | {st['lead_deg']:.1f} | 10-28 | {ok(s['passed']['lead_deg'])} |
 | first maximum of u at t/T = 0.25, above y_b (mm) | {h(tl['bl_height_mm'])} | {h(ll['bl_height_mm'])} | {h(st['bl_height_mm'])} | >= 8 and >= 3 x laminar | {ok(s['passed']['bl_height_mm'])} |
 

@@ -308,8 +308,9 @@ def transport_estimates(tau_phase, d, basis, give, values, reasons):
              + " |", "",
              "The law's net rate is what is left of its onshore half after its offshore half, so it follows the "
              "stress's asymmetry: the onshore crest over the offshore one, crest / |trough|. A quasi-steady stress "
-             "(wave friction, u|u|) squares the free stream's asymmetry; a stress linear in u (a laminar layer, or "
-             "an eddy viscosity steady over the period) keeps about the free stream's own.", "",
+             "(wave friction, u|u|) squares the free stream's asymmetry; a stress linear in u (an eddy viscosity "
+             "steady over the period) keeps about the free stream's own, the laminar Stokes layer less (1.33: each "
+             "harmonic leads by 45 degrees of its own phase, tools/wave_bl.py).", "",
              "| bed shear stress | crest (Pa) | trough (Pa) | crest / \\|trough\\| |", "| --- | --- | --- | --- |",
              f"| wave friction | {crest_wave:.2f} | {trough_wave:.2f} | {crest_wave / -trough_wave:.2f} |",
              f"| this run | {crest_shown} | {trough_shown} |",
