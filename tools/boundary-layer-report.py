@@ -24,7 +24,7 @@ from foam_files import read_field, read_points  # noqa: E402
 PERIOD = wave_bl.PERIOD
 GATES = wave_bl.GATES
 # crest / |trough| of the paper's free stream, and of a quasi-steady stress u|u| of it (its square)
-FREE_STREAM = wave_bl.free_stream(np.arange(1000) / 1000 * PERIOD)
+FREE_STREAM = wave_bl.free_stream_period()
 FREE_ASYMMETRY = float(FREE_STREAM.max() / -FREE_STREAM.min())
 SWART_ASYMMETRY = FREE_ASYMMETRY**2
 
@@ -41,10 +41,7 @@ def run_profiles(run):
     volumes = read_field(os.path.join(run, "0", "V"))[:, 0]
     height = mesh_height(run)
     area = volumes.sum() / height
-    y_cells = centres[:, 1]
-    ys, layer = np.unique(np.round(y_cells / height, 9), return_inverse=True)
-    layer_volume = np.bincount(layer, weights=volumes)
-    y = np.bincount(layer, weights=volumes * y_cells) / layer_volume
+    layer, y, layer_volume = wave_bl.layers_of(centres[:, 1], volumes)
     dy = layer_volume / area
     times = sorted((float(t), t) for t in os.listdir(run) if re.fullmatch(r"[0-9.e+-]+", t))
     eps_f, u = [], []
@@ -56,7 +53,7 @@ def run_profiles(run):
         ux = np.broadcast_to(read_field(os.path.join(folder, "U"))[:, 0], volumes.shape)
         eps_f.append(np.bincount(layer, weights=volumes * e) / layer_volume)
         u.append(np.bincount(layer, weights=volumes * e * ux) / np.bincount(layer, weights=volumes * e))
-    return np.array([t for t, _ in times]), y, dy, np.array(eps_f), np.array(u), len(ys)
+    return np.array([t for t, _ in times]), y, dy, np.array(eps_f), np.array(u), len(y)
 
 
 def mm(metres):

@@ -50,7 +50,7 @@ def snapshot_mesh(run):
                 fail(f"{path}: expected a mesh group with centre and volume")
             meshes.append((f["mesh/centre"][:, 1], f["mesh/volume"][:]))
     for path, (y, volume) in zip(files[1:], meshes[1:]):
-        if len(y) != len(meshes[0][0]) or not (np.array_equal(y, meshes[0][0]) and np.array_equal(volume, meshes[0][1])):
+        if not (np.array_equal(y, meshes[0][0]) and np.array_equal(volume, meshes[0][1])):
             fail(f"{path}: its mesh is not {files[0]}'s: the starts' cells differ, and the fields' order with them")
     return meshes[0]
 
@@ -140,8 +140,7 @@ def main():
     times = write_times(ranks[0], a.lo, a.hi)
     if not times:
         fail(f"{ranks[0]}: no write time in [{a.lo:g}, {a.hi:g}] s")
-    heights, layer = np.unique(np.round(y, 12), return_inverse=True)
-    weight = np.bincount(layer, volume)
+    layer, heights, weight = wave_bl.layers_of(y, volume)
     means = np.array([np.bincount(layer, volume * cell_values(ranks, counts, name, a.field, a.component)) / weight
                       for _, name in times])
     t = np.array([t for t, _ in times])

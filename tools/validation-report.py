@@ -231,7 +231,7 @@ def boundary_layer(post, basis, y0, give, values, reasons):
 
 
 # The paper's free stream sampled evenly over a period, for the estimates from it (m/s).
-WAVE = wave_bl.free_stream(np.arange(1000) / 1000 * PERIOD)
+WAVE = wave_bl.free_stream_period(period=PERIOD)
 
 
 def wave_friction_estimate(d):

@@ -47,6 +47,21 @@ def read_layers(path):
     return times, grid("y")[0], grid("dy")[0], grid("eps_f"), grid("U_fx"), y0
 
 
+def layers_of(y, volume):
+    """The horizontal layers of cells at heights y (m) with volumes `volume`: (each cell's layer, each layer's
+    volume-weighted mean height, each layer's volume); a layer is the cells of one height (to 1e-9 of the span)."""
+    y, volume = np.asarray(y, dtype=float), np.asarray(volume, dtype=float)
+    span = float(np.ptp(y)) or 1.0
+    _, layer = np.unique(np.round(y / span, 9), return_inverse=True)
+    layer_volume = np.bincount(layer, weights=volume)
+    return layer, np.bincount(layer, weights=volume * y) / layer_volume, layer_volume
+
+
+def free_stream_period(samples=1000, period=PERIOD):
+    """The free stream u(t) sampled evenly over one period (samples at t = k T / samples), for period means."""
+    return free_stream(np.arange(samples) / samples * period, period=period)
+
+
 def period_index(t, period=PERIOD):
     """The period k of the times t: k T < t <= (k + 1) T, to 1e-6 T (sedi-post's)."""
     return (np.ceil(np.asarray(t) / period - 1e-6) - 1).astype(int)
