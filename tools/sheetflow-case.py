@@ -164,6 +164,10 @@ STEP_CHECKS = {
 }
 # The reduced cases' step checks over a whole period after the spin-up (scripts/check-steps), where they have run.
 WHOLE_PERIOD_CHECKS = {
+    "sheetflow-case1-reduced": (
+        "Over a whole period after the spin-up, at half this step (scripts/check-steps from the seven-period run's "
+        "write at t = 30 s; docs/validation/sheetflow-case1-reduced/step-check.md), the mean q_sf was 10.69 against "
+        "10.57 mm^2/s (allowed 0.68) and its peak 195.4 against 194.5 (allowed 9.7): passed."),
     "sheetflow-case2-reduced": (
         "Over a whole period after the spin-up, at half this step (scripts/check-steps from the six-period run's "
         "write at t = 10 s; docs/validation/sheetflow-case2-reduced/step-check.md), the mean q_sf was 11.00 against "
