@@ -168,3 +168,44 @@ def test_wave_boundary_layer_is_turbulent(tmp_path, case):
     assert turb["bl_height_mm"] >= 8 and turb["bl_height_mm"] >= 3 * lam["bl_height_mm"]
     assert all(s["passed"].values())
     assert (report / "boundary-layer.md").is_file() and (report / "boundary-layer.png").stat().st_size > 10_000
+
+
+def wall_figures(tmp_path, closure, *args):
+    """The last of two periods (CFD step 5e-4 s) of the reduced Case 1's fluid-only column over a rough wall at y = 0
+    (K_s = 2.5 d) instead of its porous bed."""
+    d = 0.27e-3
+    run(["/usr/bin/python3", str(TOP / "tools" / "sheetflow-case.py"), str(tmp_path), "--case",
+         "sheetflow-case1-reduced", "--fluid-check", closure, "--dt", "5e-4", "--wall", f"{2.5 * d:g}", *args],
+        tmp_path)
+    case = next(tmp_path.glob("sheetflow-case1-reduced-fluid-*-wall"))
+    assert "prescribedBedHeight 0;" in (case / "constant" / "cloudProperties").read_text()
+    run([str(case / "Allrun")], case, timeout=900)
+    f = load_report_module().figures(str(case))
+    assert abs(f["y_bed_mm"]) < 1e-9  # no porous cell: the layer stands on the wall
+    return f["last"]
+
+
+def test_laminar_column_over_the_wall_is_the_stokes_layer(tmp_path):
+    """Without the porous bed the laminar column is the Stokes layer on its wall at y = 0 (closed form,
+    tools/wave_bl.py: crest 1.488 Pa, lead 45 degrees, overshoot 2.86 mm): crest within 2%, lead within 1 degree,
+    overshoot within 3% (the mesh's 0.14 mm cells at the wall, 9 in the Stokes thickness)."""
+    blr = load_report_module()
+    stokes, last = blr.stokes_figures(), wall_figures(tmp_path, "laminar")
+    assert abs(last["crest_bed_shear_pa"] / stokes["crest_bed_shear_pa"] - 1) < 0.02
+    assert abs(last["lead_deg"] - stokes["lead_deg"]) < 1.0
+    assert abs(last["bl_height_mm"] / stokes["bl_height_mm"] - 1) < 0.03
+
+
+def test_sst_column_over_a_rough_wall_is_the_issues_measurement(tmp_path):
+    """k-omega SST over a rough wall (nutkRoughWallFunction, K_s = 2.5 d) at y = 0, as issue 13 measured it for scale
+    (its second period at a CFD step of 2e-4 s on the case's mesh: crest tau_b 3.8 Pa at t/T = 0.226, a
+    first-harmonic lead of 16.5 degrees, the first velocity maximum 12.5 mm up): within 5%, 1.5 degrees and 1 mm,
+    a turbulent layer by the issue's gates, and a crest / |trough| above the porous bed's 1.6 (the linear drag of
+    the bed's pores takes part of the stress) yet below the quasi-steady u|u| of the free stream's (2.32)."""
+    blr = load_report_module()
+    last = wall_figures(tmp_path, "RAS")
+    assert abs(last["crest_bed_shear_pa"] / 3.8 - 1) < 0.05 and abs(last["crest_phase"] - 0.226) < 0.011
+    assert abs(last["lead_deg"] - 16.5) < 1.5
+    assert abs(last["bl_height_mm"] - 12.5) < 1.0
+    asymmetry = last["crest_bed_shear_pa"] / -last["trough_bed_shear_pa"]
+    assert 1.7 < asymmetry < blr.SWART_ASYMMETRY

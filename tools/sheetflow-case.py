@@ -266,9 +266,20 @@ simulationType  laminar;            // the check's laminar reference: a Stokes l
 """
 
 
-def turbulence_fields(closure):
-    """The turbulence fields of a closure (LES: k, nut; RAS: k, omega, nut; laminar: none): cyclic sides, a
-    smooth wall at the bottom (under the bed), free slip at the top."""
+# The RAS models of Debian's OpenFOAM (v1912) that the fluid-only check can take (--ras-model), by the fields each
+# solves besides nut: the grains' damping (system/fvOptions) acts on k and omega, so only the k-omega ones keep it.
+RAS_MODEL_FIELDS = {
+    "kOmegaSST": ("k", "omega"), "kOmega": ("k", "omega"),
+    "kEpsilon": ("k", "epsilon"), "realizableKE": ("k", "epsilon"), "RNGkEpsilon": ("k", "epsilon"),
+    "SpalartAllmaras": ("nuTilda",),
+}
+RAS_MODEL = "kOmegaSST"  # the reduced cases' own
+
+
+def turbulence_fields(closure, ras_model=RAS_MODEL, wall_ks=None):
+    """The turbulence fields of a closure (LES: k, nut; RAS: nut and those of `ras_model`, RAS_MODEL_FIELDS;
+    laminar: none): cyclic sides, a smooth wall at the bottom (under the bed; with `wall_ks`, a rough wall of
+    that Nikuradse height K_s in m, nutkRoughWallFunction), free slip at the top."""
     bc = BOUNDARY_FIELD
     files = {}
     if closure == "laminar":
@@ -283,16 +294,35 @@ dimensions      [0 2 -1 0 0 0 0];
 internalField   uniform 0;
 """ + bc.format(bottom="type zeroGradient;", top="type calculated; value uniform 0;")
         return files
+    fields = RAS_MODEL_FIELDS[ras_model]
     omega0 = math.sqrt(K0) / (CMU**0.25 * MIXING_LENGTH0)
-    nut_wall = "type nutkWallFunction; value uniform 0;"
-    files["0/k"] = header("volScalarField", "k", "0") + f"""\
+    epsilon0 = CMU**0.75 * K0**1.5 / MIXING_LENGTH0
+    if "k" in fields:
+        files["0/k"] = header("volScalarField", "k", "0") + f"""\
 dimensions      [0 2 -2 0 0 0 0];
 internalField   uniform {K0:.6g};     // (1% of u1)^2: a turbulence to grow from
 """ + bc.format(bottom=f"type kqRWallFunction; value uniform {K0:.6g};", top="type zeroGradient;")
-    files["0/omega"] = header("volScalarField", "omega", "0") + f"""\
+    if "omega" in fields:
+        files["0/omega"] = header("volScalarField", "omega", "0") + f"""\
 dimensions      [0 0 -1 0 0 0 0];
 internalField   uniform {omega0:.6g};     // sqrt(k) / (Cmu^1/4 L), L = {MIXING_LENGTH0 * 1e3:g} mm
 """ + bc.format(bottom=f"type omegaWallFunction; value uniform {omega0:.6g};", top="type zeroGradient;")
+    if "epsilon" in fields:
+        files["0/epsilon"] = header("volScalarField", "epsilon", "0") + f"""\
+dimensions      [0 2 -3 0 0 0 0];
+internalField   uniform {epsilon0:.6g};     // Cmu^3/4 k^3/2 / L, L = {MIXING_LENGTH0 * 1e3:g} mm
+""" + bc.format(bottom=f"type epsilonWallFunction; value uniform {epsilon0:.6g};", top="type zeroGradient;")
+    if "nuTilda" in fields:
+        files["0/nuTilda"] = header("volScalarField", "nuTilda", "0") + f"""\
+dimensions      [0 2 -1 0 0 0 0];
+internalField   uniform {NU:g};     // the fluid's viscosity: a turbulence to grow from
+""" + bc.format(bottom="type fixedValue; value uniform 0;", top="type zeroGradient;")
+    if wall_ks is not None:
+        nut_wall = f"type nutkRoughWallFunction; Ks uniform {wall_ks:g}; Cs uniform 0.5; value uniform 0;"
+    elif "k" in fields:
+        nut_wall = "type nutkWallFunction; value uniform 0;"
+    else:
+        nut_wall = "type nutUSpaldingWallFunction; value uniform 0;"
     files["0/nut"] = header("volScalarField", "nut", "0") + """\
 dimensions      [0 2 -1 0 0 0 0];
 internalField   uniform 0;
@@ -672,31 +702,57 @@ pressure gradient; {closure}. End time {c['end']:g} s (t/T = {c['end'] / PERIOD:
 POUR_STEPS = 75000
 
 
-def fluid_check_files(name, closure=None, column=True, periods=2, dt=DT_CFD):
+def fluid_check_files(name, closure=None, column=True, periods=2, dt=DT_CFD, ras_model=RAS_MODEL, wall_ks=None):
     """The fluid-only check of a case (scripts/check-boundary-layer): its mesh in y (a column of one cell across
     when `column`: the RANS flow is horizontally homogeneous, so the box's cells across only repeat it), its fluid
-    set-up and wave, its closure (or `closure`: laminar for the Stokes-layer reference), over a fixed porous bed of
-    the case's grains up to the bed top (`prescribedSolidFraction` BED_SOLID_FRACTION, `prescribedBedHeight`
-    bed_top), no LAMMPS, for `periods` wave periods with CFD step `dt` (s), written every T/100 in ascii."""
+    set-up and wave, its closure (or `closure`: laminar for the Stokes-layer reference; a RAS closure by
+    `ras_model`, RAS_MODEL_FIELDS), over a fixed porous bed of the case's grains up to the bed top
+    (`prescribedSolidFraction` BED_SOLID_FRACTION, `prescribedBedHeight` bed_top), or with `wall_ks` (K_s, m)
+    over a rough wall at y = 0 instead, no LAMMPS, for `periods` wave periods with CFD step `dt` (s), written every
+    T/100 in ascii."""
     c = CASES[name]
     files = case_files(name)
     for rel in ("in.lammps", "Allrun.pre", "job.slurm", "0/k", "0/omega", "0/nut"):
         files.pop(rel, None)
     closure = closure or c["closure"]
+    if closure != "RAS" and ras_model != RAS_MODEL:
+        raise ValueError(f"a RAS model ({ras_model}) is for the RAS fluid check, not {closure}")
+    if wall_ks is not None and (closure == "LES" or wall_ks <= 0 or
+                                   (closure == "RAS" and "k" not in RAS_MODEL_FIELDS[ras_model])):
+        raise ValueError(f"a rough wall needs a positive K_s (m) and a laminar check or a RAS model with k (its "
+                         f"nutkRoughWallFunction), not {wall_ks:g} m with {ras_model if closure == 'RAS' else closure}")
     files["constant/turbulenceProperties"] = header("dictionary", "turbulenceProperties", "constant") + {
-        "RAS": RAS_PROPERTIES, "LES": LES_PROPERTIES, "laminar": LAMINAR_PROPERTIES}[closure]
-    files.update(turbulence_fields(closure))
-    if closure != "RAS":
-        files.pop("system/fvOptions", None)  # the grains' damping of k and omega is the RANS closure's part
+        "RAS": RAS_PROPERTIES.replace(f"RASModel        {RAS_MODEL};", f"RASModel        {ras_model};"),
+        "LES": LES_PROPERTIES, "laminar": LAMINAR_PROPERTIES}[closure]
+    files.update(turbulence_fields(closure, ras_model, wall_ks))
+    fields = RAS_MODEL_FIELDS[ras_model] if closure == "RAS" else ()
+    if "omega" not in fields:
+        files.pop("system/fvOptions", None)  # the grains' damping acts on a k-omega closure's k and omega
+    for extra in ("epsilon", "nuTilda"):
+        if extra in fields:
+            files["system/fvSchemes"] = files["system/fvSchemes"].replace(
+                "    div(phi,omega)  Gauss limitedLinear 1;\n",
+                f"    div(phi,omega)  Gauss limitedLinear 1;\n    div(phi,{extra}) Gauss limitedLinear 1;\n")
+            files["system/fvSolution"] = files["system/fvSolution"].replace('"(U|k|omega)"', f'"(U|k|omega|{extra})"')
     if column:
         files["system/blockMeshDict"] = HEX_LINE.sub(r"hex (0 1 2 3 4 5 6 7) (1 \2 1)", files["system/blockMeshDict"])
     h = bed_top(c)
-    files["constant/cloudProperties"] = header("dictionary", "cloudProperties", "constant") + f"""\
-// The case's bed held still: a porous bed of its grains up to its top, no LAMMPS.
+    if wall_ks is None:
+        bed = (f"// The case's bed held still: a porous bed of its grains up to its top, no LAMMPS.\n"
+               f"prescribedBedHeight {h:.6g};    // m: the grains' volume over the bed area at solid fraction "
+               f"{BED_SOLID_FRACTION:g}\n")
+        under = (f"porous bed of its grains (solid fraction {BED_SOLID_FRACTION:g}, d = {c['d'] * 1e3:g} mm) up to "
+                 f"{h * 1e3:.4g} mm")
+    else:
+        # a laminar layer has no eddy viscosity for the wall function to set: its wall is a smooth one
+        wall = (f"a rough wall at y = 0 (nutkRoughWallFunction, K_s = {wall_ks:g} m, {wall_ks / c['d']:.3g} d)"
+                if closure == "RAS" else "a smooth wall at y = 0")
+        bed = f"// No bed: {wall} stands for it, no LAMMPS.\nprescribedBedHeight 0;    // m: no cell is porous\n"
+        under = f"{wall.removeprefix('a ')} instead of its bed"
+    files["constant/cloudProperties"] = header("dictionary", "cloudProperties", "constant") + bed + f"""\
 dragModel           SyamlalOBrien;
 prescribedSolidFraction {BED_SOLID_FRACTION:g};
 prescribedDiameter  {c['d']:g};      // m
-prescribedBedHeight {h:.6g};    // m: the grains' volume over the bed area at solid fraction {BED_SOLID_FRACTION:g}
 g                   (0 -{G:g} 0);
 """
     control = files["system/controlDict"]
@@ -718,12 +774,11 @@ postProcess -func writeCellVolumes -time 0 > log.cellVolumes 2>&1
 sediFoamRs > log.sediFoamRs 2>&1 || {{ tail -20 log.sediFoamRs; exit 1; }}
 """
     files["README.md"] = f"""\
-# Fluid-only check of {name}: the wave boundary layer over the bed held still ({closure})
+# Fluid-only check of {name}: the wave boundary layer over {"the bed held still" if wall_ks is None else "a wall"} ({closure if closure != "RAS" else ras_model})
 
 Written by `tools/sheetflow-case.py --fluid-check` for `scripts/check-boundary-layer` (see its report in
 docs/validation/{name}/boundary-layer.md). The case's fluid, wave and mesh in y, {"a column of one cell across (the flow is horizontally homogeneous)" if column else "its full mesh"}, over a
-porous bed of its grains (solid fraction {BED_SOLID_FRACTION:g}, d = {c['d'] * 1e3:g} mm) up to {h * 1e3:.4g} mm, for {periods}
-periods.
+{under}, for {periods} periods.
 """
     return files
 
@@ -772,19 +827,35 @@ def main(argv):
     p.add_argument("--lateral-cells", type=int, nargs=2, metavar=("NX", "NZ"),
                    help="write each case with its mesh coarsened across to NX x NZ cells (divisors of its own), "
                         "into DEST/<case>-lateral-NXxNZ")
+    p.add_argument("--ras-model", choices=sorted(RAS_MODEL_FIELDS), default=RAS_MODEL,
+                   help=f"with --fluid-check RAS: Debian's OpenFOAM RAS model to run (default {RAS_MODEL}, the "
+                        "reduced cases'; the grains' damping only with the k-omega ones), into "
+                        "DEST/<case>-fluid-<model>")
+    p.add_argument("--wall", type=float, metavar="KS",
+                   help="with --fluid-check: a wall at y = 0 instead of the porous bed, rough with Nikuradse height "
+                        "KS (m) under a RAS closure (nutkRoughWallFunction; a laminar layer's is smooth), into "
+                        "DEST/<case>-fluid-<closure>-wall")
     p.add_argument("--dt", type=float, default=DT_CFD,
                    help=f"with --fluid-check: the CFD step (s; default the case's, {DT_CFD:g})")
     a = p.parse_args(argv)
     names = sorted(CASES) if a.all else (a.case or [])
     if not names:
         p.error("name a --case, or --all")
+    if not a.fluid_check and (a.ras_model != RAS_MODEL or a.wall is not None):
+        p.error("--ras-model and --wall are options of a --fluid-check")
     for name in names:
         if a.fluid_check:
             closure = CASES[name]["closure"] if a.fluid_check == "case" else a.fluid_check
             if closure == "LES" and not a.box:
                 p.error("an LES needs the box's width for its eddies: give --box with an LES fluid check")
-            files = fluid_check_files(name, closure, column=not a.box, periods=a.periods, dt=a.dt)
-            print(write_files(os.path.join(a.dest, f"{name}-fluid-{closure}"), files))
+            try:
+                files = fluid_check_files(name, closure, column=not a.box, periods=a.periods, dt=a.dt,
+                                          ras_model=a.ras_model, wall_ks=a.wall)
+            except ValueError as e:
+                p.error(str(e))
+            label = closure if a.ras_model == RAS_MODEL else a.ras_model
+            label += "" if a.wall is None else "-wall"
+            print(write_files(os.path.join(a.dest, f"{name}-fluid-{label}"), files))
         elif a.lateral_cells:
             nx, nz = a.lateral_cells
             print(write_files(os.path.join(a.dest, f"{name}-lateral-{nx}x{nz}"), coarsened(name, nx, nz)))
