@@ -170,12 +170,12 @@ def test_wave_boundary_layer_is_turbulent(tmp_path, case):
     assert (report / "boundary-layer.md").is_file() and (report / "boundary-layer.png").stat().st_size > 10_000
 
 
-def wall_figures(tmp_path, closure, *args):
-    """The last of two periods (CFD step 5e-4 s) of the reduced Case 1's fluid-only column over a rough wall at y = 0
-    (K_s = 2.5 d) instead of its porous bed."""
+def wall_figures(tmp_path, closure):
+    """The last of two periods (CFD step 5e-4 s) of the reduced Case 1's fluid-only column over a wall at y = 0
+    instead of its porous bed (rough, K_s = 2.5 d, under RAS; smooth under laminar)."""
     d = 0.27e-3
     run(["/usr/bin/python3", str(TOP / "tools" / "sheetflow-case.py"), str(tmp_path), "--case",
-         "sheetflow-case1-reduced", "--fluid-check", closure, "--dt", "5e-4", "--wall", f"{2.5 * d:g}", *args],
+         "sheetflow-case1-reduced", "--fluid-check", closure, "--dt", "5e-4", "--wall", f"{2.5 * d:g}"],
         tmp_path)
     case = next(tmp_path.glob("sheetflow-case1-reduced-fluid-*-wall"))
     assert "prescribedBedHeight 0;" in (case / "constant" / "cloudProperties").read_text()
@@ -207,5 +207,8 @@ def test_sst_column_over_a_rough_wall_is_the_issues_measurement(tmp_path):
     assert abs(last["crest_bed_shear_pa"] / 3.8 - 1) < 0.05 and abs(last["crest_phase"] - 0.226) < 0.011
     assert abs(last["lead_deg"] - 16.5) < 1.5
     assert abs(last["bl_height_mm"] - 12.5) < 1.0
+    gates = blr.GATES
+    assert last["crest_bed_shear_pa"] >= gates["crest_bed_shear_pa"] and last["bl_height_mm"] >= gates["bl_height_mm"]
+    assert gates["lead_deg"][0] <= last["lead_deg"] <= gates["lead_deg"][1]
     asymmetry = last["crest_bed_shear_pa"] / -last["trough_bed_shear_pa"]
     assert 1.7 < asymmetry < blr.SWART_ASYMMETRY
