@@ -252,17 +252,18 @@ LES
     cubeRootVolCoeffs { deltaCoeff 1; }
 }
 """
-RAS_PROPERTIES = """\
+
+
+def ras_properties(model):
+    """constant/turbulenceProperties' body for the RAS model `model`."""
+    return f"""\
 simulationType  RAS;
 RAS
-{
-    RASModel        kOmegaSST;      // a reduced box cannot hold LES eddies: RANS, see the case's README.md
+{{
+    RASModel        {model};      // a reduced box cannot hold LES eddies: RANS, see the case's README.md
     turbulence      on;
     printCoeffs     on;
-}
-"""
-LAMINAR_PROPERTIES = """\
-simulationType  laminar;            // the check's laminar reference: a Stokes layer
+}}
 """
 
 
@@ -274,6 +275,9 @@ RAS_MODEL_FIELDS = {
     "SpalartAllmaras": ("nuTilda",),
 }
 RAS_MODEL = "kOmegaSST"  # the reduced cases' own
+LAMINAR_PROPERTIES = """\
+simulationType  laminar;            // the check's laminar reference: a Stokes layer
+"""
 
 
 def turbulence_fields(closure, ras_model=RAS_MODEL, wall_ks=None):
@@ -388,7 +392,9 @@ def bed_top(c):
     return grains * math.pi / 6 * c["d"] ** 3 / (lx * lz * BED_SOLID_FRACTION)
 
 
-def case_files(name):
+def case_files(name, transported=RAS_MODEL_FIELDS[RAS_MODEL]):
+    """The files of case `name`; `transported`: the turbulence fields its schemes and solvers name (the cases'
+    k-omega; a fluid-only check under another closure names its own)."""
     c = CASES[name]
     d = c["d"]
     per_layer = c["rows"] * c["per_row"]
@@ -426,8 +432,7 @@ divSchemes
 {
     default         none;
     div(epsfPhi,U)  Gauss linear;
-    div(phi,k)      Gauss limitedLinear 1;
-    div(phi,omega)  Gauss limitedLinear 1;
+""" + "".join(f"    {f'div(phi,{field})':<15} Gauss limitedLinear 1;\n" for field in transported) + """\
     div((nuEff*dev2(T(grad(U))))) Gauss linear;
 }
 laplacianSchemes { default Gauss linear corrected; }
@@ -449,7 +454,7 @@ solvers
     // reduced Case 1's fluid part of the step is 15% shorter (measured: tools/sheetflow-case.py).
     p       { solver GAMG; smoother DICGaussSeidel; tolerance 1e-7; relTol 0.05; }
     pFinal  { solver PCG; preconditioner DIC; tolerance 1e-7; relTol 0; }
-    "(U|k|omega)" { solver smoothSolver; smoother symGaussSeidel; tolerance 1e-7; relTol 0; }
+""" + f'    "(U|{"|".join(transported)})" {{ solver smoothSolver; smoother symGaussSeidel; tolerance 1e-7; relTol 0; }}\n' + """\
 }
 PISO
 {
@@ -470,7 +475,7 @@ nu              {NU:g};      // m^2/s
 rhob            {RHO_F:g};      // kg/m^3
 """
     files["constant/turbulenceProperties"] = header("dictionary", "turbulenceProperties", "constant") + (
-        RAS_PROPERTIES if c["closure"] == "RAS" else LES_PROPERTIES)
+        ras_properties(RAS_MODEL) if c["closure"] == "RAS" else LES_PROPERTIES)
     if c["closure"] == "RAS":
         files["system/fvOptions"] = turbulence_damping()
     files["constant/driveProperties"] = header("dictionary", "driveProperties", "constant") + f"""\
@@ -711,10 +716,10 @@ def fluid_check_files(name, closure=None, column=True, periods=2, dt=DT_CFD, ras
     over a rough wall at y = 0 instead, no LAMMPS, for `periods` wave periods with CFD step `dt` (s), written every
     T/100 in ascii."""
     c = CASES[name]
-    files = case_files(name)
+    closure = closure or c["closure"]
+    files = case_files(name, RAS_MODEL_FIELDS[ras_model] if closure == "RAS" else RAS_MODEL_FIELDS[RAS_MODEL])
     for rel in ("in.lammps", "Allrun.pre", "job.slurm", "0/k", "0/omega", "0/nut"):
         files.pop(rel, None)
-    closure = closure or c["closure"]
     if closure != "RAS" and ras_model != RAS_MODEL:
         raise ValueError(f"a RAS model ({ras_model}) is for the RAS fluid check, not {closure}")
     if wall_ks is not None and (closure == "LES" or wall_ks <= 0 or
@@ -722,18 +727,12 @@ def fluid_check_files(name, closure=None, column=True, periods=2, dt=DT_CFD, ras
         raise ValueError(f"a rough wall needs a positive K_s (m) and a laminar check or a RAS model with k (its "
                          f"nutkRoughWallFunction), not {wall_ks:g} m with {ras_model if closure == 'RAS' else closure}")
     files["constant/turbulenceProperties"] = header("dictionary", "turbulenceProperties", "constant") + {
-        "RAS": RAS_PROPERTIES.replace(f"RASModel        {RAS_MODEL};", f"RASModel        {ras_model};"),
+        "RAS": ras_properties(ras_model),
         "LES": LES_PROPERTIES, "laminar": LAMINAR_PROPERTIES}[closure]
     files.update(turbulence_fields(closure, ras_model, wall_ks))
     fields = RAS_MODEL_FIELDS[ras_model] if closure == "RAS" else ()
     if "omega" not in fields:
         files.pop("system/fvOptions", None)  # the grains' damping acts on a k-omega closure's k and omega
-    for extra in ("epsilon", "nuTilda"):
-        if extra in fields:
-            files["system/fvSchemes"] = files["system/fvSchemes"].replace(
-                "    div(phi,omega)  Gauss limitedLinear 1;\n",
-                f"    div(phi,omega)  Gauss limitedLinear 1;\n    div(phi,{extra}) Gauss limitedLinear 1;\n")
-            files["system/fvSolution"] = files["system/fvSolution"].replace('"(U|k|omega)"', f'"(U|k|omega|{extra})"')
     if column:
         files["system/blockMeshDict"] = HEX_LINE.sub(r"hex (0 1 2 3 4 5 6 7) (1 \2 1)", files["system/blockMeshDict"])
     h = bed_top(c)
