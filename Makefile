@@ -67,18 +67,22 @@ FOAM_LDLIBS := -Wl,--no-as-needed -lfiniteVolume -lfvOptions -lmeshTools -lsampl
   -lincompressibleTurbulenceModels -lincompressibleTransportModels -lOpenFOAM -lPstream -ldl -lm
 
 SOLVER_DIR := foam-plugin/sediFoamRs
-# The boundary conditions, the drives and the fvOptions go into libsediFoamRs.so, which the solver links and a case
-# names in its controlDict (libs ("libsediFoamRs.so");) so that OpenFOAM's utilities (decomposePar, reconstructPar,
-# foamToVTK, paraFoam) construct them too; the rest is the solver.
-LIB_SRC    := $(wildcard $(SOLVER_DIR)/fluidDrives/*.C $(SOLVER_DIR)/boundaryConditions/*.C $(SOLVER_DIR)/fvOptions/*.C)
+# The boundary conditions, the drives, the fvOptions and the RAS models go into libsediFoamRs.so, which the solver
+# links and a case names in its controlDict (libs ("libsediFoamRs.so");) so that OpenFOAM's utilities (decomposePar,
+# reconstructPar, foamToVTK, paraFoam) construct them too; the rest is the solver. A model's template body
+# (turbulenceModels/<model>/<model>.C) is compiled only through its make*.C, as OpenFOAM's NoRepository builds do.
+LIB_SRC    := $(wildcard $(SOLVER_DIR)/fluidDrives/*.C $(SOLVER_DIR)/boundaryConditions/*.C \
+  $(SOLVER_DIR)/fvOptions/*.C $(SOLVER_DIR)/turbulenceModels/*.C)
 LIB_OBJ    := $(patsubst $(SOLVER_DIR)/%.C,$(BUILD)/obj/sediFoamRs/%.o,$(LIB_SRC))
 SOLVER_SRC := $(wildcard $(SOLVER_DIR)/*.C)
 SOLVER_OBJ := $(patsubst $(SOLVER_DIR)/%.C,$(BUILD)/obj/sediFoamRs/%.o,$(SOLVER_SRC))
 
-$(BUILD)/obj/sediFoamRs/%.o: $(SOLVER_DIR)/%.C $(wildcard $(SOLVER_DIR)/*.H $(SOLVER_DIR)/*/*.H) $(HEADER) $(FOAM_INC)/.done
+SOLVER_HEADERS := $(wildcard $(SOLVER_DIR)/*.H $(SOLVER_DIR)/*/*.H $(SOLVER_DIR)/*/*/*.[CH])
+$(BUILD)/obj/sediFoamRs/%.o: $(SOLVER_DIR)/%.C $(SOLVER_HEADERS) $(HEADER) $(FOAM_INC)/.done
 	@mkdir -p $(dir $@)
 	$(CXX) $(FOAM_CXXFLAGS) -I$(SOLVER_DIR) -I$(SOLVER_DIR)/fluidDrives -I$(SOLVER_DIR)/boundaryConditions \
-	  -I$(SOLVER_DIR)/fvOptions -c $< -o $@
+	  -I$(SOLVER_DIR)/fvOptions -I$(SOLVER_DIR)/turbulenceModels/kOmega2006 \
+	  -c $< -o $@
 
 $(FOAM_LIB): $(LIB_OBJ)
 	@mkdir -p $(dir $@)

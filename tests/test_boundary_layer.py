@@ -212,3 +212,53 @@ def test_sst_column_over_a_rough_wall_is_the_issues_measurement(tmp_path):
     assert gates["lead_deg"][0] <= last["lead_deg"] <= gates["lead_deg"][1]
     asymmetry = last["crest_bed_shear_pa"] / -last["trough_bed_shear_pa"]
     assert 1.7 < asymmetry < blr.SWART_ASYMMETRY
+
+
+def test_kOmega2006_with_the_1988_coefficients_and_neither_limiter_nor_cross_diffusion_is_debians_kOmega(tmp_path):
+    """sediFoamRs' kOmega2006 (Wilcox 2006, libsediFoamRs.so) shares its equations with Debian's kOmega (Wilcox
+    1988) but for the stress limiter (Clim), the cross diffusion (sigmaDo), the vortex stretching of beta (zero in
+    the column's pure shear) and the coefficients beta0 0.0708 / alphaK 0.6 (1988: 0.072 / 0.5). With Clim 0,
+    sigmaDo 0, beta0 0.072 and alphaK 0.5 it must be Debian's kOmega: over one period of the reduced Case 1's column
+    over a rough wall, the layers' u within 1e-3 u1 of each other and the crest tau_b within 1e-3 (the diffusivities'
+    values on the wall differ: k / omega of the wall functions' k and omega against the wall function's nut)."""
+    blr = load_report_module()
+    runs = {}
+    for model in ("kOmega2006", "kOmega"):
+        run(["/usr/bin/python3", str(TOP / "tools" / "sheetflow-case.py"), str(tmp_path / model), "--case",
+             "sheetflow-case1-reduced", "--fluid-check", "RAS", "--periods", "1", "--dt", "5e-4", "--ras-model", model,
+             "--wall", f"{2.5 * 0.27e-3:g}"], tmp_path)
+        case = next((tmp_path / model).glob("sheetflow-case1-reduced-fluid-*-wall"))
+        if model == "kOmega2006":
+            properties = case / "constant" / "turbulenceProperties"
+            text = properties.read_text()
+            assert "RASModel        kOmega2006;" in text
+            properties.write_text(text.replace(
+                "printCoeffs     on;", "printCoeffs     on;\n    kOmega2006Coeffs { beta0 0.072; alphaK 0.5; Clim 0; sigmaDo 0; }"))
+        run([str(case / "Allrun")], case, timeout=600)
+        runs[model] = case
+    wilcox2006, wilcox1988 = (blr.run_profiles(str(runs[m])) for m in ("kOmega2006", "kOmega"))
+    assert np.array_equal(wilcox2006[0], wilcox1988[0]) and len(wilcox2006[0]) == 101
+    assert np.abs(wilcox2006[4] - wilcox1988[4]).max() < 1e-3 * 1.06
+    crest = [blr.figures(str(runs[m]))["last"]["crest_bed_shear_pa"] for m in ("kOmega2006", "kOmega")]
+    assert abs(crest[0] / crest[1] - 1) < 1e-3 and crest[1] > 3.0
+
+
+def test_kOmega2006_column_over_a_rough_wall_is_turbulent_and_as_asymmetric_as_debians_two_equation_models(tmp_path):
+    """Wilcox's 2006 k-omega over the rough wall (K_s = 2.5 d) of the SST test above, two periods: a turbulent wave
+    boundary layer by the issue's gates (crest tau_b at least 3 Pa, a lead of 10-28 degrees, the overshoot at least
+    8 mm), and a crest / |trough| as Debian's two-equation models give over that wall (README, closure table; 1.93
+    in its second period, SST 1.87), below 2 and so well below the quasi-steady 2.32: its stress limiter does not
+    make the eddy viscosity follow the crests."""
+    blr = load_report_module()
+    d = 0.27e-3
+    run(["/usr/bin/python3", str(TOP / "tools" / "sheetflow-case.py"), str(tmp_path), "--case",
+         "sheetflow-case1-reduced", "--fluid-check", "RAS", "--dt", "5e-4", "--ras-model", "kOmega2006",
+         "--wall", f"{2.5 * d:g}"], tmp_path)
+    case = next(tmp_path.glob("sheetflow-case1-reduced-fluid-kOmega2006-wall"))
+    run([str(case / "Allrun")], case, timeout=900)
+    last = load_report_module().figures(str(case))["last"]
+    gates = blr.GATES
+    assert last["crest_bed_shear_pa"] >= gates["crest_bed_shear_pa"] and last["bl_height_mm"] >= gates["bl_height_mm"]
+    assert gates["lead_deg"][0] <= last["lead_deg"] <= gates["lead_deg"][1]
+    asymmetry = last["crest_bed_shear_pa"] / -last["trough_bed_shear_pa"]
+    assert 1.7 < asymmetry < 2.0 < blr.SWART_ASYMMETRY

@@ -267,10 +267,11 @@ RAS
 """
 
 
-# The RAS models of Debian's OpenFOAM (v1912) that the fluid-only check can take (--ras-model), by the fields each
-# solves besides nut: the grains' damping (system/fvOptions) acts on k and omega, so only the k-omega ones keep it.
+# The RAS models that the fluid-only check can take (--ras-model): Debian's OpenFOAM (v1912)'s and sediFoamRs'
+# kOmega2006 (Wilcox 2006, in libsediFoamRs.so), by the fields each solves besides nut: the grains' damping
+# (system/fvOptions) acts on k and omega, so only the k-omega ones keep it.
 RAS_MODEL_FIELDS = {
-    "kOmegaSST": ("k", "omega"), "kOmega": ("k", "omega"),
+    "kOmegaSST": ("k", "omega"), "kOmega": ("k", "omega"), "kOmega2006": ("k", "omega"),
     "kEpsilon": ("k", "epsilon"), "realizableKE": ("k", "epsilon"), "RNGkEpsilon": ("k", "epsilon"),
     "SpalartAllmaras": ("nuTilda",),
 }

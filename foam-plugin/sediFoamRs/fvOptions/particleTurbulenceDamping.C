@@ -106,7 +106,7 @@ const Foam::volScalarField& Foam::fv::particleTurbulenceDamping::lookupField
         FatalIOErrorInFunction(coeffs_)
             << coeffs_.name().c_str() << ": no field '" << name << "' ("
             << why << "): particleTurbulenceDamping is for sediFoamRs with a "
-            << "k-omega model (kOmega, kOmegaSST)" << exit(FatalIOError);
+            << "k-omega model (kOmega, kOmegaSST, kOmega2006)" << exit(FatalIOError);
     }
     return *field;
 }

@@ -28,7 +28,7 @@ Description
     Both sinks are implicit (fvm::Sp, rates >= 0), so they keep k and omega
     positive at any step. The option acts on every cell (where there are no
     grains Kd is zero), on the fields named k and omega of the incompressible
-    k-omega models (kOmega, kOmegaSST): the turbulence model's own.
+    k-omega models (kOmega, kOmegaSST, kOmega2006): the turbulence model's own.
 
     \verbatim
     particleDamping
