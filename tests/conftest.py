@@ -62,9 +62,9 @@ def cell_values(path, components=1):
     return values.reshape(-1, components) if components > 1 else values
 
 
-def particle_table(case):
-    """The particle table a run wrote, as a dict of column name -> array."""
-    path = case / "postProcessing" / "particles" / "0" / "particles.dat"
+def particle_table(case, start="0"):
+    """The particle table a run started at time `start` wrote, as a dict of column name -> array."""
+    path = case / "postProcessing" / "particles" / start / "particles.dat"
     names = path.read_text().splitlines()[1].lstrip("# ").split()
     data = np.loadtxt(path, ndmin=2)
     # Each rank writes its own particles: order the rows by time, then tag.

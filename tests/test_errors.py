@@ -344,3 +344,11 @@ def test_settings_in_effect_and_contacts_are_said(case):
     said = next(line for line in out.splitlines() if line.startswith("sedibridge: constant/cloudProperties: "))
     assert "dragModel SchillerNaumann" in said and "dragModel Stokes" not in said, said
     assert "sedibridge: the pair style (lj/cut) is not granular: the snapshots carry no contacts" in out
+
+
+def test_turbulent_dispersion_without_turbulence(case):
+    """The settling case is laminar: its k is zero everywhere, so the grains would see no eddy."""
+    set_entry(case / "constant" / "cloudProperties", "turbulentDispersion", "on")
+    out = solve(case)
+    assert ("constant/cloudProperties: entry 'turbulentDispersion': on, but the turbulence model's k is zero "
+            "everywhere (constant/turbulenceProperties: laminar?)") in out, out[-2000:]

@@ -34,9 +34,16 @@ fn closures(c: &mut Criterion) {
     let tag: Vec<i32> = (1..=n as i32).collect();
     let d = vec![0.27e-3; n];
     let grains = Grains { tag: &tag, x: &x, v: &v, d: &d, cell: &cell };
-    let flow = CellFlow { u: &u, grad_u: &grad_u, grad_p: &grad_p, ddt_u: &ddt_u };
-    let at =
-        FluidAtCells { flow: &flow, centres: &centres, eps_f: &eps_f, grad_p_seen: &grad_p, drive_grad_p: [0.0; 3] };
+    let (k, epsilon) = (vec![0.0; u.len()], vec![0.0; u.len()]);
+    let flow = CellFlow { u: &u, grad_u: &grad_u, grad_p: &grad_p, ddt_u: &ddt_u, k: &k, epsilon: &epsilon };
+    let at = FluidAtCells {
+        flow: &flow,
+        centres: &centres,
+        eps_f: &eps_f,
+        grad_p_seen: &grad_p,
+        drive_grad_p: [0.0; 3],
+        eddies: None,
+    };
     let fluid = FluidProperties::new(1000.0, 1e-6).unwrap();
     let mut case = CouplingConfig::default();
     for (keyword, value) in [("dragModel", "SyamlalOBrien"), ("particleLift", "on")] {

@@ -335,7 +335,8 @@ pub unsafe extern "C" fn sedi_bridge_adjusted_time_step(
 /// One coupling step at time `time` (s), given this rank's cell fields (n_cells each): the fluid velocity `u`
 /// (3 per cell, m/s), its gradient `grad_u` (9 per cell, OpenFOAM's order: d U_j / d x_i at 3 i + j, 1/s), the
 /// gradient of the solved pressure `grad_p` (3 per cell, Pa/m) and the fluid's material acceleration `ddt_u`
-/// (3 per cell, m/s^2). The bridge routes the particles to the ranks holding their cells, averages them onto the
+/// (3 per cell, m/s^2), and the turbulence model's `k` (m^2/s^2) and `epsilon` (m^2/s^3), one per cell, zero for a
+/// laminar fluid (the eddies of `turbulentDispersion`). The bridge routes the particles to the ranks holding their cells, averages them onto the
 /// mesh and computes their forces; on return `force_density` (3 n_cells) holds their drag's reaction on the fluid
 /// (N/m^3) and `fix fluid/drag` has the new forces. Collective.
 #[no_mangle]
@@ -347,6 +348,8 @@ pub unsafe extern "C" fn sedi_bridge_couple(
     grad_u: *const f64,
     grad_p: *const f64,
     ddt_u: *const f64,
+    k: *const f64,
+    epsilon: *const f64,
     force_density: *mut f64,
 ) -> SediStatus {
     guard(|| {
@@ -356,6 +359,8 @@ pub unsafe extern "C" fn sedi_bridge_couple(
             grad_u: slice(grad_u as *const [[f64; 3]; 3], nc, "grad_u")?,
             grad_p: slice(grad_p as *const [f64; 3], nc, "grad_p")?,
             ddt_u: slice(ddt_u as *const [f64; 3], nc, "ddt_u")?,
+            k: slice(k, nc, "k")?,
+            epsilon: slice(epsilon, nc, "epsilon")?,
         };
         let f = slice_mut(force_density as *mut [f64; 3], nc, "force_density")?;
         bridge(b)?.couple(time, &flow, f)

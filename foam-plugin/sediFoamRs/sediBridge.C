@@ -478,6 +478,8 @@ void Foam::sediBridge::couple
     const surfaceScalarField& phi,
     const volScalarField& epsf,
     const volScalarField& p,
+    const volScalarField& k,
+    const volScalarField& epsilon,
     volVectorField& fParticle
 )
 {
@@ -508,6 +510,8 @@ void Foam::sediBridge::couple
             reinterpret_cast<const double*>(gradU.primitiveField().cdata()),
             reinterpret_cast<const double*>(gradP.primitiveField().cdata()),
             reinterpret_cast<const double*>(DUDt.cdata()),
+            k.primitiveField().cdata(),
+            epsilon.primitiveField().cdata(),
             reinterpret_cast<double*>(f.data())
         ),
         "couple"

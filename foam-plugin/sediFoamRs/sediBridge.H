@@ -100,8 +100,9 @@ public:
     //  (next to inlets and bed surfaces, where the drag coefficient jumps,
     //  the momentum solution's cell value U departs from the fluxes; the
     //  fluxes hold the mixture's continuity), grad(U), rho_f grad(p) and
-    //  DU/Dt = (U - U_last)/dt + (U & grad(U)); set fParticle to their
-    //  reaction on the fluid (N/m^3)
+    //  DU/Dt = (U - U_last)/dt + (U & grad(U)), and the turbulence model's k
+    //  and epsilon (the eddies of turbulentDispersion; zero when laminar); set
+    //  fParticle to their reaction on the fluid (N/m^3)
     void couple
     (
         const scalar t,
@@ -109,6 +110,8 @@ public:
         const surfaceScalarField& phi,
         const volScalarField& epsf,
         const volScalarField& p,
+        const volScalarField& k,
+        const volScalarField& epsilon,
         volVectorField& fParticle
     );
 

@@ -133,6 +133,8 @@ int main(int argc, char *argv[])
                 phi,
                 epsf,
                 p,
+                turbulence->k(),
+                turbulence->epsilon(),
                 fParticle
             );
             #include "updateParticleFields.H"

@@ -1,12 +1,14 @@
 //! The per-grain loop of the coupled step: the fluid at each grain, and the forces on it.
 //!
-//! For each grain in cell c, with U_f the fluid velocity at the grain (the cell's, or corrected by its gradient),
+//! For each grain in cell c, with U_f the fluid velocity at the grain (the cell's, or corrected by its gradient,
+//! plus with `turbulentDispersion` the velocity u' of the unresolved eddy it is in, [`super::dispersion`]),
 //! U_r = U_f − u_p the slip and eps_f the cell's fluid fraction:
 //!   f = K U_r + f_lift + f_buoyancy + f_pressure,
 //! with K the drag law's coefficient K(d, eps_f, |U_r|), f_lift Saffman's lift, f_buoyancy = −rho_f V_p g and
 //! f_pressure = −V_p (grad p + grad p_drive), each switchable. The fluid gets the reaction of drag and lift only
 //! (the `exchanged` part): buoyancy and the pressure force are already in its momentum equation.
 
+use super::dispersion::Dispersion;
 use super::{buoyancy, lift, pressure_gradient_force, ClosureError, DragModel, FluidProperties};
 use crate::geom::Vector3;
 use crate::mesh::{vector_at, Interpolation};
@@ -35,6 +37,10 @@ pub struct CellFlow<'a> {
     pub grad_p: &'a [[f64; 3]],
     /// the fluid's material acceleration DU_f/Dt (m/s^2)
     pub ddt_u: &'a [[f64; 3]],
+    /// the turbulence model's kinetic energy k (m^2/s^2) and its dissipation rate epsilon (m^2/s^3), zero for a
+    /// laminar fluid: the unresolved eddies of the grains' dispersion
+    pub k: &'a [f64],
+    pub epsilon: &'a [f64],
 }
 
 /// The grains whose forces are computed, each with the local cell that holds it.
@@ -77,7 +83,7 @@ pub struct GrainForces {
     pub held: Vec<HeldForce>,
     /// the part of the force whose reaction the fluid gets, drag and lift (N)
     pub exchanged: Vec<[f64; 3]>,
-    /// the fluid velocity at the grain (m/s)
+    /// the fluid velocity at the grain (m/s), with the eddy's under `turbulentDispersion`
     pub fluid_velocity: Vec<[f64; 3]>,
 }
 
@@ -100,6 +106,17 @@ pub struct FluidAtCells<'a> {
     pub grad_p_seen: &'a [[f64; 3]],
     /// the drive's pressure gradient (Pa/m)
     pub drive_grad_p: [f64; 3],
+    /// the unresolved eddies the grains see, with `turbulentDispersion`
+    pub eddies: Option<Eddies>,
+}
+
+/// The grains' turbulent dispersion at one CFD step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Eddies {
+    pub dispersion: Dispersion,
+    /// the CFD step, counted from the run's first start (on across restarts), and its length (s)
+    pub step: u64,
+    pub dt: f64,
 }
 
 /// The forces on `grains` (see the module's equation), given the fluid at their cells.
@@ -109,7 +126,7 @@ pub fn grain_forces(
     grains: &Grains,
     at: &FluidAtCells,
 ) -> Result<GrainForces, ClosureError> {
-    let FluidAtCells { flow, centres, eps_f, grad_p_seen, drive_grad_p } = *at;
+    let FluidAtCells { flow, centres, eps_f, grad_p_seen, drive_grad_p, eddies } = *at;
     let n = grains.tag.len();
     let mut out = GrainForces {
         held: Vec::with_capacity(n),
@@ -120,7 +137,10 @@ pub fn grain_forces(
         let c = grains.cell[i] as usize;
         let (x, v, d) = (grains.x[i], grains.v[i], grains.d[i]);
         let g = &flow.grad_u[c];
-        let u_f = vector_at(s.interpolation, flow.u[c], g, centres[c], x);
+        let mut u_f = vector_at(s.interpolation, flow.u[c], g, centres[c], x);
+        if let Some(Eddies { dispersion, step, dt }) = eddies {
+            u_f += dispersion.velocity(grains.tag[i], step, dt, flow.k[c], flow.epsilon[c], u_f - Vector3::from(v));
+        }
         let slip = u_f - Vector3::from(v);
         let mut f = Vector3::zeros();
         let mut k = 0.0;

@@ -1,18 +1,20 @@
 //! Fluid–particle closures: the force of the fluid on one particle.
 //!
 //! Every drag law gives an implicit coefficient K (kg/s) with the drag force f = K (U_f − u_p), so that the solver
-//! can treat drag semi-implicitly ([`drag`] holds the laws). The other forces are in [`forces`]; [`grain_forces`]
-//! is the per-grain loop of the coupled step, which puts them together. Inputs are SI: diameters in m, velocities
+//! can treat drag semi-implicitly ([`drag`] holds the laws). The other forces are in [`forces`], the eddies of
+//! the grains' turbulent dispersion in [`dispersion`]; [`grain_forces`] is the per-grain loop of the coupled step,
+//! which puts them together. Inputs are SI: diameters in m, velocities
 //! in m/s, densities in kg/m^3. Added mass is applied by `fix fluid/drag` inside LAMMPS, implicitly at every DEM
 //! sub-step, from the fluid acceleration that [`HeldForce`] carries.
 
+pub mod dispersion;
 pub mod drag;
 pub mod forces;
 mod grain_forces;
 
 pub use forces::{buoyancy, lift, pressure_gradient_force};
 pub use grain_forces::{
-    grain_forces, vorticity, CellFlow, ClosureSettings, FluidAtCells, GrainForces, Grains, HeldForce,
+    grain_forces, vorticity, CellFlow, ClosureSettings, Eddies, FluidAtCells, GrainForces, Grains, HeldForce,
 };
 
 use crate::error::{BridgeError, Result as BridgeResult};

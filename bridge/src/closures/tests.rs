@@ -1,3 +1,4 @@
+use super::dispersion::{eddy_lifetime, Dispersion, OPENFOAM_CROSSING_COEFFICIENT};
 use super::drag::GIDASPOW_SWITCH;
 use super::*;
 use crate::geom::{sphere_volume, Vector3};
@@ -136,11 +137,24 @@ fn grain_forces_reject_fluid_fractions_outside_the_unit_interval() {
         g: [0.0; 3],
     };
     let grains = Grains { tag: &[4, 5, 6], x: &[[0.0; 3]; 3], v: &[[0.0; 3]; 3], d: &[1e-4; 3], cell: &[0, 1, 2] };
-    let flow =
-        CellFlow { u: &[[0.0; 3]; 3], grad_u: &[[[0.0; 3]; 3]; 3], grad_p: &[[0.0; 3]; 3], ddt_u: &[[0.0; 3]; 3] };
+    let flow = CellFlow {
+        u: &[[0.0; 3]; 3],
+        grad_u: &[[[0.0; 3]; 3]; 3],
+        grad_p: &[[0.0; 3]; 3],
+        ddt_u: &[[0.0; 3]; 3],
+        k: &[0.0; 3],
+        epsilon: &[0.0; 3],
+    };
     let centres = [[0.0; 3]; 3];
     let forces = |eps_f: &[f64]| {
-        let at = FluidAtCells { flow: &flow, centres: &centres, eps_f, grad_p_seen: &[], drive_grad_p: [0.0; 3] };
+        let at = FluidAtCells {
+            flow: &flow,
+            centres: &centres,
+            eps_f,
+            grad_p_seen: &[],
+            drive_grad_p: [0.0; 3],
+            eddies: None,
+        };
         grain_forces(&settings, &fluid, &grains, &at)
     };
     let ok = forces(&[0.5, 0.7, 1.0]).unwrap();
@@ -181,4 +195,84 @@ fn fluid_properties_must_be_positive() {
     assert!(FluidProperties::new(1000.0, 1e-6).is_ok());
     let msg = FluidProperties::new(1000.0, -1e-6).unwrap_err().to_string();
     assert!(msg.contains("transportProperties: entry 'nu'"), "{msg}");
+}
+
+/// A c_ps so large that the eddy's lifetime is its own, k / epsilon, whatever the slip: the eddies' statistics
+/// alone.
+const NO_CROSSING: f64 = 1e12;
+
+/// Gosman & Ioannides's eddy velocity has independent normal components of variance 2 k / 3, so that
+/// <u'.u'> / 2 = k, and no mean: over 40,000 grains at one step, each component's mean within 4 standard errors
+/// of 0, its variance within 4% of 2 k / 3 (the standard error of a variance of n normals is sqrt(2 / n), 0.7%),
+/// the correlation between components below 0.02, and the kurtosis a normal's 3 within 0.15.
+#[test]
+fn eddy_velocities_are_normal_with_variance_two_thirds_of_k() {
+    let dispersion = Dispersion { seed: 7, crossing_coefficient: NO_CROSSING };
+    let (k, epsilon, dt, n) = (0.04, 2.0, 1e-4, 40_000);
+    let u: Vec<Vector3<f64>> =
+        (1..=n).map(|tag| dispersion.velocity(tag, 1234, dt, k, epsilon, Vector3::zeros())).collect();
+    let variance = 2.0 * k / 3.0;
+    for c in 0..3 {
+        let mean = u.iter().map(|v| v[c]).sum::<f64>() / n as f64;
+        assert!(mean.abs() < 4.0 * (variance / n as f64).sqrt(), "component {c}: mean {mean}");
+        let var = u.iter().map(|v| v[c] * v[c]).sum::<f64>() / n as f64;
+        assert!(rel(var, variance) < 0.04, "component {c}: variance {var} against {variance}");
+        let kurtosis = u.iter().map(|v| v[c].powi(4)).sum::<f64>() / n as f64 / (var * var);
+        assert!((kurtosis - 3.0).abs() < 0.15, "component {c}: kurtosis {kurtosis}");
+        let next = (c + 1) % 3;
+        let corr = u.iter().map(|v| v[c] * v[next]).sum::<f64>() / n as f64 / variance;
+        assert!(corr.abs() < 0.02, "components {c} and {next}: correlation {corr}");
+    }
+}
+
+/// A grain keeps its eddy over a geometric number of CFD steps of mean t_e / dt: over 20,000 steps the fraction
+/// of steps at which its eddy velocity changes is dt / t_e within 5%, and the correlation of u'_x over m steps,
+/// averaged over 2,000 grains, is the renewal's (1 − dt / t_e)^m within 0.03. The same inputs give the same eddy
+/// to the bit (a restarted run continues as it went), another grain or seed another.
+#[test]
+fn a_grain_keeps_its_eddy_for_a_geometric_lifetime() {
+    let dispersion = Dispersion { seed: 3, crossing_coefficient: NO_CROSSING };
+    let (k, epsilon, dt) = (0.04, 2.0, 1e-3); // t_e = k / epsilon = 0.02 s: p = 0.05
+    let p = dt * epsilon / k;
+    let at = |tag: i32, step: u64| dispersion.velocity(tag, step, dt, k, epsilon, Vector3::zeros());
+    let changes = (1..20_000u64).filter(|&s| at(11, s) != at(11, s - 1)).count();
+    assert!(rel(changes as f64 / 19_999.0, p) < 0.05, "{changes} changes in 19,999 steps, p = {p}");
+    for m in [1u64, 10, 40] {
+        let (mut product, mut square) = (0.0, 0.0);
+        for tag in 1..=2000 {
+            for start in [500u64, 5000, 9000] {
+                let (a, b) = (at(tag, start)[0], at(tag, start + m)[0]);
+                product += a * b;
+                square += a * a;
+            }
+        }
+        let expected = (1.0 - p).powi(m as i32);
+        assert!((product / square - expected).abs() < 0.03, "lag {m}: {} against {expected}", product / square);
+    }
+    assert_eq!(at(5, 777), at(5, 777));
+    assert_ne!(at(5, 777), at(6, 777));
+    let other = Dispersion { seed: 4, ..dispersion };
+    assert_ne!(at(5, 777), other.velocity(5, 777, dt, k, epsilon, Vector3::zeros()));
+}
+
+/// OpenFOAM's lifetime: min(k / epsilon, c_ps k^(3/2) / (epsilon |U_r|)); an eddy shorter than the step, and a
+/// fluid without turbulence, give no eddy velocity; a grain slipping fast through the eddies changes eddy at
+/// the rate dt / (its crossing time), within 10%.
+#[test]
+fn eddy_lifetime_is_openfoams_and_an_eddy_shorter_than_the_step_is_not_seen() {
+    let c = OPENFOAM_CROSSING_COEFFICIENT;
+    assert_eq!(eddy_lifetime(0.04, 2.0, 0.0, c), 0.02);
+    assert!(rel(eddy_lifetime(0.04, 2.0, 1.0, c), c * 0.008 / 2.0) < 1e-15);
+    assert_eq!(eddy_lifetime(0.0, 2.0, 1.0, c), 0.0);
+    let dispersion = Dispersion { seed: 0, crossing_coefficient: c };
+    assert_eq!(dispersion.velocity(1, 10, 0.02, 0.04, 2.0, Vector3::zeros()), Vector3::zeros());
+    assert_eq!(dispersion.velocity(1, 10, 1e-3, 0.0, 0.0, Vector3::zeros()), Vector3::zeros());
+    let changes = |slip: f64| {
+        let at = |s: u64| dispersion.velocity(2, s, 1e-4, 0.04, 2.0, Vector3::new(slip, 0.0, 0.0));
+        (1..20_000u64).filter(|&s| at(s) != at(s - 1)).count() as f64 / 19_999.0
+    };
+    // slipping at 2 m/s (|U_r| = 2 m/s give or take the eddy's 0.16): the crossing time 3.3e-4 s, p = 0.30
+    let crossing = 1e-4 / eddy_lifetime(0.04, 2.0, 2.0, c);
+    let (slow, fast) = (changes(0.0), changes(2.0));
+    assert!(rel(fast, crossing) < 0.1 && fast > 5.0 * slow, "{slow} and {fast} changes a step, {crossing} expected");
 }

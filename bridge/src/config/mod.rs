@@ -10,6 +10,7 @@
 //! and each keyword's setter are generated. README.md's keyword table is checked against it by a unit test.
 
 use crate::averaging::{DiffusionScheme, Smoothing};
+use crate::closures::dispersion::Dispersion;
 use crate::closures::{ClosureSettings, DragModel};
 pub use crate::error::CLOUD_PROPERTIES;
 use crate::error::{BridgeError, Result};
@@ -166,6 +167,24 @@ schema! {
     lift_coefficient: f64 = "Cl", scalar(|x| x >= 0.0, "is negative"), default "1.6",
         "lift coefficient C_l, non-negative";
 
+    /// the grains' turbulent dispersion (`closures::dispersion`): each grain sees, on top of the resolved fluid
+    /// velocity, the velocity of the unresolved eddy it is in, from the turbulence model's k and epsilon
+    /// (Gosman & Ioannides's discrete random walk, as OpenFOAM's `stochasticDispersionRAS`), in its drag and
+    /// lift and so in their reaction on the fluid. Off by default: a RANS closure's grains see only the mean flow;
+    /// an LES resolves the eddies that matter, and a laminar fluid has none (k = 0: no eddy).
+    turbulent_dispersion: bool = "turbulentDispersion", switch, default "off",
+        "switch: the grains see the velocity of the unresolved eddy they are in (random walk with k and epsilon)";
+
+    /// the seed of the dispersion's eddies: runs that differ only in it are independent samples.
+    dispersion_seed: u64 = "dispersionSeed", count, default "0",
+        "seed of the dispersion's random eddies, a non-negative integer";
+
+    /// c_ps of the eddies' crossing-trajectory lifetime c_ps k^(3/2) / (epsilon |U_r|); the default is
+    /// OpenFOAM's.
+    dispersion_crossing_coefficient: f64 = "dispersionCrossingCoeff", scalar(|x| x > 0.0, "is not positive"),
+        default "0.16432",
+        "c_ps of the eddy lifetime min(k / epsilon, c_ps k^1.5 / (epsilon |U_r|)), positive";
+
     /// how the fluid velocity reaches the particles: `cell` (the value of the particle's cell, what SediFoam does
     /// and what PCM deposition mirrors) or `cellLinear` (the cell value corrected by the cell's gradient to the
     /// particle's position: second order).
@@ -294,6 +313,14 @@ impl CouplingConfig {
             interpolation: self.interpolation,
             g: self.g,
         }
+    }
+
+    /// The grains' turbulent dispersion, if on.
+    pub fn dispersion(&self) -> Option<Dispersion> {
+        self.turbulent_dispersion.then_some(Dispersion {
+            seed: self.dispersion_seed,
+            crossing_coefficient: self.dispersion_crossing_coefficient,
+        })
     }
 
     /// Whether the particles are a prescribed fixed bed rather than LAMMPS's.

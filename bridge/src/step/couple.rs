@@ -5,8 +5,8 @@ use super::routing::{owned_grains, reply, route, Census, GrainState, Particles, 
 use super::Bridge;
 use crate::averaging::{deposit, fluid_fraction, Smoother};
 use crate::closures::pressure_gradient_force;
-use crate::closures::{grain_forces, CellFlow, FluidAtCells, GrainForces, Grains, HeldForce};
-use crate::error::{BridgeError, Result};
+use crate::closures::{grain_forces, CellFlow, Eddies, FluidAtCells, GrainForces, Grains, HeldForce};
+use crate::error::{BridgeError, Result, CLOUD_PROPERTIES};
 use crate::geom::{sphere_volume, Vector3};
 use crate::host::{FixOptions, LocalAtoms};
 use crate::io::timing::{SediTimer, Stopwatch};
@@ -15,12 +15,17 @@ use crate::parallel::{Comm, RankBoxes};
 
 impl CellFlow<'_> {
     fn check(&self, n_cells: usize) -> Result<()> {
-        let sizes = [self.u.len(), self.grad_u.len(), self.grad_p.len(), self.ddt_u.len()];
+        let sizes =
+            [self.u.len(), self.grad_u.len(), self.grad_p.len(), self.ddt_u.len(), self.k.len(), self.epsilon.len()];
         if sizes.iter().any(|&n| n != n_cells) {
             return Err(BridgeError::usage(format!("couple: {n_cells} cells, but fields of sizes {sizes:?} given")));
         }
         if let Some(i) = self.u.iter().position(|v| v.iter().any(|c| !c.is_finite())) {
             return Err(BridgeError::usage(format!("couple: cell {i} has fluid velocity {:?}", self.u[i])));
+        }
+        let turbulence = self.k.iter().zip(self.epsilon);
+        if let Some((i, (k, e))) = turbulence.enumerate().find(|(_, (k, e))| !(**k >= 0.0 && **e >= 0.0)) {
+            return Err(BridgeError::usage(format!("couple: cell {i} has turbulence k {k}, epsilon {e}")));
         }
         Ok(())
     }
@@ -84,6 +89,18 @@ impl Bridge {
         }
         if self.pending.is_some() {
             return Err(BridgeError::usage("couple: the last step's pressure force was not given (pressure_force)"));
+        }
+        if !self.has_coupled && self.config.turbulent_dispersion {
+            let k_max = self.comm.max(flow.k.iter().cloned().fold(0.0, f64::max));
+            if k_max == 0.0 {
+                return Err(BridgeError::Dictionary {
+                    file: CLOUD_PROPERTIES.into(),
+                    entry: "turbulentDispersion".into(),
+                    message: "on, but the turbulence model's k is zero everywhere (constant/turbulenceProperties: \
+                              laminar?): the grains would see no eddy; switch it off, or use a RAS model"
+                        .into(),
+                });
+            }
         }
         let at = StepAt { step: self.running()?.step, time };
         let particles = self.route(at)?;
@@ -198,6 +215,7 @@ impl Bridge {
     ) -> Result<(GrainForces, Vec<f64>)> {
         let fluid = self.fluid.expect("checked at start");
         let held_over = self.held_drag_step()?;
+        let eddies = self.eddies()?;
         let config = &self.config;
         let mesh = self.mesh.as_ref().ok_or_else(|| BridgeError::usage("the mesh was not handed to the bridge"))?;
         let n_cells = mesh.n_cells();
@@ -265,6 +283,7 @@ impl Bridge {
             eps_f: &eps_f_cells,
             grad_p_seen: &grad_p_seen,
             drive_grad_p: self.drive_acceleration.map(|a| -fluid.rho * a),
+            eddies,
         };
         let forces = grain_forces(&config.closures(), &fluid, &grains, &seen)
             .map_err(|e| BridgeError::from(e).at_step(at.step, at.time))?;
@@ -320,6 +339,20 @@ impl Bridge {
     }
 
     /// How `fix fluid/drag` holds the drag, for [`least_stable_drag`]; none without LAMMPS (a prescribed bed).
+    /// The grains' turbulent dispersion at this CFD step, with `turbulentDispersion` and LAMMPS's grains: the
+    /// step counted from the run's first start, and its length, a whole number of DEM steps.
+    fn eddies(&self) -> Result<Option<Eddies>> {
+        let run = self.running()?;
+        Ok(match (self.config.dispersion(), &run.lammps) {
+            (Some(dispersion), Some(_)) => Some(Eddies {
+                dispersion,
+                step: self.resumed.cfd_steps + run.step,
+                dt: run.substeps as f64 * run.dem_time_step,
+            }),
+            _ => None,
+        })
+    }
+
     fn held_drag_step(&self) -> Result<Option<HeldDrag>> {
         let run = self.running()?;
         Ok(run.lammps.as_ref().map(|_| {
