@@ -2,9 +2,9 @@
 tracer grains in a closed box of water at rest, under a frozen, uniform turbulence (Wilcox's kOmega with
 `turbulence off`: k and omega stay their initial values, epsilon = betaStar k omega), on 2 ranks. With the eddy
 lifetime k / epsilon (the crossing time switched off: `dispersionCrossingCoeff` so large that it never binds), each
-grain sees eddy velocities of variance 2 k / 3 per component, renewed at each CFD step of dt with probability
-p = dt epsilon / k, so its velocity's autocorrelation is (2 k / 3) q^m over m steps (q = 1 - p), and Taylor's
-theorem gives the mean square displacement of each component over n steps,
+grain sees eddy velocities of variance 2 k / 3 per component, renewed at the rate p = dt epsilon / k per CFD step
+of dt (a Poisson process), so its velocity's autocorrelation is (2 k / 3) q^m over m steps (q = e^-p, no start in
+m steps), and Taylor's theorem gives the mean square displacement of each component over n steps,
 
     <x^2>(n dt) = (2 k / 3) dt^2 (n + 2 sum_{m=1}^{n-1} (n - m) q^m),
 
@@ -109,9 +109,9 @@ thermo          1000
 
 
 def taylor(n, p):
-    """<x^2> / (2 k / 3 dt^2) after n steps of a velocity renewed with probability p per step."""
+    """<x^2> / (2 k / 3 dt^2) after n steps of a velocity renewed at the rate p per step."""
     m = np.arange(1, n)
-    return n + 2 * np.sum((n - m) * (1 - p) ** m)
+    return n + 2 * np.sum((n - m) * np.exp(-p * m))
 
 
 def positions(table, time):

@@ -3,7 +3,7 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use sedibridge::averaging::{deposit, DiffusionScheme, Smoother, Smoothing};
-use sedibridge::closures::{grain_forces, CellFlow, FluidAtCells, FluidProperties, Grains};
+use sedibridge::closures::{grain_forces, CellFlow, Eddies, FluidAtCells, FluidProperties, Grains};
 use sedibridge::config::CouplingConfig;
 use sedibridge::mesh::{graded_box, structured_box, CellLocator, PolyMesh};
 use sedibridge::parallel::SerialComm;
@@ -13,7 +13,9 @@ use std::hint::black_box;
 /// The per-grain loop of the coupled step (`closures::grain_forces`, what `step` calls) on sheet-flow-like grains:
 /// d = 0.27 mm, 100,000 of them in 20,000 cells, eps_f in [0.4, 1], fluid velocity up to 1 m/s, slip up to
 /// 0.1 m/s, velocity gradients up to 100 1/s; the case's closures (Syamlal-O'Brien drag, lift, buoyancy, the
-/// pressure force) against a baseline of Stokes drag alone (the same loads and stores, next to no arithmetic).
+/// pressure force) against a baseline of Stokes drag alone (the same loads and stores, next to no arithmetic),
+/// and with the grains' turbulent dispersion on (k up to 0.05 m^2/s^2, eddies of 0.01-0.1 s, the CFD step
+/// 2.5e-4 s: each grain's eddy found among the starts of a block or two).
 fn closures(c: &mut Criterion) {
     let (n, n_cells) = (100_000, 20_000);
     let mut rnd = uniform(1);
@@ -34,7 +36,9 @@ fn closures(c: &mut Criterion) {
     let tag: Vec<i32> = (1..=n as i32).collect();
     let d = vec![0.27e-3; n];
     let grains = Grains { tag: &tag, x: &x, v: &v, d: &d, cell: &cell };
-    let (k, epsilon) = (vec![0.0; u.len()], vec![0.0; u.len()]);
+    // the sheet's turbulence: k up to 0.05 m^2/s^2, omega 100-1000 1/s (eddies of 0.01-0.1 s)
+    let k: Vec<f64> = (0..n_cells).map(|_| 0.05 * rnd()).collect();
+    let epsilon: Vec<f64> = k.iter().map(|k| 0.09 * k * (100.0 + 900.0 * rnd())).collect();
     let flow = CellFlow { u: &u, grad_u: &grad_u, grad_p: &grad_p, ddt_u: &ddt_u, k: &k, epsilon: &epsilon };
     let at = FluidAtCells {
         flow: &flow,
@@ -53,13 +57,19 @@ fn closures(c: &mut Criterion) {
     for (keyword, value) in [("particleBuoyancy", "off"), ("particlePressureGrad", "off")] {
         stokes.set(keyword, value).unwrap();
     }
+    let mut dispersed = case.clone();
+    dispersed.set("turbulentDispersion", "on").unwrap();
+    let eddies = Eddies { dispersion: dispersed.dispersion().unwrap(), step: 100_000, dt: 2.5e-4 };
+    let with_eddies = FluidAtCells { eddies: Some(eddies), ..at };
     let mut g = c.benchmark_group("closures");
     g.throughput(Throughput::Elements(n as u64));
-    for (name, config) in
-        [("baseline: Stokes drag", &stokes), ("Syamlal-O'Brien drag + lift + buoyancy + pressure", &case)]
-    {
+    for (name, config, at) in [
+        ("baseline: Stokes drag", &stokes, &at),
+        ("Syamlal-O'Brien drag + lift + buoyancy + pressure", &case, &at),
+        ("the same + turbulentDispersion (the reduced Case 1's CFD step)", &dispersed, &with_eddies),
+    ] {
         let settings = config.closures();
-        g.bench_function(name, |b| b.iter(|| grain_forces(&settings, &fluid, black_box(&grains), &at).unwrap()));
+        g.bench_function(name, |b| b.iter(|| grain_forces(&settings, &fluid, black_box(&grains), at).unwrap()));
     }
     g.finish();
 }

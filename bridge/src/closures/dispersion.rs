@@ -10,11 +10,13 @@
 //! draws a magnitude sigma |N(0, 1)| along a random direction, whose components have a third of that variance.)
 //!
 //! Stateless, so that a run continues bit for bit across restarts and does not depend on its decomposition: in
-//! place of each grain's clock, every CFD step n is the start of a new eddy of grain `tag` with probability
-//! p = dt / t_e, decided by a hash of (seed, tag, n) (a geometric renewal: the eddies last t_e on average), and
-//! the grain is in the eddy that started at the last such step s <= n, whose velocity is a hash of (seed, tag, s).
-//! The renewal probability is the one at the grain now: where k and epsilon change along its path, the eddy it
-//! is in can change with them, which a grain's own clock would not do. The slip of the crossing time is the one
+//! place of each grain's clock, its eddies start at the points of a Poisson process of rate p = dt / t_e per CFD
+//! step (the eddies last t_e on average, exponentially distributed), drawn by hashes of (seed, tag): the steps
+//! fall into blocks of B steps, B the power of two at or above 1 / p, and block b holds a Poisson(p B) number of
+//! starts at uniform steps, all hashes of (seed, tag, B, b). The grain is in the eddy of the last start s <= n,
+//! whose velocity is a hash of (seed, tag, s): found within two blocks on average whatever p, at a handful of
+//! hashes. The rate is the one at the grain now: where k and epsilon change along its path, the eddy it is in
+//! can change with them, which a grain's own clock would not do. The slip of the crossing time is the one
 //! relative to the eddy the grain is in, found first with the eddy's own lifetime: that selection favours slow
 //! eddies a little (for a grain at the mean fluid velocity with k = 0.04 m^2/s^2, epsilon = 2 m^2/s^3, the
 //! components' variance is 0.95 of 2 k / 3).
@@ -24,8 +26,9 @@ use crate::geom::Vector3;
 /// OpenFOAM's c_ps of the crossing-trajectory lifetime (`stochasticDispersionRAS`).
 pub const OPENFOAM_CROSSING_COEFFICIENT: f64 = 0.16432;
 
-/// A renewal further back than this many mean lifetimes is not looked for: its chance is e^-40.
-const LOOKBACK_LIFETIMES: f64 = 40.0;
+/// The streams of the hashes: the eddy velocities' four (two Box–Muller pairs) from 1, a block's start count and
+/// its starts' steps from [`BLOCK_STREAMS`].
+const BLOCK_STREAMS: u64 = 5;
 
 /// The dispersion's settings (`constant/cloudProperties`).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -45,7 +48,7 @@ pub fn eddy_lifetime(k: f64, epsilon: f64, slip: f64, crossing_coefficient: f64)
     }
     let eddy = k / epsilon;
     if slip > 0.0 {
-        eddy.min(crossing_coefficient * k.powf(1.5) / (epsilon * slip))
+        eddy.min(crossing_coefficient * k * k.sqrt() / (epsilon * slip))
     } else {
         eddy
     }
@@ -71,22 +74,52 @@ fn uniform(seed: u64, tag: i32, step: u64, stream: u64) -> f64 {
 }
 
 impl Dispersion {
-    /// The last step s <= `step` at which grain `tag` entered a new eddy, each step being one with probability
-    /// `p` in (0, 1]; the run's first step (0) is one.
+    /// The last step s <= `step` at which grain `tag` entered a new eddy, the eddies starting at the rate `p` in
+    /// (0, 1] per step (see the module's notes); the run's first step (0) is a start.
     fn eddy_start(&self, tag: i32, step: u64, p: f64) -> u64 {
-        let lookback = (LOOKBACK_LIFETIMES / p).ceil().min(step as f64) as u64;
-        (step - lookback..=step).rev().find(|&s| uniform(self.seed, tag, s, 0) < p).unwrap_or(step - lookback)
+        let size = ((1.0 / p).ceil().min(2f64.powi(62)) as u64).next_power_of_two();
+        let level = size.trailing_zeros();
+        let mean = p * size as f64;
+        let none = (-mean).exp();
+        let mut block = step / size;
+        loop {
+            // the block's starts: a Poisson(p B) count by inversion, then each one's step in the block
+            let key = (block << 6) | u64::from(level);
+            let u = uniform(self.seed, tag, key, BLOCK_STREAMS);
+            let (mut count, mut term) = (0u64, none);
+            let mut cumulative = term;
+            while u >= cumulative && count < 64 {
+                count += 1;
+                term *= mean / count as f64;
+                cumulative += term;
+            }
+            let last_allowed = if block == step / size { step - block * size } else { size - 1 };
+            let latest = (0..count)
+                .map(|j| (uniform(self.seed, tag, key, BLOCK_STREAMS + 1 + j) * size as f64) as u64)
+                .filter(|&offset| offset <= last_allowed)
+                .max();
+            if let Some(offset) = latest {
+                return block * size + offset;
+            }
+            if block == 0 {
+                return 0;
+            }
+            block -= 1;
+        }
     }
 
     /// The velocity (m/s) of the eddy that started at step `start` for a turbulence of kinetic energy `k`:
-    /// components sqrt(2 k / 3) N(0, 1), by Box–Muller.
+    /// components sqrt(2 k / 3) N(0, 1), by Box–Muller (two pairs of uniforms, both of the first pair's normals).
     fn eddy_velocity(&self, tag: i32, start: u64, k: f64) -> Vector3<f64> {
         let sigma = (2.0 * k / 3.0).sqrt();
-        Vector3::from_fn(|i, _| {
-            let (u1, u2) =
-                (uniform(self.seed, tag, start, 1 + 2 * i as u64), uniform(self.seed, tag, start, 2 + 2 * i as u64));
-            sigma * (-2.0 * (1.0 - u1).ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
-        })
+        let normals = |pair: u64| {
+            let (u1, u2) = (uniform(self.seed, tag, start, 1 + 2 * pair), uniform(self.seed, tag, start, 2 + 2 * pair));
+            let (sin, cos) = (std::f64::consts::TAU * u2).sin_cos();
+            let r = sigma * (-2.0 * (1.0 - u1).ln()).sqrt();
+            (r * cos, r * sin)
+        };
+        let ((x, y), (z, _)) = (normals(0), normals(1));
+        Vector3::new(x, y, z)
     }
 
     /// The eddy velocity u' (m/s) that grain `tag` sees at CFD step `step` (counted from the run's first start) of
@@ -99,11 +132,15 @@ impl Dispersion {
         if dt >= lifetime {
             return Vector3::zeros();
         }
-        let first = self.eddy_velocity(tag, self.eddy_start(tag, step, dt / lifetime), k);
+        let first_start = self.eddy_start(tag, step, dt / lifetime);
+        let first = self.eddy_velocity(tag, first_start, k);
         let lifetime = eddy_lifetime(k, epsilon, (slip + first).norm(), self.crossing_coefficient);
         if dt >= lifetime {
             return Vector3::zeros();
         }
-        self.eddy_velocity(tag, self.eddy_start(tag, step, dt / lifetime), k)
+        match self.eddy_start(tag, step, dt / lifetime) {
+            start if start == first_start => first,
+            start => self.eddy_velocity(tag, start, k),
+        }
     }
 }

@@ -225,18 +225,20 @@ fn eddy_velocities_are_normal_with_variance_two_thirds_of_k() {
     }
 }
 
-/// A grain keeps its eddy over a geometric number of CFD steps of mean t_e / dt: over 20,000 steps the fraction
-/// of steps at which its eddy velocity changes is dt / t_e within 5%, and the correlation of u'_x over m steps,
-/// averaged over 2,000 grains, is the renewal's (1 − dt / t_e)^m within 0.03. The same inputs give the same eddy
-/// to the bit (a restarted run continues as it went), another grain or seed another.
+/// A grain's eddies start as a Poisson process of rate p = dt / t_e per CFD step: over 20,000 steps the fraction
+/// of steps at which its eddy velocity changes (of 20 grains) is 1 − e^-p within 3% (its standard error 0.7%),
+/// and the correlation of u'_x over m steps,
+/// averaged over 2,000 grains, is the chance of no start in m steps, e^(−p m), within 0.03. The same inputs give
+/// the same eddy to the bit (a restarted run continues as it went), another grain or seed another.
 #[test]
 fn a_grain_keeps_its_eddy_for_a_geometric_lifetime() {
     let dispersion = Dispersion { seed: 3, crossing_coefficient: NO_CROSSING };
     let (k, epsilon, dt) = (0.04, 2.0, 1e-3); // t_e = k / epsilon = 0.02 s: p = 0.05
     let p = dt * epsilon / k;
     let at = |tag: i32, step: u64| dispersion.velocity(tag, step, dt, k, epsilon, Vector3::zeros());
-    let changes = (1..20_000u64).filter(|&s| at(11, s) != at(11, s - 1)).count();
-    assert!(rel(changes as f64 / 19_999.0, p) < 0.05, "{changes} changes in 19,999 steps, p = {p}");
+    let changes: usize = (1..=20).map(|tag| (1..20_000u64).filter(|&s| at(tag, s) != at(tag, s - 1)).count()).sum();
+    let changing = 1.0 - (-p).exp();
+    assert!(rel(changes as f64 / (20.0 * 19_999.0), changing) < 0.03, "{changes} changes in 20 x 19,999 steps");
     for m in [1u64, 10, 40] {
         let (mut product, mut square) = (0.0, 0.0);
         for tag in 1..=2000 {
@@ -246,7 +248,7 @@ fn a_grain_keeps_its_eddy_for_a_geometric_lifetime() {
                 square += a * a;
             }
         }
-        let expected = (1.0 - p).powi(m as i32);
+        let expected = (-p * m as f64).exp();
         assert!((product / square - expected).abs() < 0.03, "lag {m}: {} against {expected}", product / square);
     }
     assert_eq!(at(5, 777), at(5, 777));
@@ -257,7 +259,7 @@ fn a_grain_keeps_its_eddy_for_a_geometric_lifetime() {
 
 /// OpenFOAM's lifetime: min(k / epsilon, c_ps k^(3/2) / (epsilon |U_r|)); an eddy shorter than the step, and a
 /// fluid without turbulence, give no eddy velocity; a grain slipping fast through the eddies changes eddy at
-/// the rate dt / (its crossing time), within 10%.
+/// the rate dt / (its crossing time) per step, within 10%.
 #[test]
 fn eddy_lifetime_is_openfoams_and_an_eddy_shorter_than_the_step_is_not_seen() {
     let c = OPENFOAM_CROSSING_COEFFICIENT;
@@ -271,8 +273,9 @@ fn eddy_lifetime_is_openfoams_and_an_eddy_shorter_than_the_step_is_not_seen() {
         let at = |s: u64| dispersion.velocity(2, s, 1e-4, 0.04, 2.0, Vector3::new(slip, 0.0, 0.0));
         (1..20_000u64).filter(|&s| at(s) != at(s - 1)).count() as f64 / 19_999.0
     };
-    // slipping at 2 m/s (|U_r| = 2 m/s give or take the eddy's 0.16): the crossing time 3.3e-4 s, p = 0.30
-    let crossing = 1e-4 / eddy_lifetime(0.04, 2.0, 2.0, c);
+    // slipping at 2 m/s (|U_r| = 2 m/s give or take the eddy's 0.16): the crossing time 3.3e-4 s, p = 0.30 per
+    // step, and a change at 1 − e^-p of the steps
+    let crossing = 1.0 - (-1e-4 / eddy_lifetime(0.04, 2.0, 2.0, c)).exp();
     let (slow, fast) = (changes(0.0), changes(2.0));
     assert!(rel(fast, crossing) < 0.1 && fast > 5.0 * slow, "{slow} and {fast} changes a step, {crossing} expected");
 }
