@@ -697,7 +697,12 @@ pressure gradient; {closure}. End time {c['end']:g} s (t/T = {c['end'] / PERIOD:
   Case 2 at 2 d up ran steadily from its poured bed through the first crest (t = 0-1.25 s at 5e-4 s, 2026-12-21):
   it halved the still-bed floor there (34 against 72 mm^2/s at t = 1.05 s, the bed held still) but lowered the
   grains' own flux by 18% (141 against 172 mm^2/s) and q_sf's peak from 223 to 158: the bandwidth moves the
-  transport itself, not only Eq. 9's count of it, so the case keeps 4 d until runs over whole periods compare them.
+  transport itself, not only Eq. 9's count of it. Over a period after the spin-up it moves both directions alike
+  (the reduced Case 1 continued from its seven-period run's write at t = 30 s, 2026-12-22, isotropic, all steady at
+  2.5e-4 s): at the first crest q_sf 161.6, 193.5 and 315.5 mm^2/s at 2 d, 4 d and 8 d, the grains' own flux 158.9,
+  175.4 and 241.0, the sheet's top 1.05, 1.31 and 2.05 mm above the bed top; over the period at 8 d against 4 d,
+  the net q_sf 14.0 against 10.6 mm^2/s, the grains' flux 17.1 against 12.6, its trough -102.5 against -71.5. The
+  still-bed floor at 8 d is not measured; the case keeps 4 d, the paper's b for its kernel.
 - **Steps.** {steps_text(name, c)} K_t = 2/7 K_n and gamma_t = gamma_n / 2 (LAMMPS's defaults for
   gran/hooke/history), as the paper's Table 1 where it speaks.
 {LATERAL_CHECKS.get(name, "")}{f"- **Reduced in width only**: the bed depth, the mesh in y and the wave are the full case's. With {lx * 1e3:.3g} x {lz * 1e3:.3g} mm of bed instead of the full width, the horizontal averages are over {ratio:.0f} times fewer grains (their scatter about {math.sqrt(ratio):.1f} times larger) and the periodic box correlates the grains across it: the sheet-flow layer's thickness and the transport rate may move by some tens of percent; the Voronoi fraction, coordination number and contact-force distributions, which are local, much less." if reduced else "- The full case is for a cluster: the bed's pour alone is about 75,000 DEM steps of all grains."}
