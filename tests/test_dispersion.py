@@ -12,7 +12,7 @@ for a grain that follows its eddy (its drag relaxation time, 2.2 ms, is a fiftie
 import numpy as np
 import pytest
 
-from channel import write
+from channel import write, write_numerics
 from conftest import mpirun, particle_table, run, set_entry
 
 RHO, NU = 1000.0, 1e-6
@@ -45,21 +45,7 @@ writePrecision 16;
 runTimeModifiable false;
 libs ("libsediFoamRs.so");
 """)
-    write(case / "system" / "fvSchemes", "dictionary", "fvSchemes", """
-ddtSchemes { default Euler; } gradSchemes { default Gauss linear; }
-divSchemes { default none; div(epsfPhi,U) Gauss linear; div((nuEff*dev2(T(grad(U))))) Gauss linear; }
-laplacianSchemes { default Gauss linear corrected; } interpolationSchemes { default linear; }
-snGradSchemes { default corrected; }
-""")
-    write(case / "system" / "fvSolution", "dictionary", "fvSolution", """
-solvers
-{
-    p { solver PCG; preconditioner DIC; tolerance 1e-12; relTol 0; }
-    pFinal { $p; }
-    U { solver PBiCGStab; preconditioner DILU; tolerance 1e-12; relTol 0; }
-}
-PISO { nCorrectors 2; nNonOrthogonalCorrectors 0; pRefCell 0; pRefValue 0; }
-""")
+    write_numerics(case, tolerance=1e-12)
     write(case / "system" / "decomposeParDict", "dictionary", "decomposeParDict",
           "numberOfSubdomains 2; method simple; simpleCoeffs { n (2 1 1); }\n")
     write(case / "constant" / "transportProperties", "dictionary", "transportProperties",

@@ -336,8 +336,8 @@ pub unsafe extern "C" fn sedi_bridge_adjusted_time_step(
 /// (3 per cell, m/s), its gradient `grad_u` (9 per cell, OpenFOAM's order: d U_j / d x_i at 3 i + j, 1/s), the
 /// gradient of the solved pressure `grad_p` (3 per cell, Pa/m) and the fluid's material acceleration `ddt_u`
 /// (3 per cell, m/s^2), and the turbulence model's `k` (m^2/s^2) and `epsilon` (m^2/s^3), one per cell, zero for a
-/// laminar fluid (the eddies of `turbulentDispersion`). The bridge routes the particles to the ranks holding their cells, averages them onto the
-/// mesh and computes their forces; on return `force_density` (3 n_cells) holds their drag's reaction on the fluid
+/// laminar fluid (the eddies of `turbulentDispersion`). The bridge routes the particles to the ranks holding their
+/// cells, averages them onto the mesh and computes their forces; on return `force_density` (3 n_cells) holds their drag's reaction on the fluid
 /// (N/m^3) and `fix fluid/drag` has the new forces. Collective.
 #[no_mangle]
 pub unsafe extern "C" fn sedi_bridge_couple(

@@ -338,7 +338,6 @@ impl Bridge {
         Ok((forces, eps_f))
     }
 
-    /// How `fix fluid/drag` holds the drag, for [`least_stable_drag`]; none without LAMMPS (a prescribed bed).
     /// The grains' turbulent dispersion at this CFD step, with `turbulentDispersion` and LAMMPS's grains: the
     /// step counted from the run's first start, and its length, a whole number of DEM steps.
     fn eddies(&self) -> Result<Option<Eddies>> {
@@ -353,6 +352,7 @@ impl Bridge {
         })
     }
 
+    /// How `fix fluid/drag` holds the drag, for [`least_stable_drag`]; none without LAMMPS (a prescribed bed).
     fn held_drag_step(&self) -> Result<Option<HeldDrag>> {
         let run = self.running()?;
         Ok(run.lammps.as_ref().map(|_| {

@@ -13,16 +13,12 @@ namespace RASModels
 {
 
 template<class BasicTurbulenceModel>
-tmp<volScalarField> kOmega2006<BasicTurbulenceModel>::omegaTilde
+tmp<volScalarField> kOmega2006<BasicTurbulenceModel>::strainOmega
 (
     const volTensorField& gradU
 ) const
 {
-    return max
-    (
-        omega_,
-        Clim_*sqrt(2/betaStar_)*mag(dev(symm(gradU)))
-    );
+    return Clim_*sqrt(2/betaStar_)*mag(dev(symm(gradU)));
 }
 
 
@@ -61,9 +57,12 @@ kOmega2006<BasicTurbulenceModel>::crossDiffusion() const
 
 
 template<class BasicTurbulenceModel>
-void kOmega2006<BasicTurbulenceModel>::correctNut(const volTensorField& gradU)
+void kOmega2006<BasicTurbulenceModel>::correctNut
+(
+    const volScalarField& strainOmega
+)
 {
-    this->nut_ = k_/omegaTilde(gradU);
+    this->nut_ = k_/max(omega_, strainOmega);
     this->nut_.correctBoundaryConditions();
     fv::options::New(this->mesh_).correct(this->nut_);
 
@@ -74,7 +73,7 @@ void kOmega2006<BasicTurbulenceModel>::correctNut(const volTensorField& gradU)
 template<class BasicTurbulenceModel>
 void kOmega2006<BasicTurbulenceModel>::correctNut()
 {
-    correctNut(fvc::grad(this->U_));
+    correctNut(strainOmega(fvc::grad(this->U_)));
 }
 
 
@@ -246,10 +245,13 @@ void kOmega2006<BasicTurbulenceModel>::correct()
     );
     // The production of k with the limited nut of the last correction
     const volScalarField::Internal G(this->GName(), this->nut_()*GbyNu);
+    // the limiter's bound on omega, of this step's U: for omega's production
+    // here and for nut after the solves
+    const volScalarField limit(strainOmega(tgradU()));
     // gamma (omega / k) P = gamma (omega / omegaTilde) G / nut
     const volScalarField::Internal omegaByOmegaTilde
     (
-        omega_()/omegaTilde(tgradU())()()
+        omega_()/max(omega_, limit)()()
     );
     const volScalarField::Internal beta(this->beta(tgradU()));
 
@@ -294,7 +296,7 @@ void kOmega2006<BasicTurbulenceModel>::correct()
     fvOptions.correct(k_);
     bound(k_, this->kMin_);
 
-    correctNut(tgradU());
+    correctNut(limit);
 }
 
 } // End namespace RASModels

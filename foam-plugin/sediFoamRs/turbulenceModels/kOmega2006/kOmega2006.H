@@ -90,9 +90,9 @@ protected:
         volScalarField k_;
         volScalarField omega_;
 
-    //- The limited omega of the eddy viscosity, max(omega, Clim sqrt(2
-    //  Sbar:Sbar / betaStar)) (1/s)
-    tmp<volScalarField> omegaTilde(const volTensorField& gradU) const;
+    //- The stress limiter's bound on omega, Clim sqrt(2 Sbar:Sbar / betaStar)
+    //  (1/s): omegaTilde = max(omega, it)
+    tmp<volScalarField> strainOmega(const volTensorField& gradU) const;
 
     //- The omega equation's dissipation coefficient beta0 fBeta (-)
     tmp<volScalarField::Internal> beta(const volTensorField& gradU) const;
@@ -101,7 +101,8 @@ protected:
     //  (1/s^2)
     tmp<volScalarField::Internal> crossDiffusion() const;
 
-    virtual void correctNut(const volTensorField& gradU);
+    //- nut = k / max(omega, strainOmega)
+    void correctNut(const volScalarField& strainOmega);
     virtual void correctNut();
 
 public:
