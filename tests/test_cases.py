@@ -52,13 +52,15 @@ def snapshots(path):
     return f, [f["snapshots"][k] for k in sorted(f["snapshots"])]
 
 
-def check_run(case, grains, max_deficit=0.005):
+def check_run(case, grains, max_deficit=0.005, capped_below=None):
     """Every snapshot holds every grain; the averaged solid fraction holds their volume, but for what the cap
     maxPossibleAlpha = 0.64 takes from the cells of the fixed hexagonal layers (packed at 0.74, and the cells there
-    are half a grain high); the mixture's continuity holds to round-off at every corrector."""
+    are half a grain high), and with `capped_below` (m) every capped cell lies below that height; the mixture's
+    continuity holds to round-off at every corrector."""
     f, snaps = snapshots(case / "postProcessing" / "snapshots" / "0" / "snapshots.h5")
     with f:
         volume = f["mesh/volume"][:]
+        centre_y = f["mesh/centre"][:, 1]
         times = [s.attrs["time"] for s in snaps]
         for s in snaps:
             assert len(s["particles/tag"]) == grains
@@ -69,6 +71,8 @@ def check_run(case, grains, max_deficit=0.005):
             deficit = 1 - (eps * volume).sum() / grains_volume(s)
             print(f"t = {s.attrs['time']:.4g} s: {capped.sum()} cells at the cap, solid volume deficit {deficit:.2e}")
             assert 0 <= deficit < max_deficit
+            if capped_below is not None:
+                assert centre_y[capped].max() < capped_below, (centre_y[capped].max(), capped_below)
     log = (case / "log.sediFoamRs").read_text()
     errors = [abs(float(x)) for x in re.findall(r"global = (\S+),", log)]
     assert errors and max(errors) < 1e-12, max(errors)
@@ -108,9 +112,16 @@ def test_reduced_case_pours_its_bed_onto_the_fixed_layers(reduced):
 
 
 def test_reduced_case_runs_conserving_grains_and_mixture(reduced):
-    # The bed poured at friction 0.1 packs at 0.62 against the cap's 0.64: beside the fixed layers' cells, the
-    # densest cells of the poured bed touch the cap, which takes 0.52% of the solid volume (0.2% at friction 0.4)
-    times = check_run(reduced, 5760, max_deficit=0.007)
+    # The bed poured at friction 0.1 packs at 0.62 against the cap's 0.64, the fixed layers at 0.74: at the case's
+    # b = 2 d the cap takes 1.0% of the solid volume (0.52% at 4 d), from the cells of the fixed layers and of the
+    # poured grains nested in their top, within b above it (measured: cell centres up to 1.04 mm; the layers' top
+    # 0.71 mm)
+    with h5py.File(reduced / "bed.h5") as f:
+        s = f["snapshots/000000"]
+        fixed = s["particles/type"][:] == 2
+        fixed_top = (s["particles/x"][:, 1] + 0.5 * s["particles/d"][:])[fixed].max()
+    b = float(re.search(r"diffusionBandWidth\s+([^;]+);", (reduced / "constant" / "cloudProperties").read_text())[1])
+    times = check_run(reduced, 5760, max_deficit=0.012, capped_below=fixed_top + b)
     assert [round(t, 9) for t in times] == [0.002, 0.004]
     # the grains start from the poured bed of bed.data and the fluid from -u2
     with h5py.File(reduced / "postProcessing" / "snapshots" / "0" / "snapshots.h5") as f:

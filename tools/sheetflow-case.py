@@ -52,14 +52,11 @@ LIFT_COEFFICIENT = 1.6  # Saffman, the paper's C_l
 # 0.1 gave a PDF peak of 0.6225 and a CN peak of 5 in the reduced Case 1, at 0.4 a peak of 0.59); the case's
 # friction (FRICTION) holds from the wave's start on.
 POUR_FRICTION = 0.1
-# The coupling's averaging (the paper is silent on it; its b = 4 d is its post-processing kernel's): b = 4 d in
-# every direction. A still bed's averaged solid fraction then reaches 3.2 d above its top into fast fluid and,
-# by Eq. 9, counts a flux that no grain makes (the still-bed floor: 26 mm^2/s under the crest for the reduced
-# Case 1's poured bed and the fluid-only check's crest profile; 9 mm^2/s at 2 d up), but at 2 d up (by
-# smoothDirection, or isotropic) the coupled reduced Case 1 diverged within 140 CFD steps (the Courant number
-# 0.04 -> 2 in a two-step oscillation at the bed surface), and at 4 d it ran on: the report gives the floor,
-# measured on the bed held still (scripts/validate -held-still; 21.6 mm^2/s at the reduced Case 1's first peak).
-BANDWIDTH = 4.0
+# The coupling's averaging (the paper is silent on it; its b = 4 d is its post-processing kernel's): b = 2 d in
+# every direction, where the transport has converged in b (the case READMEs' "The coupling's averaging" has the
+# measurements: q = q0 + c b^2 over 2, 4 and 8 d, 2 d within 4-7% of the limit b -> 0, 4 d 14-28% above it; the
+# still-bed floor 15.6, 34.6 and 83.9 mm^2/s; stable from the poured beds with particlePressureGradTheta 0.8).
+BANDWIDTH = 2.0
 # The bed's solid fraction for its height estimate and the fluid-only check's porous bed: the paper's Voronoi peak.
 BED_SOLID_FRACTION = 0.62
 # RANS start (reduced cases): k0 (m^2/s^2), a turbulence intensity of 1% of u1, and omega0 = sqrt(k0) / (Cmu^1/4 L0)
@@ -166,11 +163,11 @@ STEP_CHECKS = {
 WHOLE_PERIOD_CHECKS = {
     "sheetflow-case1-reduced": (
         "Over a whole period after the spin-up, at half this step (scripts/check-steps from the seven-period run's "
-        "write at t = 30 s; docs/validation/sheetflow-case1-reduced/step-check.md), the mean q_sf was 10.69 against "
+        "write at t = 30 s, at b = 4 d; docs/validation/sheetflow-case1-reduced/4d/step-check.md), the mean q_sf was 10.69 against "
         "10.57 mm^2/s (allowed 0.68) and its peak 195.4 against 194.5 (allowed 9.7): passed."),
     "sheetflow-case2-reduced": (
         "Over a whole period after the spin-up, at half this step (scripts/check-steps from the six-period run's "
-        "write at t = 10 s; docs/validation/sheetflow-case2-reduced/step-check.md), the mean q_sf was 11.00 against "
+        "write at t = 10 s, at b = 4 d; docs/validation/sheetflow-case2-reduced/4d/step-check.md), the mean q_sf was 11.00 against "
         "10.81 mm^2/s (allowed 1.23) and its peak 270.3 against 273.0 (allowed 13.7): passed."),
 }
 
@@ -347,7 +344,7 @@ LATERAL_CHECKS = {
     "sheetflow-case1-reduced": (
         "- **The mesh across**: 4 x 2 cells (3 sqrt(3) d x 6 d each), its 180 cells in y the full case's. The RANS "
         "flow is horizontally homogeneous, so the cells across carry only the grains' own heterogeneity (which the "
-        "averaging's b = " f"{BANDWIDTH:g} d smooths anyway). Checked coupled from the poured bed over the first crest against 12 x 6 "
+        "averaging's b smooths in part). Checked coupled, at b = 4 d, from the poured bed over the first crest against 12 x 6 "
         "cells (one per hexagonal column; with the paper's steps, CFD 1e-4 s and DEM 2e-6 s, before the run went to "
         "2.5e-4 s at t = 2.15 s): q_sf within 1% throughout (128.2 against 127.6 mm^2/s at t = 1.05 s, 112.0 "
         "against 111.6 at 1.25 s, 55.5 against 55.4 at 1.5 s), the fluid's part of the step five times cheaper "
@@ -685,24 +682,28 @@ pressure gradient; {closure}. End time {c['end']:g} s (t/T = {c['end'] / PERIOD:
 - **Turbulence.** {"The wave boundary layer is turbulent (Re = u1^2 T / (2 pi nu) about 10^6, 20-26 mm thick), but a box " + f"{lx * 1e3:.3g} x {lz * 1e3:.3g} mm across cannot hold LES eddies of that size (an LES here stays a laminar Stokes layer, 3 mm thick, whose bed shear leads the free stream by 45 degrees): the reduced case uses RANS, Debian's k-omega SST, which is turbulent in a periodic box of any width, with the grains' damping of k and omega (`system/fvOptions`: `particleTurbulenceDamping`, SedFoam-2.0's drag sink, see the solver's section of the project's README): without it the model's turbulence passes unhindered into the packed bed and mixes momentum deep into it. Its check, fluid only over the bed held still (`scripts/check-boundary-layer {name}`, report in docs/validation/{name}/boundary-layer.md), passes the gates of a turbulent wave boundary layer (a crest bed shear stress several times the laminar one, a lead of 10-28 degrees, an overshoot well above the laminar one) but is rougher and thicker than the real layer (for the reduced Case 1 {BL_CHECK_CASE1}): the damping saturates in the bed (0.6 times its rate gave a crest 5% higher, 15.1 Pa, and C3omega 0 instead of 0.35 moved that by 0.4%: k dies in the bed either way), so what remains is the model's flow above the bed, whose wall distance is the mesh floor's under the bed. Coupled (the reduced Case 1 from its poured bed, over the first crest), the damping raised q_sf by 21% (155.7 against 128.2 mm^2/s at t = 1.05 s, 98 against 56 at t = 1.5 s; the grains' own flux 137 against 112). Over a whole width (the full case) the LES's eddies carry the turbulence instead." if reduced else "The paper's LES (kEqn) on the paper's mesh. Allrun seeds the initial velocity with perturbations above the bed (`tools/perturb-velocity.py`: streaks and spanwise motions of " + f"{LES_PERTURBATION:g} u2 peaking {LES_PERTURBATION_DELTA * 1e3:g} mm above the bed, and noise): an unperturbed uniform start never trips, and the layer would stay laminar."}
 - **Lift** on, C_l = {LIFT_COEFFICIENT:g}, as in the paper's runs (Saffman, van Rijn's form).
 - **The coupling's averaging** (the paper gives b = 4 d for its post-processing kernel only): b = {BANDWIDTH:g} d in
-  every direction, by the exact diffusion kernel on the mesh (`diffusionScheme Chebyshev`). With SediFoam's 6
-  backward-Euler steps (`diffusionScheme Euler`, heavier tails), which these figures were measured with, a still
-  bed's averaged solid fraction reached 3.2 d above its top into fast fluid and, by Eq. 9, counted a flux of about
-  26 mm^2/s under the crest that no grain makes (the reduced Case 1's poured bed under the fluid-only check's crest
-  profile; 9 mm^2/s with 2 d up): the still-bed floor, which `scripts/validate {name} -held-still` measures on the
-  bed held still under the wave (docs/validation/{name}/held-still.md) and the run's report gives beside q_sf; and a smaller
-  vertical bandwidth was not stable with the held forces at the paper's CFD step: at 2 d up (by `smoothDirection
-  (1 0 0 0 0.25 0 0 0 1)`, or isotropic) the coupled reduced Case 1 diverged within 140 CFD steps (the Courant
-  number 0.04 -> 2 in a two-step oscillation), at 4 d it ran on. With particlePressureGradTheta 0.8 the reduced
-  Case 2 at 2 d up ran steadily from its poured bed through the first crest (t = 0-1.25 s at 5e-4 s, 2026-12-21):
-  it halved the still-bed floor there (34 against 72 mm^2/s at t = 1.05 s, the bed held still) but lowered the
-  grains' own flux by 18% (141 against 172 mm^2/s) and q_sf's peak from 223 to 158: the bandwidth moves the
-  transport itself, not only Eq. 9's count of it. Over a period after the spin-up it moves both directions alike
-  (the reduced Case 1 continued from its seven-period run's write at t = 30 s, 2026-12-22, isotropic, all steady at
-  2.5e-4 s): at the first crest q_sf 161.6, 193.5 and 315.5 mm^2/s at 2 d, 4 d and 8 d, the grains' own flux 158.9,
-  175.4 and 241.0, the sheet's top 1.05, 1.31 and 2.05 mm above the bed top; over the period at 8 d against 4 d,
-  the net q_sf 14.0 against 10.6 mm^2/s, the grains' flux 17.1 against 12.6, its trough -102.5 against -71.5. The
-  still-bed floor at 8 d is not measured; the case keeps 4 d, the paper's b for its kernel.
+  every direction, by the exact diffusion kernel on the mesh (`diffusionScheme Chebyshev`): the bandwidth at which
+  the transport has converged. The reduced Case 1, continued from its seven-period run at 4 d (its write at t = 30 s,
+  after the spin-up; 2026-12-22) to the first crest at b = 2, 4 and 8 d, gave a grains' own flux of 158.9, 175.4
+  and 241.0 mm^2/s and a q_sf (Eq. 9) of 161.6, 193.5 and 315.5. Both follow q0 + c b^2, the leading term of a
+  Gaussian smoothing's error (variance b^2 / 2): fitted on 2 and 4 d, the grains' flux has q0 = 153.4 mm^2/s and
+  predicts 241.4 at 8 d, q_sf q0 = 151.0 and 321. So at 2 d the transport is within 4% (the grains' flux) and 7%
+  (q_sf) of its limit b -> 0, at 4 d 14% and 28% above it, at 8 d 57% and 109%: a wider kernel smears the bed's
+  top into the fast fluid, lowers the drag's solid fraction there and lets the fluid carry more grains. The
+  still-bed floor (the Eq. 9 flux of the bed held still under the wave, which no grain makes: `scripts/validate
+  {name} -held-still -until 2 -spinup 1`, docs/validation/{name}/held-still.md) falls with b: for the reduced
+  Case 1 its peak is 15.6, 34.6 and 83.9 mm^2/s at 2, 4 and 8 d (2026-12-25), for the reduced Case 2 37.0
+  against 77.6 at 2 and 4 d. At 2 d both reduced cases run steadily from their poured beds through the first
+  crest (with particlePressureGradTheta 0.8; before it, 2 d diverged within 140 CFD steps in a two-step
+  oscillation): the reduced Case 1's q_sf peaks at 122.3 against 156.6 mm^2/s at 4 d (the grains' own flux 119.0
+  against 138.5; 2026-12-25), the reduced Case 2's at 158 against 223 (141 against 172; 2026-12-21). Over six
+  periods from its pour at 2 d (docs/validation/sheetflow-case2-reduced/bandwidth.json beside its report, against
+  the run at 4 d in 4d/), the reduced Case 2 nets 14.2 +- 0.2 mm^2/s against 11.4 +- 0.2, its q_sf peaks at 207.9
+  against 272.9 and its floor there is 18% of the peak against 28%: the narrower kernel takes more from the trough
+  than from the crest. The cap
+  `maxPossibleAlpha` (0.64) then takes 1.0% of the grains' volume from the reduced Case 1's averaged field (0.5% at
+  4 d), all of it in the cells of the fixed layers and the first poured layer on them (the bottom 1.04 mm), which
+  do not move.
 - **Steps.** {steps_text(name, c)} K_t = 2/7 K_n and gamma_t = gamma_n / 2 (LAMMPS's defaults for
   gran/hooke/history), as the paper's Table 1 where it speaks.
 {LATERAL_CHECKS.get(name, "")}{f"- **Reduced in width only**: the bed depth, the mesh in y and the wave are the full case's. With {lx * 1e3:.3g} x {lz * 1e3:.3g} mm of bed instead of the full width, the horizontal averages are over {ratio:.0f} times fewer grains (their scatter about {math.sqrt(ratio):.1f} times larger) and the periodic box correlates the grains across it: the sheet-flow layer's thickness and the transport rate may move by some tens of percent; the Voronoi fraction, coordination number and contact-force distributions, which are local, much less." if reduced else "- The full case is for a cluster: the bed's pour alone is about 75,000 DEM steps of all grains."}
