@@ -700,10 +700,9 @@ pressure gradient; {closure}. End time {c['end']:g} s (t/T = {c['end'] / PERIOD:
   periods from its pour at 2 d (docs/validation/sheetflow-case2-reduced/bandwidth.json beside its report, against
   the run at 4 d in 4d/), the reduced Case 2 nets 14.2 +- 0.2 mm^2/s against 11.4 +- 0.2, its q_sf peaks at 207.9
   against 272.9 and its floor there is 18% of the peak against 28%: the narrower kernel takes more from the trough
-  than from the crest. The cap
-  `maxPossibleAlpha` (0.64) then takes 1.0% of the grains' volume from the reduced Case 1's averaged field (0.5% at
-  4 d), all of it in the cells of the fixed layers and the first poured layer on them (the bottom 1.04 mm), which
-  do not move.
+  than from the crest. The cap `maxPossibleAlpha` (0.64) then takes 1.0% of the grains' volume from the reduced
+  Case 1's averaged field (0.5% at 4 d), all of it in the cells of the fixed layers and the first poured layer on
+  them (the bottom 1.04 mm), which do not move.
 - **Steps.** {steps_text(name, c)} K_t = 2/7 K_n and gamma_t = gamma_n / 2 (LAMMPS's defaults for
   gran/hooke/history), as the paper's Table 1 where it speaks.
 {LATERAL_CHECKS.get(name, "")}{f"- **Reduced in width only**: the bed depth, the mesh in y and the wave are the full case's. With {lx * 1e3:.3g} x {lz * 1e3:.3g} mm of bed instead of the full width, the horizontal averages are over {ratio:.0f} times fewer grains (their scatter about {math.sqrt(ratio):.1f} times larger) and the periodic box correlates the grains across it: the sheet-flow layer's thickness and the transport rate may move by some tens of percent; the Voronoi fraction, coordination number and contact-force distributions, which are local, much less." if reduced else "- The full case is for a cluster: the bed's pour alone is about 75,000 DEM steps of all grains."}
