@@ -52,11 +52,11 @@ LIFT_COEFFICIENT = 1.6  # Saffman, the paper's C_l
 # 0.1 gave a PDF peak of 0.6225 and a CN peak of 5 in the reduced Case 1, at 0.4 a peak of 0.59); the case's
 # friction (FRICTION) holds from the wave's start on.
 POUR_FRICTION = 0.1
-# The coupling's averaging (the paper is silent on it; its b = 4 d is its post-processing kernel's): b = 2 d in
-# every direction, where the transport has converged in b (the case READMEs' "The coupling's averaging" has the
-# measurements: q = q0 + c b^2 over 2, 4 and 8 d, 2 d within 4-7% of the limit b -> 0, 4 d 14-28% above it; the
-# still-bed floor 15.6, 34.6 and 83.9 mm^2/s; stable from the poured beds with particlePressureGradTheta 0.8).
-BANDWIDTH = 2.0
+# The coupling's averaging (the paper is silent on it; its b = 4 d is its post-processing kernel's), in grain
+# diameters, in every direction: per sand the widest b at which the transport has converged in b and a bed held
+# still counts under 15% of the crest's q_sf (the measurements are in the case READMEs' "The coupling's
+# averaging", below, and docs/validation/sheetflow-case{1,2}-reduced/bandwidth.json).
+BANDWIDTH_MEDIUM_SAND, BANDWIDTH_COARSE_SAND = 2.0, 1.0
 # The bed's solid fraction for its height estimate and the fluid-only check's porous bed: the paper's Voronoi peak.
 BED_SOLID_FRACTION = 0.62
 # RANS start (reduced cases): k0 (m^2/s^2), a turbulence intensity of 1% of u1, and omega0 = sqrt(k0) / (Cmu^1/4 L0)
@@ -66,19 +66,22 @@ K0, MIXING_LENGTH0, CMU = (0.01 * U1) ** 2, 5e-3, 0.09
 # fraction of u2 and its height scale delta above the bed top (m), so that the LES trips instead of staying laminar.
 LES_PERTURBATION, LES_PERTURBATION_DELTA = 0.3, 2e-3
 
-# name: diameter (m), rows along x (2 per sqrt(3) d), grains per row (L_z / d), layers, mesh, default end time (s)
+# name: diameter (m), rows along x (2 per sqrt(3) d), grains per row (L_z / d), layers, mesh, default end time (s),
+# the coupling's bandwidth (d)
 CASES = {
     "sheetflow-case1": dict(d=0.27e-3, rows=160, per_row=80, layers=20, mesh="case1", end=2 * PERIOD, closure="LES",
+                            bandwidth=BANDWIDTH_MEDIUM_SAND,
                             title="Case 1 (medium sand), full: 80 sqrt(3) d x 278 d x 80 d, 256,000 grains"),
     "sheetflow-case2": dict(d=0.46e-3, rows=120, per_row=60, layers=15, mesh="case2", end=2 * PERIOD, closure="LES",
+                            bandwidth=BANDWIDTH_COARSE_SAND,
                             title="Case 2 (coarse sand), full: 60 sqrt(3) d x 163 d x 60 d, 108,000 grains"),
     "sheetflow-case1-reduced": dict(d=0.27e-3, rows=24, per_row=12, layers=20, mesh="case1-reduced",
                                     end=PERIOD / 4, closure="RAS", dt=REDUCED_DT_CFD, theta=REDUCED_THETA,
-                                    dt_dem=REDUCED_DT_DEM,
+                                    dt_dem=REDUCED_DT_DEM, bandwidth=BANDWIDTH_MEDIUM_SAND,
                                     title="Case 1 reduced: 12 sqrt(3) d x 278 d x 12 d, 5,760 grains"),
     "sheetflow-case2-reduced": dict(d=0.46e-3, rows=24, per_row=12, layers=15, mesh="case2-reduced",
                                     end=PERIOD / 4, closure="RAS", dt=REDUCED2_DT_CFD, theta=REDUCED_THETA,
-                                    dt_dem=REDUCED2_DT_DEM,
+                                    dt_dem=REDUCED2_DT_DEM, bandwidth=BANDWIDTH_COARSE_SAND,
                                     title="Case 2 reduced: 12 sqrt(3) d x 163 d x 12 d, 4,320 grains"),
 }
 for _case in CASES.values():
@@ -168,7 +171,9 @@ WHOLE_PERIOD_CHECKS = {
     "sheetflow-case2-reduced": (
         "Over a whole period after the spin-up, at half this step (scripts/check-steps from the six-period run's "
         "write at t = 10 s, at b = 4 d; docs/validation/sheetflow-case2-reduced/4d/step-check.md), the mean q_sf was 11.00 against "
-        "10.81 mm^2/s (allowed 1.23) and its peak 270.3 against 273.0 (allowed 13.7): passed."),
+        "10.81 mm^2/s (allowed 1.23) and its peak 270.3 against 273.0 (allowed 13.7): passed; at the case's b = 1 d "
+        "(from its six-period run's write at t = 10 s; docs/validation/sheetflow-case2-reduced/step-check.md) 15.43 "
+        "against 15.22 mm^2/s (allowed 1.32) and 193.5 against 190.8 (allowed 9.5): passed."),
 }
 
 
@@ -496,7 +501,7 @@ particlePressureGrad on;
 particleLift        on;             // the paper's runs: Saffman lift, C_l = 1.6
 Cl                  {LIFT_COEFFICIENT:g};
 g                   (0 -{G:g} 0);
-diffusionBandWidth  {BANDWIDTH * d:.6g};        // m: {BANDWIDTH:g} d, isotropic (the case's README.md)
+diffusionBandWidth  {c['bandwidth'] * d:.6g};        // m: {c['bandwidth']:g} d, isotropic (the case's README.md)
 diffusionScheme     Chebyshev;      // the exact diffusion kernel on the mesh (Euler: SediFoam's implicit steps)
 trajectoryWriteInterval 0;      // the particles go into the snapshots at the write times
 snapshots           on;
@@ -681,28 +686,38 @@ pressure gradient; {closure}. End time {c['end']:g} s (t/T = {c['end'] / PERIOD:
   neighbours are not contacts, and `fix freeze` holds them anyway.
 - **Turbulence.** {"The wave boundary layer is turbulent (Re = u1^2 T / (2 pi nu) about 10^6, 20-26 mm thick), but a box " + f"{lx * 1e3:.3g} x {lz * 1e3:.3g} mm across cannot hold LES eddies of that size (an LES here stays a laminar Stokes layer, 3 mm thick, whose bed shear leads the free stream by 45 degrees): the reduced case uses RANS, Debian's k-omega SST, which is turbulent in a periodic box of any width, with the grains' damping of k and omega (`system/fvOptions`: `particleTurbulenceDamping`, SedFoam-2.0's drag sink, see the solver's section of the project's README): without it the model's turbulence passes unhindered into the packed bed and mixes momentum deep into it. Its check, fluid only over the bed held still (`scripts/check-boundary-layer {name}`, report in docs/validation/{name}/boundary-layer.md), passes the gates of a turbulent wave boundary layer (a crest bed shear stress several times the laminar one, a lead of 10-28 degrees, an overshoot well above the laminar one) but is rougher and thicker than the real layer (for the reduced Case 1 {BL_CHECK_CASE1}): the damping saturates in the bed (0.6 times its rate gave a crest 5% higher, 15.1 Pa, and C3omega 0 instead of 0.35 moved that by 0.4%: k dies in the bed either way), so what remains is the model's flow above the bed, whose wall distance is the mesh floor's under the bed. Coupled (the reduced Case 1 from its poured bed, over the first crest), the damping raised q_sf by 21% (155.7 against 128.2 mm^2/s at t = 1.05 s, 98 against 56 at t = 1.5 s; the grains' own flux 137 against 112). Over a whole width (the full case) the LES's eddies carry the turbulence instead." if reduced else "The paper's LES (kEqn) on the paper's mesh. Allrun seeds the initial velocity with perturbations above the bed (`tools/perturb-velocity.py`: streaks and spanwise motions of " + f"{LES_PERTURBATION:g} u2 peaking {LES_PERTURBATION_DELTA * 1e3:g} mm above the bed, and noise): an unperturbed uniform start never trips, and the layer would stay laminar."}
 - **Lift** on, C_l = {LIFT_COEFFICIENT:g}, as in the paper's runs (Saffman, van Rijn's form).
-- **The coupling's averaging** (the paper gives b = 4 d for its post-processing kernel only): b = {BANDWIDTH:g} d in
-  every direction, by the exact diffusion kernel on the mesh (`diffusionScheme Chebyshev`): the bandwidth at which
-  the transport has converged. The reduced Case 1, continued from its seven-period run at 4 d (its write at t = 30 s,
-  after the spin-up; 2026-12-22) to the first crest at b = 2, 4 and 8 d, gave a grains' own flux of 158.9, 175.4
-  and 241.0 mm^2/s and a q_sf (Eq. 9) of 161.6, 193.5 and 315.5. Both follow q0 + c b^2, the leading term of a
-  Gaussian smoothing's error (variance b^2 / 2): fitted on 2 and 4 d, the grains' flux has q0 = 153.4 mm^2/s and
-  predicts 241.4 at 8 d, q_sf q0 = 151.0 and 321. So at 2 d the transport is within 4% (the grains' flux) and 7%
-  (q_sf) of its limit b -> 0, at 4 d 14% and 28% above it, at 8 d 57% and 109%: a wider kernel smears the bed's
-  top into the fast fluid, lowers the drag's solid fraction there and lets the fluid carry more grains. The
-  still-bed floor (the Eq. 9 flux of the bed held still under the wave, which no grain makes: `scripts/validate
-  {name} -held-still -until 2 -spinup 1`, docs/validation/{name}/held-still.md) falls with b: for the reduced
-  Case 1 its peak is 15.6, 34.6 and 83.9 mm^2/s at 2, 4 and 8 d (2026-12-25), for the reduced Case 2 37.0
-  against 77.6 at 2 and 4 d. At 2 d both reduced cases run steadily from their poured beds through the first
-  crest (with particlePressureGradTheta 0.8; before it, 2 d diverged within 140 CFD steps in a two-step
-  oscillation): the reduced Case 1's q_sf peaks at 122.3 against 156.6 mm^2/s at 4 d (the grains' own flux 119.0
-  against 138.5; 2026-12-25), the reduced Case 2's at 158 against 223 (141 against 172; 2026-12-21). Over six
-  periods from its pour at 2 d (docs/validation/sheetflow-case2-reduced/bandwidth.json beside its report, against
-  the run at 4 d in 4d/), the reduced Case 2 nets 14.2 +- 0.2 mm^2/s against 11.4 +- 0.2, its q_sf peaks at 207.9
-  against 272.9 and its floor there is 18% of the peak against 28%: the narrower kernel takes more from the trough
-  than from the crest. The cap `maxPossibleAlpha` (0.64) then takes 1.0% of the grains' volume from the reduced
-  Case 1's averaged field (0.5% at 4 d), all of it in the cells of the fixed layers and the first poured layer on
-  them (the bottom 1.04 mm), which do not move.
+- **The coupling's averaging** (the paper gives b = 4 d for its post-processing kernel only): b = {c['bandwidth']:g} d
+  ({c['bandwidth'] * d * 1e3:.2f} mm) in every direction, by the exact diffusion kernel on the mesh (`diffusionScheme
+  Chebyshev`). For each sand it is the widest b at which the transport has converged in b and the bed held still
+  under the wave counts under 15% of the crest's q_sf (the still-bed floor: the Eq. 9 flux of a bed that no grain
+  moves, what the kernel's smear of the bed's top into the fast fluid counts as transport; `scripts/validate CASE
+  -held-still -until 2 -spinup 1`, held-still.md beside the case's report): 2 d (0.54 mm) for the medium sand, 1 d
+  (0.46 mm) for the coarse, whose sheet is thinner in grains (3.9 and 3.2 d at the crest).
+  The medium sand: the reduced Case 1, continued from its seven-period run at 4 d (its write at t = 30 s, after the
+  spin-up; 2026-12-22) to the first crest at b = 2, 4 and 8 d, gave a grains' own flux of 158.9, 175.4 and 241.0
+  mm^2/s and a q_sf (Eq. 9) of 161.6, 193.5 and 315.5. Both follow q0 + c b^2, the leading term of a Gaussian
+  smoothing's error (variance b^2 / 2): fitted on 2 and 4 d, the grains' flux has q0 = 153.4 mm^2/s and predicts
+  241.4 at 8 d, q_sf q0 = 151.0 and 321. So at 2 d the transport is within 4% (the grains' flux) and 7% (q_sf) of
+  its limit b -> 0, at 4 d 14% and 28% above it, at 8 d 57% and 109%: a wider kernel smears the bed's top into the
+  fast fluid, lowers the drag's solid fraction there and lets the fluid carry more grains. The floor peaks at
+  15.6, 34.6 and 83.9 mm^2/s at 2, 4 and 8 d (2026-12-25), 10%, 18% and 27% of the crest's q_sf. Over six periods
+  from its pour (docs/validation/sheetflow-case1-reduced/, 2026-12-25, against the run at 4 d in 4d/), the reduced
+  Case 1 nets 12.6 +- 0.1 mm^2/s at 2 d against 10.3 +- 0.1 at 4 d, its q_sf peaks at 163.9 against 193.9 and its
+  floor there is 9% of the peak against 18%.
+  The coarse sand: the reduced Case 2's floor peaks at 22.0, 28.9, 37.0 and 77.6 mm^2/s at 1, 1.5, 2 and 4 d
+  (2026-12-25). Over six periods from its pour (docs/validation/sheetflow-case2-reduced/bandwidth.json, the runs
+  at 2 and 4 d in 2d/ and 4d/), it nets 15.9 +- 0.2, 14.2 +- 0.2 and 11.4 +- 0.2 mm^2/s at 1, 2 and 4 d, its q_sf
+  peaks at 193.6, 207.9 and 272.9 (q0 + c b^2 fitted on 2 and 4 d predicts 186.2 at b -> 0 and 191.6 at 1 d), and
+  its floor there is 11%, 18% and 28% of the peak: the narrower kernel takes more from the trough than from
+  the crest.
+  Both reduced cases run steadily from their poured beds through the first crest at these bandwidths (with
+  particlePressureGradTheta 0.8; before it, 2 d diverged within 140 CFD steps in a two-step oscillation): the
+  reduced Case 1's q_sf peaks at 122.3 mm^2/s at 2 d against 156.6 at 4 d (the grains' own flux 119.0 against
+  138.5; 2026-12-25), the reduced Case 2's at 137.1 at 1 d, 158 at 2 d and 223 at 4 d. The cap `maxPossibleAlpha`
+  (0.64) takes 1.0% of the grains' volume from the reduced Case 1's averaged field at 2 d (0.5% at 4 d), all of it
+  in the cells of the fixed layers and the first poured layer on them (the bottom 1.04 mm), which do not move; at
+  1 d it takes 2.2% (at most 2.4%) from the reduced Case 2's, in cells of the packed bed at least 1.5 d below the bed's top,
+  where a kernel as narrow as a grain sees the packing's own fluctuations.
 - **Steps.** {steps_text(name, c)} K_t = 2/7 K_n and gamma_t = gamma_n / 2 (LAMMPS's defaults for
   gran/hooke/history), as the paper's Table 1 where it speaks.
 {LATERAL_CHECKS.get(name, "")}{f"- **Reduced in width only**: the bed depth, the mesh in y and the wave are the full case's. With {lx * 1e3:.3g} x {lz * 1e3:.3g} mm of bed instead of the full width, the horizontal averages are over {ratio:.0f} times fewer grains (their scatter about {math.sqrt(ratio):.1f} times larger) and the periodic box correlates the grains across it: the sheet-flow layer's thickness and the transport rate may move by some tens of percent; the Voronoi fraction, coordination number and contact-force distributions, which are local, much less." if reduced else "- The full case is for a cluster: the bed's pour alone is about 75,000 DEM steps of all grains."}
