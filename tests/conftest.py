@@ -102,3 +102,15 @@ def drag_reference():
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
+
+
+def tool_module(filename):
+    """A script of tools/ as a module (tools/ on the path for the modules it imports), e.g. "sheetflow-case.py"."""
+    import importlib.util
+    import sys
+    if str(TOP / "tools") not in sys.path:
+        sys.path.insert(0, str(TOP / "tools"))
+    spec = importlib.util.spec_from_file_location(filename.removesuffix(".py").replace("-", "_"), TOP / "tools" / filename)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module

@@ -13,7 +13,7 @@ import h5py
 import numpy as np
 import pytest
 
-from conftest import TOP, cell_values, mpirun, run
+from conftest import TOP, cell_values, mpirun, run, tool_module
 
 RHO_S, RHO_F, G = 2650.0, 1000.0, 9.81
 
@@ -277,3 +277,34 @@ def test_full_case_starts_and_runs_ten_steps_on_two_ranks(name, grains, tmp_path
     run(["reconstructPar", "-latestTime"], case)
     run(["foamToVTK", "-latestTime", "-no-lagrangian"], case)
     assert (case / "0.001" / "epss").exists() and any((case / "VTK").iterdir())
+    check_les_start(case, name)
+
+
+def check_les_start(case, name):
+    """The LES starts from its precursor's boundary layer at phase 0 (the RANS column two periods on, t = 10 s)
+    with tools/perturb-velocity.py's seed on it: horizontally, the start's mean u_x is the column's profile (the
+    seed's streaks cos(2 pi n_z z / L_z) average out over whole waves; its noise, uniform in [-1, 1] / 3, leaves
+    a mean of standard deviation A / (3 sqrt(3 N)) over a layer's N cells: allowed 4 of them), its v and w means
+    vanish alike; the seed's rms at its peak height y_b + delta is A sqrt(1/2 + 1/27) in u (streaks and noise) and
+    nothing within the bed."""
+    gen, read_field = tool_module("sheetflow-case.py"), tool_module("foam_files.py").read_field
+    c = gen.CASES[name]
+    y_b, delta, amplitude = gen.bed_top(c), gen.LES_PERTURBATION_DELTA, gen.LES_PERTURBATION * gen.U2
+    column = case / "precursor" / f"{name}-fluid-RAS"
+    column_y, column_u = read_field(column / "0" / "C")[:, 1], read_field(column / "10" / "U")[:, 0]
+    run(["postProcess", "-func", "writeCellCentres", "-time", "0"], case)
+    centres, u = read_field(case / "0" / "C"), read_field(case / "0" / "U")
+    _, layer = np.unique(np.round(centres[:, 1] / centres[:, 1].ptp(), 9), return_inverse=True)
+    counts = np.bincount(layer)
+    y = np.bincount(layer, weights=centres[:, 1]) / counts
+    mean = np.stack([np.bincount(layer, weights=u[:, i]) / counts for i in range(3)], axis=1)
+    order = np.argsort(column_y)
+    allowed = 4 * amplitude / (3 * np.sqrt(3 * counts))
+    assert np.all(np.abs(mean[:, 0] - np.interp(y, column_y[order], column_u[order])) < allowed)
+    assert np.all(np.abs(mean[:, 1:]) < allowed[:, None])
+    assert np.abs(column_u).max() > 0.2  # the profile is a wave's, not a start at rest
+    rms = np.sqrt(np.bincount(layer, weights=(u[:, 0] - mean[layer, 0]) ** 2) / counts)
+    at_peak = np.argmin(abs(y - (y_b + delta)))
+    envelope = (y[at_peak] - y_b) / delta * np.exp((1 - ((y[at_peak] - y_b) / delta) ** 2) / 2)
+    assert abs(rms[at_peak] / (amplitude * envelope * np.sqrt(1 / 2 + 1 / 27)) - 1) < 0.05
+    assert rms[y < y_b].max() < 1e-12

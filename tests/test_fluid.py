@@ -69,6 +69,22 @@ def test_wave_from_rest_is_warned_about(tmp_path):
     assert "the initial mean velocity along (1 0 0) is 0 m/s but the wave's free stream is u(t0) = -0.22 m/s" in log
 
 
+def test_wave_from_a_developed_layer_is_not_warned_about(tmp_path):
+    """A start that carries a boundary layer (a precursor's profile, a restart) has a mean below the free stream's
+    by the layer's deficit, which is not a current: only a uniform start is checked. Here u(0) = -u2 with a layer
+    u(0) (1 - exp(-y / 10 mm)), whose mean over the 75 mm column is 13% short of u(0): a uniform start so far off
+    would be warned about (the test above)."""
+    case = tmp_path / "layer"
+    drive = "drive wave; waveCoeffs { u1 1.06; u2 0.22; period 5; direction (1 0 0); }\n"
+    y = (np.arange(10) + 0.5) * 0.075 / 10
+    u = -0.22 * (1 - np.exp(-y / 0.01))
+    assert abs(np.mean(u) + 0.22) > 0.01 * 1.06
+    channel_case(case, 10, 0.075, dt=0.005, end=0.01, write_interval=10, drive=drive, U=list(u))
+    run(["blockMesh"], case)
+    _, log = run(["sediFoamRs"], case)
+    assert "Time = 0.01" in log and "the initial mean velocity" not in log
+
+
 def poiseuille(tmp_path, n_ranks=1):
     H, Ubar = 1e-3, 0.01
     case = tmp_path / f"poiseuille{n_ranks}"

@@ -1,8 +1,9 @@
 #!/usr/bin/python3
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Seed a sheet-flow case's initial velocity with perturbations, so that its LES develops turbulence instead of
-staying a laminar Stokes layer (an unperturbed, uniform field never trips). On top of the uniform start U0 it
-adds, above the bed top y_b, streamwise streaks and spanwise-alternating vertical and lateral motions of the
+staying a laminar Stokes layer (an unperturbed, uniform field never trips). On top of the uniform start U0, or
+of a precursor's boundary layer (--base: a fluid-only column run's horizontally uniform profile u_x(y) at one of
+its times, so that the seed meets a sheared layer instead of a uniform stream with no shear to feed it), it adds, above the bed top y_b, streamwise streaks and spanwise-alternating vertical and lateral motions of the
 near-wall kind (after de Villiers' perturbU for channel flows) plus random noise, with the envelope
 g(eta) = eta exp((1 - eta^2) / 2), eta = (y - y_b) / delta (peak 1 at one delta above the bed, zero in the bed):
 
@@ -14,6 +15,7 @@ the field solenoidal. Reads the cell centres (0/C, ascii: `postProcess -func wri
 writeFormat ascii) and rewrites 0/U's internal field (ascii), keeping its boundary conditions.
 
 Usage: tools/perturb-velocity.py CASE_DIR --bed-top Y_B --amplitude A --delta DELTA --length LX LZ [--seed S]
+                                 [--base COLUMN_RUN TIME]
 """
 import argparse
 import math
@@ -35,6 +37,9 @@ def main():
     p.add_argument("--delta", type=float, required=True, help="the envelope's height scale delta (m)")
     p.add_argument("--length", type=float, nargs=2, required=True, metavar=("LX", "LZ"), help="box (m)")
     p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--base", nargs=2, metavar=("COLUMN_RUN", "TIME"),
+                   help="start from the profile u_x(y) of a column run (ascii COLUMN_RUN/0/C and COLUMN_RUN/TIME/U, "
+                        "one cell across) instead of the uniform U0")
     a = p.parse_args()
     c = read_field(os.path.join(a.case, "0", "C"))
     if c.shape[1] != 3 or len(c) == 1:
@@ -45,6 +50,8 @@ def main():
     if not m:
         raise SystemExit(f"perturb-velocity: {u_file}: internalField is not uniform (perturbed already?)")
     u0 = np.array(m.group(1).split(), dtype=float)
+    if a.base:
+        u0 = base_profile(*a.base, c[:, 1])
     eta = np.clip((c[:, 1] - a.bed_top) / a.delta, 0.0, None)
     g = eta * np.exp((1 - eta**2) / 2)
     lx, lz = a.length
@@ -58,7 +65,25 @@ def main():
     field = f"internalField   nonuniform List<vector>\n{len(u)}\n(\n{body}\n)\n;"
     open(u_file, "w").write(text[:m.start()] + field + text[m.end():])
     print(f"perturb-velocity: {len(u):,} cells, A = {a.amplitude:g} m/s up to about {3 * a.delta * 1e3:g} mm "
-          f"above y_b = {a.bed_top * 1e3:.3g} mm, {nx} x {nz} waves")
+          f"above y_b = {a.bed_top * 1e3:.3g} mm, {nx} x {nz} waves"
+          + (f", on {a.base[0]}'s profile at t = {a.base[1]} s" if a.base else ""))
+
+
+def base_profile(run, time, y):
+    """The column run's u_x at heights y (m): (len(y), 3) velocities (u_x(y), 0, 0), u_x interpolated linearly
+    between the column's cell centres (the same mesh in y gives its values exactly)."""
+    column_y = read_field(os.path.join(run, "0", "C"))[:, 1]
+    u_path = os.path.join(run, time, "U")
+    u = read_field(u_path)
+    if len(u) != len(column_y) or u.shape[1] != 3:
+        raise SystemExit(f"perturb-velocity: {u_path}: expected {len(column_y)} velocities, one per cell of "
+                         f"{run}/0/C")
+    order = np.argsort(column_y)
+    if np.any(np.diff(column_y[order]) <= 0):
+        raise SystemExit(f"perturb-velocity: {run} is not a column of one cell across: its cell centres repeat heights")
+    base = np.zeros((len(y), 3))
+    base[:, 0] = np.interp(y, column_y[order], u[order, 0])
+    return base
 
 
 if __name__ == "__main__":

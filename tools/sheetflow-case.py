@@ -65,6 +65,10 @@ K0, MIXING_LENGTH0, CMU = (0.01 * U1) ** 2, 5e-3, 0.09
 # LES start (full cases): the initial velocity's perturbation (tools/perturb-velocity.py), its amplitude as a
 # fraction of u2 and its height scale delta above the bed top (m), so that the LES trips instead of staying laminar.
 LES_PERTURBATION, LES_PERTURBATION_DELTA = 0.3, 2e-3
+# ... on the boundary layer of a precursor at phase 0: the case's fluid-only RANS column (kOmegaSST over the bed held
+# still) after this many periods at this CFD step (s), scripts/check-boundary-layer's (its crest shear moves by 0.4%
+# from the second period to the third, and 5e-4 s keeps tau_b within 0.17% of 1e-4 s's).
+LES_PRECURSOR_PERIODS, LES_PRECURSOR_DT = 2, 5e-4
 
 # name: diameter (m), rows along x (2 per sqrt(3) d), grains per row (L_z / d), layers, mesh, default end time (s),
 # the coupling's bandwidth (d)
@@ -388,6 +392,25 @@ def box(c):
     return c["rows"] * math.sqrt(3) / 2 * c["d"], c["per_row"] * c["d"]
 
 
+def les_start_commands(name, indent="", precursor=True, start=0.0):
+    """The commands that give an LES case its start (shell, from the case folder, its cell centres in 0/C, ascii):
+    the precursor, the case's fluid-only RANS column run LES_PRECURSOR_PERIODS periods (and `start`, s) into
+    precursor/, and its profile at that phase under 0/U (without `precursor`: 0/U's uniform start), seeded by
+    tools/perturb-velocity.py with LES_PERTURBATION u2 peaking LES_PERTURBATION_DELTA above the bed top."""
+    c = CASES[name]
+    lx, lz = box(c)
+    column, end = f"precursor/{name}-fluid-RAS", f"{LES_PRECURSOR_PERIODS * PERIOD + start:g}"
+    lines = [f'[ -d {column}/{end} ] || {{',
+             f'  "$SEDIFOAM_TOP/tools/sheetflow-case.py" precursor --case {name} --fluid-check RAS '
+             f'--end {end} --dt {LES_PRECURSOR_DT:g} > /dev/null',
+             f'  {column}/Allrun',
+             '}'] if precursor else []
+    lines += [f'"$SEDIFOAM_TOP/tools/perturb-velocity.py" . --bed-top {bed_top(c):.6g} --amplitude '
+              f'{LES_PERTURBATION * U2:.6g} --delta {LES_PERTURBATION_DELTA:g} \\',
+              f'  --length {lx:.9g} {lz:.9g}{f" --base {column} {end}" if precursor else ""} > log.perturb']
+    return "".join(indent + line + "\n" for line in lines)
+
+
 def bed_top(c):
     """The bed's height (m) estimated from its grains: their volume over the bed area at BED_SOLID_FRACTION."""
     lx, lz = box(c)
@@ -621,20 +644,19 @@ grep '^Progress' log.sediFoamRs | tail -1
 """
     files["Allrun"] = files["Allrun"].replace("{perturb}", "" if c["closure"] != "LES" else f"""\
 if grep -q '^internalField *uniform' 0/U; then
-  # An LES from a uniform field stays laminar: seed it (tools/perturb-velocity.py), from the cell centres.
+  # An LES from a uniform field stays laminar: start it from a precursor's boundary layer, seeded (the README's
+  # Turbulence), from the cell centres.
   foamDictionary -entry writeFormat -set ascii system/controlDict > /dev/null
   postProcess -func writeCellCentres -time 0 > log.cellCentres 2>&1
   foamDictionary -entry writeFormat -set binary system/controlDict > /dev/null
-  "$SEDIFOAM_TOP/tools/perturb-velocity.py" . --bed-top {bed_top(c):.6g} --amplitude {LES_PERTURBATION * U2:.6g} \\
-    --delta {LES_PERTURBATION_DELTA:g} --length {lx:.9g} {lz:.9g} > log.perturb
-  rm -f 0/C 0/Cx 0/Cy 0/Cz
+{les_start_commands(name, "  ")}  rm -f 0/C 0/Cx 0/Cy 0/Cz
 fi
 """)
     files["Allclean"] = """\
 #!/usr/bin/env bash
 # Remove everything a run of this case wrote (the bed too: -keep-bed keeps bed.data and bed.h5).
 cd "$(dirname "$0")"
-rm -rf [1-9]* 0.[0-9]* processor* postProcessing lammpsRestart constant/polyMesh log.* case.foam start.data post .sediFoamRs.lock
+rm -rf [1-9]* 0.[0-9]* processor* postProcessing lammpsRestart constant/polyMesh log.* case.foam start.data post .sediFoamRs.lock precursor
 [ "${1:-}" = "-keep-bed" ] || rm -f bed.data bed.h5 bed.xmf
 """
     files["job.slurm"] = f"""\
@@ -684,7 +706,7 @@ pressure gradient; {closure}. End time {c['end']:g} s (t/T = {c['end'] / PERIOD:
   paper's bed (0.62); at {POUR_FRICTION:g} the reduced Case 1's bed peaks at 0.6225 with its coordination number at 5.
   The fixed layers' grains do not touch one another (`neigh_modify exclude type 2 2`): touching lattice
   neighbours are not contacts, and `fix freeze` holds them anyway.
-- **Turbulence.** {"The wave boundary layer is turbulent (Re = u1^2 T / (2 pi nu) about 10^6, 20-26 mm thick), but a box " + f"{lx * 1e3:.3g} x {lz * 1e3:.3g} mm across cannot hold LES eddies of that size (an LES here stays a laminar Stokes layer, 3 mm thick, whose bed shear leads the free stream by 45 degrees): the reduced case uses RANS, Debian's k-omega SST, which is turbulent in a periodic box of any width, with the grains' damping of k and omega (`system/fvOptions`: `particleTurbulenceDamping`, SedFoam-2.0's drag sink, see the solver's section of the project's README): without it the model's turbulence passes unhindered into the packed bed and mixes momentum deep into it. Its check, fluid only over the bed held still (`scripts/check-boundary-layer {name}`, report in docs/validation/{name}/boundary-layer.md), passes the gates of a turbulent wave boundary layer (a crest bed shear stress several times the laminar one, a lead of 10-28 degrees, an overshoot well above the laminar one) but is rougher and thicker than the real layer (for the reduced Case 1 {BL_CHECK_CASE1}): the damping saturates in the bed (0.6 times its rate gave a crest 5% higher, 15.1 Pa, and C3omega 0 instead of 0.35 moved that by 0.4%: k dies in the bed either way), so what remains is the model's flow above the bed, whose wall distance is the mesh floor's under the bed. Coupled (the reduced Case 1 from its poured bed, over the first crest), the damping raised q_sf by 21% (155.7 against 128.2 mm^2/s at t = 1.05 s, 98 against 56 at t = 1.5 s; the grains' own flux 137 against 112). Over a whole width (the full case) the LES's eddies carry the turbulence instead." if reduced else "The paper's LES (kEqn) on the paper's mesh. Allrun seeds the initial velocity with perturbations above the bed (`tools/perturb-velocity.py`: streaks and spanwise motions of " + f"{LES_PERTURBATION:g} u2 peaking {LES_PERTURBATION_DELTA * 1e3:g} mm above the bed, and noise): an unperturbed uniform start never trips, and the layer would stay laminar."}
+- **Turbulence.** {"The wave boundary layer is turbulent (Re = u1^2 T / (2 pi nu) about 10^6, 20-26 mm thick), but a box " + f"{lx * 1e3:.3g} x {lz * 1e3:.3g} mm across cannot hold LES eddies of that size (an LES here stays a laminar Stokes layer, 3 mm thick, whose bed shear leads the free stream by 45 degrees): the reduced case uses RANS, Debian's k-omega SST, which is turbulent in a periodic box of any width, with the grains' damping of k and omega (`system/fvOptions`: `particleTurbulenceDamping`, SedFoam-2.0's drag sink, see the solver's section of the project's README): without it the model's turbulence passes unhindered into the packed bed and mixes momentum deep into it. Its check, fluid only over the bed held still (`scripts/check-boundary-layer {name}`, report in docs/validation/{name}/boundary-layer.md), passes the gates of a turbulent wave boundary layer (a crest bed shear stress several times the laminar one, a lead of 10-28 degrees, an overshoot well above the laminar one) but is rougher and thicker than the real layer (for the reduced Case 1 {BL_CHECK_CASE1}): the damping saturates in the bed (0.6 times its rate gave a crest 5% higher, 15.1 Pa, and C3omega 0 instead of 0.35 moved that by 0.4%: k dies in the bed either way), so what remains is the model's flow above the bed, whose wall distance is the mesh floor's under the bed. Coupled (the reduced Case 1 from its poured bed, over the first crest), the damping raised q_sf by 21% (155.7 against 128.2 mm^2/s at t = 1.05 s, 98 against 56 at t = 1.5 s; the grains' own flux 137 against 112). Over a whole width (the full case) the LES's eddies carry the turbulence instead." if reduced else "The paper's LES (kEqn) on the paper's mesh. Allrun starts it from a precursor's boundary layer (the case's fluid-only RANS column, k-omega SST over the bed held still, " + f"{LES_PRECURSOR_PERIODS} periods at {LES_PRECURSOR_DT:g} s, about two minutes, in precursor/" + "; its profile at phase 0 on every cell of the same height) and seeds it with perturbations above the bed (`tools/perturb-velocity.py`: streaks and spanwise motions of " + f"{LES_PERTURBATION:g} u2 peaking {LES_PERTURBATION_DELTA * 1e3:g} mm above the bed, and noise): an unperturbed uniform start never trips, and a seed on the uniform stream has no shear to feed it. `scripts/check-les-turbulence {name}` runs the start fluid only and shows whether the fluctuations last (its report: docs/validation/{name}/les-turbulence.md)."}
 - **Lift** on, C_l = {LIFT_COEFFICIENT:g}, as in the paper's runs (Saffman, van Rijn's form).
 - **The coupling's averaging** (the paper gives b = 4 d for its post-processing kernel only): b = {c['bandwidth']:g} d
   ({c['bandwidth'] * d * 1e3:.2f} mm) in every direction, by the exact diffusion kernel on the mesh (`diffusionScheme
@@ -728,14 +750,17 @@ pressure gradient; {closure}. End time {c['end']:g} s (t/T = {c['end'] / PERIOD:
 POUR_STEPS = 75000
 
 
-def fluid_check_files(name, closure=None, column=True, periods=2, dt=DT_CFD, ras_model=RAS_MODEL, wall_ks=None):
-    """The fluid-only check of a case (scripts/check-boundary-layer): its mesh in y (a column of one cell across
-    when `column`: the RANS flow is horizontally homogeneous, so the box's cells across only repeat it), its fluid
-    set-up and wave, its closure (or `closure`: laminar for the Stokes-layer reference; a RAS closure by
-    `ras_model`, RAS_MODEL_FIELDS), over a fixed porous bed of the case's grains up to the bed top
+def fluid_check_files(name, closure=None, column=True, periods=2, dt=DT_CFD, ras_model=RAS_MODEL, wall_ks=None,
+                      end=None, write_steps=None, still=False, start=0.0):
+    """The fluid-only check of a case (scripts/check-boundary-layer, scripts/check-les-turbulence): its mesh in y
+    (a column of one cell across when `column`: the RANS flow is horizontally homogeneous, so the box's cells across
+    only repeat it), its fluid set-up and wave, its closure (or `closure`: laminar for the Stokes-layer reference; a
+    RAS closure by `ras_model`, RAS_MODEL_FIELDS), over a fixed porous bed of the case's grains up to the bed top
     (`prescribedSolidFraction` BED_SOLID_FRACTION, `prescribedBedHeight` bed_top), or with `wall_ks` (K_s, m)
-    over a rough wall at y = 0 instead, no LAMMPS, for `periods` wave periods with CFD step `dt` (s), written every
-    T/100 in ascii."""
+    over a rough wall at y = 0 instead, no LAMMPS, for `periods` wave periods (or until `end`, s) with CFD step `dt`
+    (s), written every T/100 (or every `write_steps` steps) in ascii. An LES starts from the case's seeded field
+    (les_start_commands), at t = `start` (s, a multiple of T/100: the precursor's writes); `still`: with no wave,
+    the fluid at rest (the seed's decay, for reference)."""
     c = CASES[name]
     closure = closure or c["closure"]
     files = case_files(name, RAS_MODEL_FIELDS[ras_model] if closure == "RAS" else RAS_MODEL_FIELDS[RAS_MODEL])
@@ -751,9 +776,15 @@ def fluid_check_files(name, closure=None, column=True, periods=2, dt=DT_CFD, ras
         "RAS": ras_properties(ras_model),
         "LES": LES_PROPERTIES, "laminar": LAMINAR_PROPERTIES}[closure]
     files.update(turbulence_fields(closure, ras_model, wall_ks))
+    if still:
+        files["constant/driveProperties"] = re.sub(r"(u[12] +)[0-9.]+;", r"\g<1>0;", files["constant/driveProperties"])
+        files["0/U"] = re.sub(r"internalField +uniform \([^)]*\);.*", "internalField   uniform (0 0 0);     // at rest: no wave",
+                              files["0/U"])
     fields = RAS_MODEL_FIELDS[ras_model] if closure == "RAS" else ()
     if "omega" not in fields:
         files.pop("system/fvOptions", None)  # the grains' damping acts on a k-omega closure's k and omega
+    else:
+        files.setdefault("system/fvOptions", turbulence_damping())  # the LES cases' RANS column (precursor)
     if column:
         files["system/blockMeshDict"] = HEX_LINE.sub(r"hex (0 1 2 3 4 5 6 7) (1 \2 1)", files["system/blockMeshDict"])
     h = bed_top(c)
@@ -769,6 +800,13 @@ def fluid_check_files(name, closure=None, column=True, periods=2, dt=DT_CFD, ras
                 if closure == "RAS" else "a smooth wall at y = 0")
         bed = f"// No bed: {wall} stands for it, no LAMMPS.\nprescribedBedHeight 0;    // m: no cell is porous\n"
         under = f"{wall.removeprefix('a ')} instead of its bed"
+    if start and (closure != "LES" or still or abs(start * 100 / PERIOD - round(start * 100 / PERIOD)) > 1e-9 or
+                  (end is not None and end <= start)):
+        raise ValueError(f"a start at t = {start:g} s is for an LES with the wave, at a multiple of T/100 "
+                         f"({PERIOD / 100:g} s) before its end")
+    seed = les_start_commands(name, precursor=not still, start=start) if closure == "LES" else ""
+    if start:
+        seed += f"cp -r 0 {start:g}    # the precursor's phase: the run starts there (startFrom latestTime)\n"
     files["constant/cloudProperties"] = header("dictionary", "cloudProperties", "constant") + bed + f"""\
 dragModel           SyamlalOBrien;
 prescribedSolidFraction {BED_SOLID_FRACTION:g};
@@ -776,29 +814,30 @@ prescribedDiameter  {c['d']:g};      // m
 g                   (0 -{G:g} 0);
 """
     control = files["system/controlDict"]
-    control = re.sub(r"endTime +[^;]+;.*", f"endTime         {periods * PERIOD:g};          // {periods} periods", control)
+    control = re.sub(r"endTime +[^;]+;.*", f"endTime         {end:g};" if end is not None else
+                     f"endTime         {periods * PERIOD:g};          // {periods} periods", control)
     control = re.sub(r"writeFormat +binary;.*", "writeFormat     ascii;\nwritePrecision  12;", control)
     control = re.sub(r"deltaT +[^;]+;", f"deltaT          {dt:g};", control)
-    control = re.sub(r"writeInterval +[^;]+;.*", f"writeInterval   {round(PERIOD / 100 / dt)};           // T/100",
-                     control)
+    control = re.sub(r"writeInterval +[^;]+;.*", f"writeInterval   {write_steps};" if write_steps else
+                     f"writeInterval   {round(PERIOD / 100 / dt)};           // T/100", control)
     files["system/controlDict"] = control
     files["Allrun"] = f"""\
 #!/usr/bin/env bash
-# The fluid-only check of {name} ({closure}): mesh, cell centres and volumes, sediFoamRs (serial).
+# The fluid-only check of {name} ({closure}{", no wave" if still else ""}): mesh, cell centres and volumes{", the LES's seed" if closure == "LES" else ""}, sediFoamRs (serial).
 set -euo pipefail
 cd "$(dirname "$0")"
 : "${{SEDIFOAM_TOP:?source scripts/env.sh first}}"
 blockMesh > log.blockMesh 2>&1
 postProcess -func writeCellCentres -time 0 > log.cellCentres 2>&1
 postProcess -func writeCellVolumes -time 0 > log.cellVolumes 2>&1
-sediFoamRs > log.sediFoamRs 2>&1 || {{ tail -20 log.sediFoamRs; exit 1; }}
+{seed}sediFoamRs > log.sediFoamRs 2>&1 || {{ tail -20 log.sediFoamRs; exit 1; }}
 """
     files["README.md"] = f"""\
 # Fluid-only check of {name}: the wave boundary layer over {"the bed held still" if wall_ks is None else "a wall"} ({closure if closure != "RAS" else ras_model})
 
 Written by `tools/sheetflow-case.py --fluid-check` for `scripts/check-boundary-layer` (see its report in
 docs/validation/{name}/boundary-layer.md). The case's fluid, wave and mesh in y, {"a column of one cell across (the flow is horizontally homogeneous)" if column else "its full mesh"}, over a
-{under}, for {periods} periods.
+{under}, {f"from t = {start:g} s to {end:g} s" if end is not None else f"for {periods} periods"}{", with no wave (the fluid at rest)" if still else ""}.
 """
     return files
 
@@ -857,12 +896,24 @@ def main(argv):
                         "DEST/<case>-fluid-<closure>-wall")
     p.add_argument("--dt", type=float, default=DT_CFD,
                    help=f"with --fluid-check: the CFD step (s; default the case's, {DT_CFD:g})")
+    p.add_argument("--end", type=float, help="with --fluid-check: the end time (s) instead of --periods")
+    p.add_argument("--write-steps", type=int,
+                   help="with --fluid-check: write every this many CFD steps (default every T/100)")
+    p.add_argument("--still", action="store_true",
+                   help="with --fluid-check: no wave, the fluid at rest (an LES's seed decaying, for reference), "
+                        "into DEST/<case>-fluid-<closure>-still")
+    p.add_argument("--start", type=float, default=0.0,
+                   help="with --fluid-check LES: start at this time (s, a multiple of T/100) from the precursor's "
+                        "boundary layer at its phase, into DEST/<case>-fluid-LES-from-<start>")
     a = p.parse_args(argv)
     names = sorted(CASES) if a.all else (a.case or [])
     if not names:
         p.error("name a --case, or --all")
-    if not a.fluid_check and (a.ras_model != RAS_MODEL or a.wall is not None):
-        p.error("--ras-model and --wall are options of a --fluid-check")
+    if not a.fluid_check and (a.ras_model != RAS_MODEL or a.wall is not None or a.end is not None or a.still or
+                              a.write_steps is not None or a.start):
+        p.error("--ras-model, --wall, --end, --write-steps, --still and --start are options of a --fluid-check")
+    if (a.end is not None and a.end <= 0) or (a.write_steps is not None and a.write_steps < 1):
+        p.error("--end must be a positive time (s) and --write-steps a positive number of steps")
     for name in names:
         if a.fluid_check:
             closure = CASES[name]["closure"] if a.fluid_check == "case" else a.fluid_check
@@ -870,11 +921,13 @@ def main(argv):
                 p.error("an LES needs the box's width for its eddies: give --box with an LES fluid check")
             try:
                 files = fluid_check_files(name, closure, column=not a.box, periods=a.periods, dt=a.dt,
-                                          ras_model=a.ras_model, wall_ks=a.wall)
+                                          ras_model=a.ras_model, wall_ks=a.wall, end=a.end,
+                                          write_steps=a.write_steps, still=a.still, start=a.start)
             except ValueError as e:
                 p.error(str(e))
             label = closure if a.ras_model == RAS_MODEL else a.ras_model
-            label += "" if a.wall is None else "-wall"
+            label += ("" if a.wall is None else "-wall") + ("-still" if a.still else "")
+            label += f"-from-{a.start:g}" if a.start else ""
             print(write_files(os.path.join(a.dest, f"{name}-fluid-{label}"), files))
         elif a.lateral_cells:
             nx, nz = a.lateral_cells

@@ -61,9 +61,15 @@ void Foam::fluidDrives::wave::checkInitial
 ) const
 {
     const vector dir(direction_/mag(direction_));
+    const scalarField ux(U.primitiveField() & dir);
+    // Only a uniform start is checked: a developed one (a precursor's boundary layer, a restart) carries the
+    // layer's deficit, so its mean is not the free stream's and the check could not tell a current from it.
+    if (gMax(ux) - gMin(ux) > SMALL*max(scalar(1), gMax(mag(ux))))
+    {
+        return;
+    }
     const scalar mean =
-        gSum((epsf.primitiveField()*(U.primitiveField() & dir))*mesh_.V())
-       /gSum(epsf.primitiveField()*mesh_.V());
+        gSum((epsf.primitiveField()*ux)*mesh_.V())/gSum(epsf.primitiveField()*mesh_.V());
     const scalar expected = freeStream(mesh_.time().value());
     if (mag(mean - expected) > 0.01*max(mag(u1_), mag(u2_)))
     {

@@ -55,6 +55,7 @@ public:
 
     vector acceleration() const;
 
+    //- A uniform start must be u(t0) along direction, or it keeps the difference as a steady current
     void checkInitial(const volVectorField& U, const volScalarField& epsf) const;
 };
 
