@@ -96,21 +96,21 @@ def reference_drag(law="syamlal_obrien"):
 
 def drag_reference():
     """The independent reference script of the drag laws, bridge/src/closures/reference/drag_reference.py."""
-    import importlib.util
-    spec = importlib.util.spec_from_file_location(
-        "drag_reference", TOP / "bridge" / "src" / "closures" / "reference" / "drag_reference.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return module_from(TOP / "bridge" / "src" / "closures" / "reference" / "drag_reference.py")
 
 
 def tool_module(filename):
     """A script of tools/ as a module (tools/ on the path for the modules it imports), e.g. "sheetflow-case.py"."""
-    import importlib.util
     import sys
     if str(TOP / "tools") not in sys.path:
         sys.path.insert(0, str(TOP / "tools"))
-    spec = importlib.util.spec_from_file_location(filename.removesuffix(".py").replace("-", "_"), TOP / "tools" / filename)
+    return module_from(TOP / "tools" / filename)
+
+
+def module_from(path):
+    """The Python file at `path` as a module (its name, hyphens as underscores, for a script's)."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location(path.stem.replace("-", "_"), path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module

@@ -8,15 +8,11 @@ import json
 import numpy as np
 import pytest
 
-from conftest import TOP, run
+from conftest import TOP, run, tool_module
 
 
 def load_report_module():
-    import importlib.util
-    spec = importlib.util.spec_from_file_location("blr", TOP / "tools" / "boundary-layer-report.py")
-    m = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(m)
-    return m
+    return tool_module("boundary-layer-report.py")
 
 
 def test_stokes_layer_closed_form_against_its_own_equation():
@@ -108,10 +104,7 @@ def test_bed_shear_crests_fall_in_sedi_posts_periods():
     """tools/bed-shear.py's crest of period k is the largest tau_b in k T < t <= (k + 1) T (sedi-post's periods, to
     1e-6 T): a crest at t = (k + 1) T is period k's; a period that holds samples is listed whether or not it is
     whole (sedi-post transport takes the crests of its whole periods)."""
-    import importlib.util
-    spec = importlib.util.spec_from_file_location("bed_shear", TOP / "tools" / "bed-shear.py")
-    tool = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(tool)
+    tool = tool_module("bed-shear.py")
     T = 5.0
     t = np.arange(121) * T / 40
     tau = np.where(np.isclose(t, 2 * T), 9.0, np.sin(2 * np.pi * t / T))

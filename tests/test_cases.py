@@ -288,22 +288,23 @@ def check_les_start(case, name):
     vanish alike; the seed's rms at its peak height y_b + delta is A sqrt(1/2 + 1/27) in u (streaks and noise) and
     nothing within the bed."""
     gen, read_field = tool_module("sheetflow-case.py"), tool_module("foam_files.py").read_field
+    layers_of = tool_module("wave_bl.py").layers_of
+    layer_statistics = tool_module("les-turbulence-report.py").layer_statistics
     c = gen.CASES[name]
     y_b, delta, amplitude = gen.bed_top(c), gen.LES_PERTURBATION_DELTA, gen.LES_PERTURBATION * gen.U2
     column = case / "precursor" / f"{name}-fluid-RAS"
     column_y, column_u = read_field(column / "0" / "C")[:, 1], read_field(column / "10" / "U")[:, 0]
     run(["postProcess", "-func", "writeCellCentres", "-time", "0"], case)
     centres, u = read_field(case / "0" / "C"), read_field(case / "0" / "U")
-    _, layer = np.unique(np.round(centres[:, 1] / centres[:, 1].ptp(), 9), return_inverse=True)
+    layer, y, _ = layers_of(centres[:, 1], np.ones(len(centres)))
     counts = np.bincount(layer)
-    y = np.bincount(layer, weights=centres[:, 1]) / counts
-    mean = np.stack([np.bincount(layer, weights=u[:, i]) / counts for i in range(3)], axis=1)
+    mean, var, _, _ = layer_statistics(u, np.zeros(len(u)), layer, counts)
     order = np.argsort(column_y)
     allowed = 4 * amplitude / (3 * np.sqrt(3 * counts))
     assert np.all(np.abs(mean[:, 0] - np.interp(y, column_y[order], column_u[order])) < allowed)
     assert np.all(np.abs(mean[:, 1:]) < allowed[:, None])
     assert np.abs(column_u).max() > 0.2  # the profile is a wave's, not a start at rest
-    rms = np.sqrt(np.bincount(layer, weights=(u[:, 0] - mean[layer, 0]) ** 2) / counts)
+    rms = np.sqrt(var[:, 0])
     at_peak = np.argmin(abs(y - (y_b + delta)))
     envelope = (y[at_peak] - y_b) / delta * np.exp((1 - ((y[at_peak] - y_b) / delta) ** 2) / 2)
     assert abs(rms[at_peak] / (amplitude * envelope * np.sqrt(1 / 2 + 1 / 27)) - 1) < 0.05

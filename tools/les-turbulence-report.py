@@ -82,7 +82,7 @@ def run_series(run, y_bed, delta):
     eps_f = read_field(os.path.join(run, times[0][1], "epsf"))[:, 0]
     eps_layer = np.bincount(layer, weights=eps_f) / counts
     rows, means, profiles = [], [], {}
-    for t, name in times:
+    for i, (t, name) in enumerate(times):
         u = read_field(os.path.join(run, name, "U"))
         k = read_field(os.path.join(run, name, "k"))[:, 0]
         mean, var, uv, k_layer = layer_statistics(u, k, layer, counts)
@@ -94,24 +94,28 @@ def run_series(run, y_bed, delta):
                          uv_peak=float(np.interp(y_bed + delta, y, uv)),
                          shear_peak=float(np.interp(y_bed + delta, y, shear))))
         means.append(mean[:, 0])
-        if name in (times[0][1], times[-1][1]):
-            profiles[name] = dict(t=t, y=y - y_bed, u_rms=np.sqrt(var.sum(axis=1) / 3), uv=uv)
+        if i in (0, len(times) - 1):
+            profiles["first" if i == 0 else "last"] = dict(y=y - y_bed, u_rms=np.sqrt(var.sum(axis=1) / 3), uv=uv)
     t = np.array([r["t"] for r in rows])
     means = np.array(means)
     drive = open(os.path.join(run, "constant", "driveProperties")).read()
     still = all(float(v) == 0 for v in re.findall(r"\bu[12]\s+([-+0-9.eE]+)\s*;", drive))
     if not still:
         # the total stress at y_b + delta: the momentum integral above that height, with the drive's
-        t_mid, tau = wave_bl.bed_shear(t, y, dy, np.tile(eps_layer, (len(t), 1)), means, y_bed + delta)
+        _, tau = wave_bl.bed_shear(t, y, dy, np.tile(eps_layer, (len(t), 1)), means, y_bed + delta)
         for r, value in zip(rows[1:-1], tau):
             r["tau_total_peak"] = float(value)
+    # the last write with the total stress (the momentum integral's central difference leaves out the last)
+    stressed = next((r for r in reversed(rows) if "tau_total_peak" in r), None)
+    stress = None if stressed is None else (-wave_bl.RHO_F * stressed["uv_peak"], stressed["tau_total_peak"])
     e = np.array([r["e_res"] for r in rows])
     total = e + np.array([r["k_sgs"] for r in rows])
     half = t >= t[0] + (t[-1] - t[0]) / 2
     return dict(run=os.path.basename(run.rstrip("/")), start=start, rows=rows,
                 growth_rate=float(np.polyfit(t[half], np.log(e[half]), 1)[0]), end_over_first=float(e[-1] / e[0]),
                 total_growth_rate=float(np.polyfit(t[half], np.log(total[half]), 1)[0]),
-                total_end_over_first=float(total[-1] / total[0]), profiles=profiles, at_rest=still)
+                total_end_over_first=float(total[-1] / total[0]), profiles=profiles, at_rest=still,
+                stress_pa=stress)
 
 
 def verdict(series):
@@ -129,8 +133,7 @@ def figure(path, name, series):
         ax_e.semilogy(t, [r["e_res"] for r in s["rows"]], label=label + " (resolved)")
         ax_e.semilogy(t, [r["k_sgs"] for r in s["rows"]], ls=":", color=ax_e.lines[-1].get_color(),
                       label=label + " (subgrid k)")
-        last = s["profiles"][max(s["profiles"], key=lambda k: s["profiles"][k]["t"])]
-        first = s["profiles"][min(s["profiles"], key=lambda k: s["profiles"][k]["t"])]
+        first, last = s["profiles"]["first"], s["profiles"]["last"]
         color = ax_e.lines[-1].get_color()
         ax_u.plot(first["u_rms"], first["y"] * 1e3, color=color, ls="--")
         ax_u.plot(last["u_rms"], last["y"] * 1e3, color=color, label=label)
@@ -178,10 +181,9 @@ def main():
             growth_rate_second_half_per_s=s["growth_rate"], k_sgs_end=rows[-1]["k_sgs"],
             total_end_over_first=s["total_end_over_first"],
             total_growth_rate_second_half_per_s=s["total_growth_rate"],
-            resolved_stress_share_end=next((-wave_bl.RHO_F * r["uv_peak"] / r["tau_total_peak"]
-                                            for r in reversed(rows) if "tau_total_peak" in r), None),
+            resolved_stress_share_end=None if s["stress_pa"] is None else s["stress_pa"][0] / s["stress_pa"][1],
             production_end=rows[-1]["production"], sustained=None if s["at_rest"] else verdict(s),
-            series=[{k: r[k] for k in r} for r in rows]))
+            series=rows))
     summary["sustained_from_s"] = [s["start"] for s in waves if verdict(s)] if summary["reference_decays"] else []
     summary["decaying_from_s"] = [s["start"] for s in waves if not verdict(s)]
     os.makedirs(a.out, exist_ok=True)
@@ -199,9 +201,7 @@ def main():
              "resolved fluctuations |",
              "|---|---|---|---|---|---|---|---|---|---|"]
     for s, r in zip(series, summary["runs"]):
-        last = [x for x in s["rows"] if "tau_total_peak" in x]
-        share = (f"{-wave_bl.RHO_F * last[-1]['uv_peak']:.3g} / {last[-1]['tau_total_peak']:.3g} Pa"
-                 if last else "-")
+        share = "-" if s["stress_pa"] is None else f"{s['stress_pa'][0]:.3g} / {s['stress_pa'][1]:.3g} Pa"
         state = ("reference: " + ("decays" if summary["reference_decays"] else "does NOT decay")) if s["at_rest"] \
             else ("sustained" if r["sustained"] else "decays")
         lines.append(f"| {'at rest' if s['at_rest'] else 'wave'} | {r['start_s']:g}-{r['end_s']:g} | "
